@@ -1,0 +1,73 @@
+"""The full feasibility check of a joint command: joint limits, velocity limits over a control period,
+capsules, and the exact URDF geometry (coal), with python-fcl as an optional second opinion."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .capsules import CapsuleModel
+from .exact_collision import CoalExactChecker, FclExactChecker
+from .kinematics import RobotKinematics
+
+
+@dataclass(frozen=True)
+class FeasibilityReport:
+    """Why a pose is or is not safe to command."""
+
+    ok: bool
+    min_distance: float  # smallest capsule signed distance [m]
+    reasons: list[str] = field(default_factory=list)
+
+
+class FeasibilityChecker:
+    """Limits + capsules + exact geometry for one robot.
+
+    Args:
+        kin: robot kinematics.
+        capsules: capsule model (built from the robot folder if omitted).
+        exact: coal check of the URDF geometry (built if omitted).
+        second_opinion: build the python-fcl check too and require it to agree (slower).
+    """
+
+    def __init__(self, kin: RobotKinematics, capsules: CapsuleModel | None = None,
+                 exact: CoalExactChecker | None = None, second_opinion: bool = False):
+        self.kin = kin
+        self.capsules = capsules or CapsuleModel(kin)
+        self.exact = exact or CoalExactChecker(kin, self.capsules.urdf)
+        self.fcl = FclExactChecker(kin, self.exact) if second_opinion else None
+        self._lower, self._upper = kin.lower, kin.upper
+
+    def is_feasible(self, q: np.ndarray) -> bool:
+        """Fast verdict: within limits, capsules at least `margin` apart, exact geometry free."""
+        if np.any(q < self._lower) or np.any(q > self._upper):
+            return False
+        if self.capsules.min_distance(q)[0] < self.capsules.margin:
+            return False
+        if self.exact.in_collision(q):
+            return False
+        return self.fcl is None or not self.fcl.in_collision(q)
+
+    def check(self, q: np.ndarray, q_prev: np.ndarray | None = None, dt: float | None = None,
+              velocity_scale: float = 1.0) -> FeasibilityReport:
+        """Full report; with `q_prev` and `dt` the step must also respect the velocity limits."""
+        reasons = []
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.kin.n,) or not np.all(np.isfinite(q)):
+            return FeasibilityReport(False, float("nan"), [f"pose of shape {q.shape} with non-finite values"
+                                                           if q.shape == (self.kin.n,) else
+                                                           f"pose has shape {q.shape}, expected ({self.kin.n},)"])
+        out = np.flatnonzero((q < self._lower - 1e-12) | (q > self._upper + 1e-12))
+        reasons += [f"joint limit: {self.kin.joint_names[i]}={q[i]:.4f}" for i in out]
+        if q_prev is not None and dt is not None:
+            step_limit = self.kin.velocity_limit * dt * velocity_scale + 1e-12
+            fast = np.flatnonzero(np.abs(q - q_prev) > step_limit)
+            reasons += [f"velocity limit: {self.kin.joint_names[i]} moves {abs(q[i] - q_prev[i]):.4f} rad "
+                        f"in {dt * 1e3:.1f} ms (max {step_limit[i]:.4f})" for i in fast]
+        report = self.capsules.check(q)
+        reasons += [f"capsules: {p}" for p in report.colliding]
+        reasons += [f"exact (coal): {p}" for p in self.exact.colliding_pairs(q)]
+        if self.fcl is not None:
+            reasons += [f"exact (python-fcl): {p}" for p in self.fcl.colliding_pairs(q)]
+        return FeasibilityReport(not reasons, report.min_distance, reasons)
