@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import yaml

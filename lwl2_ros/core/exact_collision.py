@@ -47,6 +47,7 @@ class CoalExactChecker:
             gm.addCollisionPair(pin.CollisionPair(int(i), int(j)))
         self.geometry_model = gm
         self.geometry_data = pin.GeometryData(gm)
+        self.link_pairs: set[frozenset[str]] = {frozenset((links[i], links[j])) for i, j in self.pairs}
 
     def in_collision(self, q: np.ndarray) -> bool:
         """True if any checked pair intersects (stops at the first). FK included."""

@@ -1,0 +1,1 @@
+"""Files: BVH, DeepMimic clips, rosbag2 bags, dataset and model-artifact stores. Imports core."""

@@ -1,0 +1,1 @@
+"""PyBullet wrapper (DIRECT by default, GUI on request) and headless rendering. Imports core."""

@@ -1,0 +1,44 @@
+"""Shared fixtures: the real robot models, loaded once per test session."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lwl2_ros.core.capsules import CapsuleModel
+from lwl2_ros.core.exact_collision import CoalExactChecker
+from lwl2_ros.core.kinematics import RobotKinematics
+
+ROBOTS = ("theo", "coman")
+
+# Hand-built poses with both hands pulled across the chest (found once by least squares on the hand
+# positions with the waist/torso held at zero; values rounded to 0.01 rad). They must collide.
+ARMS_CROSSED = {
+    "theo": [0.0, -0.02, -1.57, -1.57, -0.56, 2.83, 0.66, 0.02, 1.57, 1.57, 0.56, -2.83, -0.66],
+    "coman": [0.0, 0.0, 0.69, 0.2, 1.2, -1.85, 1.34, 0.69, -0.2, -1.2, -1.85, 0.0],
+}
+
+
+@pytest.fixture(scope="session", params=ROBOTS)
+def robot_name(request) -> str:
+    return request.param
+
+
+@pytest.fixture(scope="session")
+def models():
+    """name -> (kinematics, capsules, exact coal checker), built lazily and cached."""
+    cache: dict[str, tuple] = {}
+
+    def get(name: str):
+        if name not in cache:
+            kin = RobotKinematics(name)
+            caps = CapsuleModel(kin)
+            cache[name] = (kin, caps, CoalExactChecker(kin, caps.urdf))
+        return cache[name]
+
+    return get
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(1234)

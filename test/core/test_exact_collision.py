@@ -1,0 +1,45 @@
+"""Exact URDF-geometry checks: coal and python-fcl agree; the capsules enclose the geometry."""
+
+from __future__ import annotations
+
+import numpy as np
+from conftest import ARMS_CROSSED
+
+from lwl2_ros.core.enclosure import check_enclosure
+from lwl2_ros.core.exact_collision import FclExactChecker
+
+
+def test_coal_and_python_fcl_verdicts_agree(robot_name, models, rng):
+    kin, caps, exact = models(robot_name)
+    fcl_check = FclExactChecker(kin, exact)
+    poses = np.vstack([kin.random_poses(300, rng), [kin.neutral(), ARMS_CROSSED[robot_name]]])
+    coal_v = np.array([exact.in_collision(q) for q in poses])
+    fcl_v = np.array([fcl_check.in_collision(q) for q in poses])
+    assert np.array_equal(coal_v, fcl_v)
+    assert coal_v.any() and not coal_v.all()
+    assert coal_v[-1] and not coal_v[-2]
+    for q in poses[coal_v][:20]:
+        assert exact.colliding_pairs(q) == fcl_check.colliding_pairs(q)
+
+
+def test_capsules_enclose_the_collision_geometry(robot_name, models):
+    kin, caps, exact = models(robot_name)
+    report = check_enclosure(caps.capsules, caps.urdf.collisions)
+    assert report.enclosed, report.offenders()
+    assert len(report.excess) == len(exact.names)
+
+
+def test_exact_collision_implies_capsule_collision(robot_name, models, rng):
+    kin, caps, exact = models(robot_name)
+    poses = kin.random_poses(1000, rng)
+    exact_hit = np.array([exact.in_collision(q) for q in poses])
+    capsule_hit = caps.min_distance_many(poses) < 0
+    assert exact_hit.any()
+    assert not np.any(exact_hit & ~capsule_hit)
+
+
+def test_enclosure_reports_offenders(models):
+    _, caps, _ = models("theo")
+    shrunk = [c.__class__(c.name, c.link, c.a, c.b, c.radius * 0.5) for c in caps.capsules]
+    report = check_enclosure(shrunk, caps.urdf.collisions)
+    assert not report.enclosed and any("sticks out" in o for o in report.offenders())

@@ -1,0 +1,45 @@
+"""The full feasibility check: limits, velocity over a control period, capsules, exact geometry."""
+
+from __future__ import annotations
+
+import numpy as np
+from conftest import ARMS_CROSSED
+
+from lwl2_ros.core.feasibility import FeasibilityChecker
+
+
+def test_feasibility_reasons(models):
+    kin, caps, exact = models("theo")
+    feas = FeasibilityChecker(kin, caps, exact, second_opinion=True)
+    zero = kin.neutral()
+    assert feas.is_feasible(zero) and feas.check(zero).ok
+    crossed = np.array(ARMS_CROSSED["theo"])
+    report = feas.check(crossed)
+    assert not feas.is_feasible(crossed) and not report.ok
+    kinds = {r.split(":")[0] for r in report.reasons}
+    assert {"capsules", "exact (coal)", "exact (python-fcl)"} <= kinds
+    out = zero.copy()
+    out[1] = 3.0
+    assert not feas.is_feasible(out)
+    assert any(r.startswith("joint limit: r_arm_sh_p1") for r in feas.check(out).reasons)
+
+
+def test_velocity_limit_over_control_period(models):
+    kin, caps, exact = models("theo")
+    feas = FeasibilityChecker(kin, caps, exact)
+    q0 = kin.neutral()
+    q1 = q0.copy()
+    q1[0] = 6.5 * 0.008 * 0.9
+    assert feas.check(q1, q0, 0.008).ok
+    q1[0] = 6.5 * 0.008 * 1.5
+    report = feas.check(q1, q0, 0.008)
+    assert not report.ok and report.reasons[0].startswith("velocity limit: torso_y")
+
+
+def test_bad_shapes_are_reported_not_raised(models):
+    kin, caps, exact = models("coman")
+    feas = FeasibilityChecker(kin, caps, exact)
+    assert not feas.check(np.zeros(3)).ok
+    bad = kin.neutral()
+    bad[2] = np.nan
+    assert not feas.check(bad).ok

@@ -1,0 +1,48 @@
+"""DESIGN §2 layers: core imports no rclpy/torch/messages; only nodes import rclpy; no torch at run time."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "lwl2_ros"
+ROS = ("rclpy", "rosidl", "rcl_interfaces", "launch", "ament")
+
+
+def imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+def modules(sub: str) -> list[Path]:
+    return sorted((PACKAGE / sub).rglob("*.py"))
+
+
+def is_ros(name: str) -> bool:
+    return name.startswith(ROS) or name.endswith("_msgs")
+
+
+def test_core_is_pure():
+    assert modules("core")
+    for path in modules("core"):
+        bad = {n for n in imports(path) if is_ros(n) or n == "torch"}
+        assert not bad, f"{path} imports {bad}"
+
+
+def test_only_nodes_import_ros():
+    for sub in ("core", "io", "sim", "learning", "cli"):
+        for path in modules(sub):
+            bad = {n for n in imports(path) if is_ros(n)}
+            assert not bad, f"{path} imports {bad} (only lwl2_ros/nodes may)"
+
+
+def test_no_torch_outside_learning_and_training_commands():
+    for sub in ("core", "io", "sim", "nodes"):
+        for path in modules(sub):
+            assert "torch" not in imports(path), f"{path} imports torch"
