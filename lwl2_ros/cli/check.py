@@ -15,7 +15,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
 
     from lwl2_ros.core.feasibility import FeasibilityChecker
     from lwl2_ros.core.kinematics import RobotKinematics

@@ -19,6 +19,9 @@ COMMANDS: list[tuple[tuple[str, ...], str, str]] = [
     (("check",), "lwl2_ros.cli.check", "check joint poses for limits and self-collision"),
     (("bench", "collision"), "lwl2_ros.cli.bench_collision",
      "time our capsule/exact checks next to numpy, python-fcl and PyBullet"),
+    (("bag", "from-mocap"), "lwl2_ros.cli.bag_from_mocap",
+     "write a rosbag2 of PoseArray skeletons from a BVH, DeepMimic clip or bag"),
+    (("bag", "info"), "lwl2_ros.cli.bag_info", "list a bag's topics, types, counts and duration"),
 ]
 
 

@@ -28,7 +28,7 @@ class IkConfig:
     damping: float = 1e-3
     max_step_rad: float = 0.4
     weights: tuple[float, ...] = (0.5, 1.0, 1.0, 0.5, 1.0, 1.0)
-    posture_weight: float = 1e-3  # pull towards the previous frame's solution (smoothness)
+    posture_weight: float = 1e-2  # pull towards the previous frame's solution (smoothness)
 
     def __post_init__(self) -> None:
         if self.iterations < 1:
@@ -62,13 +62,18 @@ class IkRetargeter:
         self._ids = [kin.joi_frames[k] for k in ("r_shoulder", "r_elbow", "r_hand", "l_shoulder", "l_elbow",
                                                  "l_hand")]
 
-    def solve(self, targets: np.ndarray, q_init: np.ndarray) -> np.ndarray:
-        """Joint pose within limits minimising the weighted squared JOI errors. targets: (6, 3)."""
+    def solve(self, targets: np.ndarray, q_init: np.ndarray, max_move: np.ndarray | None = None) -> np.ndarray:
+        """Joint pose within limits minimising the weighted squared JOI errors. targets: (6, 3).
+
+        `max_move` (n,) bounds |q − q_init| per joint (velocity limits over one mocap frame).
+        """
         kin, cfg = self.kin, self.config
         model, data = kin.model, kin.data
         q = kin.clip(np.asarray(q_init, dtype=float))
         q_prev = q.copy()
         lower, upper = kin.lower, kin.upper
+        if max_move is not None:
+            lower, upper = np.maximum(lower, q - max_move), np.minimum(upper, q + max_move)
         goal = targets.reshape(-1)  # (18,)
         last = np.inf
         n = kin.n
@@ -105,11 +110,15 @@ class IkRetargeter:
         """Mean distance [m] of the six joints of interest to their targets."""
         return float(np.linalg.norm(self.kin.joi_positions(q) - targets, axis=1).mean())
 
-    def retarget(self, targets: np.ndarray, q_init: np.ndarray | None = None, progress=None) -> IkClipResult:
+    def retarget(self, targets: np.ndarray, q_init: np.ndarray | None = None, fps: float | None = None,
+                 progress=None) -> IkClipResult:
         """IK for every frame of a clip, then `resolve` where a solution collides. targets: (T, 6, 3).
 
-        A frame whose collision cannot be resolved keeps the previous frame's collision-free pose.
+        With `fps`, each frame moves at most the velocity limits × 1/fps from the previous one, so the
+        result can be followed by the robot. A frame whose collision cannot be resolved keeps the
+        previous frame's collision-free pose.
         """
+        max_move = None if fps is None else self.kin.velocity_limit / float(fps)
         targets = np.asarray(targets, dtype=float)
         if targets.ndim != 3 or targets.shape[1:] != (6, 3):
             raise ConfigError(f"IK targets have shape {targets.shape}, expected (T, 6, 3)")
@@ -124,7 +133,7 @@ class IkRetargeter:
             if not np.all(np.isfinite(targets[t])):
                 out[t], errors[t] = safe, np.nan  # NaN frame: hold the last safe pose
                 continue
-            q = self.solve(targets[t], q)
+            q = self.solve(targets[t], q, max_move if t else None)
             candidate = q
             if self.caps.min_distance(q)[0] < self.caps.margin or self.exact.in_collision(q):
                 try:
