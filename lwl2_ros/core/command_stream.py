@@ -1,0 +1,77 @@
+"""Joint commands at the control rate from a stream of target poses: velocity and acceleration limits,
+and every command checked before it leaves (limits, capsules, exact geometry). An unsafe or invalid
+step is never emitted: the stream holds the last safe command and says why."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError
+from .feasibility import FeasibilityChecker
+
+
+@dataclass(frozen=True)
+class Command:
+    """One emitted command."""
+
+    q: np.ndarray  # (n,) position
+    v: np.ndarray  # (n,) velocity [rad/s]
+    held: bool  # True when the step was refused and the last safe command is repeated
+    reason: str = ""
+
+
+class CommandLimiter:
+    """Moves towards the latest target by at most the velocity and acceleration limits per period.
+
+    Args:
+        checker: feasibility check applied to every command.
+        period_s: control period (default: the robot's).
+        velocity_scale: fraction of the URDF velocity limits to use.
+        acceleration: acceleration limit [rad/s²] for every joint.
+        q0: the current robot pose to start from (the ramp begins there).
+    """
+
+    def __init__(self, checker: FeasibilityChecker, q0: np.ndarray, period_s: float | None = None,
+                 velocity_scale: float = 1.0, acceleration: float = 40.0):
+        kin = checker.kin
+        self.checker = checker
+        self.period = kin.spec.control_period_s if period_s is None else float(period_s)
+        if not 0 < self.period < 1:
+            raise ConfigError(f"control period must be in (0, 1) s, got {self.period}")
+        if not 0 < velocity_scale <= 1:
+            raise ConfigError(f"velocity_scale must be in (0, 1], got {velocity_scale}")
+        if acceleration <= 0:
+            raise ConfigError(f"acceleration must be > 0 rad/s², got {acceleration}")
+        self.vmax = kin.velocity_limit * velocity_scale  # (n,)
+        self.amax = float(acceleration)
+        self.q = kin.check_pose(q0, "start pose")
+        self.v = np.zeros(kin.n)
+        self.velocity_scale = velocity_scale
+
+    def step(self, target: np.ndarray) -> Command:
+        """The next command towards `target` (a feasible pose)."""
+        dt = self.period
+        error = np.asarray(target, dtype=float) - self.q
+        if error.shape != self.q.shape or not np.all(np.isfinite(error)):
+            self.v = np.zeros_like(self.v)
+            return Command(self.q.copy(), self.v.copy(), True, "target is not a finite pose of the right size")
+        brake = np.sqrt(2.0 * self.amax * np.abs(error))  # speed from which we can still stop in time
+        v_des = np.clip(error / dt, -brake, brake)
+        v_des = np.clip(v_des, -self.vmax, self.vmax)
+        v = self.v + np.clip(v_des - self.v, -self.amax * dt, self.amax * dt)
+        over = np.max(np.abs(v) / self.vmax)
+        if over > 1.0:
+            v = v / over
+        step = v * dt
+        overshoot = np.abs(step) > np.abs(error)  # never step past the target
+        step = np.where(overshoot, error, step)
+        q_next = self.q + step
+        report = self.checker.check(q_next, self.q, dt, self.velocity_scale)
+        if not report.ok:
+            self.v = np.zeros_like(self.v)
+            return Command(self.q.copy(), self.v.copy(), True, "; ".join(report.reasons[:3]))
+        self.v = step / dt
+        self.q = q_next
+        return Command(self.q.copy(), self.v.copy(), False)
