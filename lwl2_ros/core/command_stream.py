@@ -53,10 +53,11 @@ class CommandLimiter:
     def step(self, target: np.ndarray) -> Command:
         """The next command towards `target` (a feasible pose)."""
         dt = self.period
-        error = np.asarray(target, dtype=float) - self.q
-        if error.shape != self.q.shape or not np.all(np.isfinite(error)):
+        target = np.asarray(target, dtype=float)
+        if target.shape != self.q.shape or not np.all(np.isfinite(target)):
             self.v = np.zeros_like(self.v)
             return Command(self.q.copy(), self.v.copy(), True, "target is not a finite pose of the right size")
+        error = target - self.q
         brake = np.sqrt(2.0 * self.amax * np.abs(error))  # speed from which we can still stop in time
         v_des = np.clip(error / dt, -brake, brake)
         v_des = np.clip(v_des, -self.vmax, self.vmax)

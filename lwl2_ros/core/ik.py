@@ -106,6 +106,9 @@ class IkRetargeter:
             q = np.clip(q + dq / scale, lower, upper)
         return q
 
+    def _free(self, q: np.ndarray) -> bool:
+        return self.caps.min_distance(q)[0] >= self.caps.margin and not self.exact.in_collision(q)
+
     def error(self, q: np.ndarray, targets: np.ndarray) -> float:
         """Mean distance [m] of the six joints of interest to their targets."""
         return float(np.linalg.norm(self.kin.joi_positions(q) - targets, axis=1).mean())
@@ -133,16 +136,20 @@ class IkRetargeter:
             if not np.all(np.isfinite(targets[t])):
                 out[t], errors[t] = safe, np.nan  # NaN frame: hold the last safe pose
                 continue
-            q = self.solve(targets[t], q, max_move if t else None)
+            bound = max_move if t else None
+            q = self.solve(targets[t], q, bound)
             candidate = q
-            if self.caps.min_distance(q)[0] < self.caps.margin or self.exact.in_collision(q):
+            if not self._free(q):
+                resolved[t] = True
                 try:
                     candidate = resolve(self.caps, q, self.exact).q
-                    resolved[t] = True
                 except ResolveError:
                     candidate = safe
-                    resolved[t] = True
-            safe = candidate
+                if bound is not None and np.any(np.abs(candidate - safe) > bound):
+                    # the push-out moved too far for one frame: go as far as allowed, or hold
+                    clipped = safe + np.clip(candidate - safe, -bound, bound)
+                    candidate = clipped if self._free(clipped) else safe
+            safe = q = candidate  # the next frame starts from what was emitted
             out[t] = candidate
             errors[t] = self.error(candidate, targets[t])
             if progress is not None:

@@ -1,0 +1,44 @@
+"""Targets of DESIGN §4: robot proportions, human directions, yaw invariance."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from lwl2_ros.core.skeleton import SkeletonError
+from lwl2_ros.core.targets import TargetBuilder
+
+
+def robot_like_human(kin) -> np.ndarray:
+    """(1, 7, 3) human keypoints that are the robot's zero pose, scaled ×1.3 and standing 1 m tall."""
+    joi = kin.joi_positions(kin.neutral())
+    return np.vstack([[0.0, 0.0, 0.0], joi])[None] * 1.3 + [0.4, -0.2, 1.0]
+
+
+def test_robot_zero_pose_maps_onto_itself(robot_name, models):
+    kin = models(robot_name)[0]
+    targets = TargetBuilder(kin).targets(robot_like_human(kin))
+    np.testing.assert_allclose(targets[0], kin.joi_positions(kin.neutral()), atol=1e-9)
+
+
+def test_targets_keep_robot_bone_lengths_and_are_yaw_invariant(models, rng):
+    kin = models("theo")[0]
+    builder = TargetBuilder(kin)
+    kp = robot_like_human(kin) + rng.normal(0, 0.05, (1, 7, 3))
+    base = builder.targets(kp)[0]
+    np.testing.assert_allclose(np.linalg.norm(base[1] - base[0]), builder.upper_arm[0], atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(base[5] - base[4]), builder.forearm[1], atol=1e-12)
+    yaw = Rotation.from_euler("z", 1.1).as_matrix()
+    turned = builder.targets(kp @ yaw.T + [1.0, 2.0, 0.0])[0]
+    np.testing.assert_allclose(turned, base, atol=1e-9)
+
+
+def test_bad_keypoints(models):
+    builder = TargetBuilder(models("theo")[0])
+    with pytest.raises(SkeletonError, match=r"expected \(T, 7, 3\)"):
+        builder.targets(np.zeros((4, 6, 3)))
+    kp = np.tile(robot_like_human(models("theo")[0]), (3, 1, 1))
+    kp[2, 3, 0] = np.nan
+    with pytest.raises(SkeletonError, match=r"frames \[2\]"):
+        builder.targets(kp)
