@@ -35,6 +35,7 @@ def run(args: argparse.Namespace) -> int:
     from lwl2_ros.core.errors import ConfigError
     from lwl2_ros.core.exact_collision import CoalExactChecker, FclExactChecker
     from lwl2_ros.core.feasibility import FeasibilityChecker
+    from lwl2_ros.core.features import skeleton_hip_line
     from lwl2_ros.core.ik import IkRetargeter
     from lwl2_ros.core.kinematics import RobotKinematics
     from lwl2_ros.core.targets import TargetBuilder
@@ -57,10 +58,12 @@ def run(args: argparse.Namespace) -> int:
     second = FclExactChecker(kin, exact)
     skel = load_clip(args.clip)
     keypoints = np.concatenate([skel.keypoint_positions()] * args.loops)  # (T, 7, 3)
+    hips = skeleton_hip_line(skel)  # (T0, 2, 3) or None
+    hip_line = None if hips is None else np.concatenate([hips] * args.loops)
     out.print(f"clip {skel.source}: {skel.n_frames} frames at {skel.fps:.1f} fps × {args.loops}; "
               f"robot {kin.spec.name} ({kin.n} joints)")
 
-    targets = TargetBuilder(kin).targets(keypoints)  # (T, 6, 3)
+    targets = TargetBuilder(kin).targets(keypoints, hip_line)  # (T, 6, 3)
     ik = IkRetargeter(kin, caps, exact).retarget(targets, fps=skel.fps)
     out.print(f"per-frame targets by IK: {ik.seconds_per_frame * 1e6:.0f} µs/frame, "
               f"{int(ik.resolved.sum())} frames resolved out of collision")
@@ -115,10 +118,12 @@ def run(args: argparse.Namespace) -> int:
         picks = np.arange(0, len(ticks), step)
         gif = render_animation(args.out / "robot_and_human.gif", caps, commands[picks],
                                keypoints[frame_of_tick[picks]], fps=args.gif_fps,
+                               hip_lines=None if hip_line is None else hip_line[frame_of_tick[picks]],
                                title=f"{kin.spec.name} following {Path(skel.source).stem}")
     strip_picks = np.linspace(0, len(ticks) - 1, 4).astype(int)
     strip = render_strip(args.out / "robot_and_human.png", caps, commands[strip_picks],
-                         keypoints[frame_of_tick[strip_picks]], [f"t = {ticks[i]:.2f} s" for i in strip_picks])
+                         keypoints[frame_of_tick[strip_picks]], [f"t = {ticks[i]:.2f} s" for i in strip_picks],
+                         hip_lines=None if hip_line is None else hip_line[frame_of_tick[strip_picks]])
     report = args.out / "report.md"
     rows = [("capsules", capsule_hits), ("exact geometry (coal)", coal_hits), ("exact geometry (python-fcl)", fcl_hits),
             ("PyBullet self-contacts", pybullet_hits), ("joint limits", limit_hits), ("velocity limits", speed_hits)]

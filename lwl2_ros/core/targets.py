@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .features import heading_frames
+from .features import heading_frames, skeleton_hip_line
 from .kinematics import RobotKinematics
-from .skeleton import SkeletonError
+from .skeleton import Skeleton, SkeletonError
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -41,8 +41,13 @@ class TargetBuilder:
         self.upper_arm = np.linalg.norm(zero[[1, 4]] - zero[[0, 3]], axis=1)  # (2,) right, left
         self.forearm = np.linalg.norm(zero[[2, 5]] - zero[[1, 4]], axis=1)  # (2,)
 
-    def targets(self, keypoints: np.ndarray) -> np.ndarray:
-        """(T, 6, 3) targets in the robot base frame from (T, 7, 3) keypoints in KEYPOINTS order."""
+    def targets(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None) -> np.ndarray:
+        """(T, 6, 3) targets in the robot base frame from (T, 7, 3) keypoints in KEYPOINTS order.
+
+        `hip_line` (T, 2, 3), the right and left hips, sets the heading (the robot's base is its pelvis),
+        so torso twist against the hips drives the robot's waist/torso yaw; without it the shoulder
+        line sets the heading.
+        """
         kp = np.asarray(keypoints, dtype=float)
         if kp.ndim != 3 or kp.shape[1:] != (7, 3):
             raise SkeletonError(f"keypoints have shape {kp.shape}, expected (T, 7, 3)")
@@ -50,7 +55,7 @@ class TargetBuilder:
         if bad.size:
             raise SkeletonError(f"keypoints have NaN or infinite values in frames {bad[:10].tolist()}"
                                 + (" ..." if bad.size > 10 else ""))
-        heading = heading_frames(kp)  # (T, 3, 3) columns in world coordinates
+        heading = heading_frames(kp, hip_line)  # (T, 3, 3) columns in world coordinates
         local = np.einsum("tji,tkj->tki", heading, kp - kp[:, :1])  # (T, 7, 3) in the heading frame
         hips, r_sh, r_el, r_ha, l_sh, l_el, l_ha = (local[:, i] for i in range(7))
         rot = torso_frames(hips, r_sh, l_sh) @ self.robot_torso0.T  # (T, 3, 3)
@@ -61,3 +66,7 @@ class TargetBuilder:
             hand = elbow + self.forearm[side] * _unit(ha - el)
             out[:, 3 * side: 3 * side + 3] = np.stack([shoulder, elbow, hand], axis=1)
         return out
+
+    def skeleton_targets(self, skeleton: Skeleton) -> np.ndarray:
+        """(T, 6, 3) targets of a whole skeleton, with its hip line when it has one."""
+        return self.targets(skeleton.keypoint_positions(), skeleton_hip_line(skeleton))

@@ -24,10 +24,10 @@ def _span(keypoints: np.ndarray) -> float:
 HUMAN_BONES = ((0, 7), (1, 4), (1, 2), (2, 3), (4, 5), (5, 6))  # hips→neck, shoulders, right arm, left arm
 
 
-def _human_points(kp: np.ndarray) -> np.ndarray:
+def _human_points(kp: np.ndarray, hip_line: np.ndarray | None = None) -> np.ndarray:
     """(8, 3): the 7 keypoints plus the neck (shoulder midpoint), hips at the origin, in the human's
-    heading frame (facing +x like the robot's base)."""
-    heading = heading_frames(kp[None])[0]  # (3, 3) columns in world axes
+    heading frame (facing +x like the robot's base; from the hip line when given)."""
+    heading = heading_frames(kp[None], None if hip_line is None else hip_line[None])[0]  # (3, 3)
     neck = (kp[1] + kp[4]) / 2.0
     return (np.vstack([kp, neck]) - kp[0]) @ heading
 
@@ -44,8 +44,8 @@ def _setup(ax, title: str, lim: float) -> None:
     ax.set_zticks([])
 
 
-def _draw_human(ax, kp: np.ndarray, lim: float) -> None:
-    pts = _human_points(kp)
+def _draw_human(ax, kp: np.ndarray, hip_line: np.ndarray | None = None) -> None:
+    pts = _human_points(kp, hip_line)
     for a, b in HUMAN_BONES:
         ax.plot(*pts[[a, b]].T, color="tab:orange", lw=4, solid_capstyle="round")
     ax.scatter(*pts[:7].T, color="black", s=12)
@@ -64,8 +64,8 @@ def _draw_robot(ax, caps: CapsuleModel, q: np.ndarray, widths: np.ndarray) -> No
 
 
 def render_strip(path: Path, caps: CapsuleModel, commands: np.ndarray, keypoints: np.ndarray,
-                 labels: list[str]) -> Path:
-    """PNG: a row per instant, human on the left and the robot on the right."""
+                 labels: list[str], hip_lines: np.ndarray | None = None) -> Path:
+    """PNG: one column per instant, the human above and the robot below. hip_lines: (F, 2, 3) or None."""
     human_lim = 0.75 * _span(keypoints)
     robot_lim = 0.55 if caps.kin.spec.name != "coman" else 0.45
     widths = 2.0 + 100.0 * caps.radii
@@ -73,7 +73,7 @@ def render_strip(path: Path, caps: CapsuleModel, commands: np.ndarray, keypoints
     for k in range(len(commands)):
         ax_h = fig.add_subplot(2, len(commands), k + 1, projection="3d")
         _setup(ax_h, f"human, {labels[k]}", human_lim)
-        _draw_human(ax_h, keypoints[k], human_lim)
+        _draw_human(ax_h, keypoints[k], None if hip_lines is None else hip_lines[k])
         ax_r = fig.add_subplot(2, len(commands), len(commands) + k + 1, projection="3d")
         _setup(ax_r, f"{caps.kin.spec.name}, {labels[k]}", robot_lim)
         _draw_robot(ax_r, caps, commands[k], widths)
@@ -84,7 +84,7 @@ def render_strip(path: Path, caps: CapsuleModel, commands: np.ndarray, keypoints
 
 
 def render_animation(path: Path, caps: CapsuleModel, commands: np.ndarray, keypoints: np.ndarray,
-                     fps: float = 12.0, title: str = "") -> Path:
+                     fps: float = 12.0, title: str = "", hip_lines: np.ndarray | None = None) -> Path:
     """GIF of the robot (capsules, red where colliding) next to the human keypoints.
 
     commands: (F, n) robot poses; keypoints: (F, 7, 3) human keypoints at the same instants.
@@ -101,7 +101,7 @@ def render_animation(path: Path, caps: CapsuleModel, commands: np.ndarray, keypo
         ax_r.cla()
         _setup(ax_h, "human (mocap keypoints)", human_lim)
         _setup(ax_r, f"{caps.kin.spec.name} (commanded)", robot_lim)
-        _draw_human(ax_h, keypoints[k], human_lim)
+        _draw_human(ax_h, keypoints[k], None if hip_lines is None else hip_lines[k])
         _draw_robot(ax_r, caps, commands[k], widths)
         fig.suptitle(f"{title}  frame {k + 1}/{len(commands)}", fontsize=10)
         return []

@@ -1,0 +1,157 @@
+"""`lwl2 dataset build`: the paired (glue) set, the robot domain set and the mocap domain set of one
+robot, written stage by stage to the dataset store (paper §V-B, §V-C)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lwl2_ros.core.augment import augment_poses
+from lwl2_ros.core.capsules import CapsuleModel
+from lwl2_ros.core.exact_collision import CoalExactChecker
+from lwl2_ros.core.feasibility import FeasibilityChecker
+from lwl2_ros.core.features import FeatureStats, pose_features, robot_features, skeleton_hip_line
+from lwl2_ros.core.human_arm_model import HumanArmModel
+from lwl2_ros.core.ik import IkRetargeter
+from lwl2_ros.core.kinematics import RobotKinematics
+from lwl2_ros.core.targets import TargetBuilder
+
+from .dataset_store import DatasetError, DatasetStore, settings_key
+from .deepmimic import deepmimic_clips
+from .mocap import load_clip
+
+# progress(stage, total) -> advance(n): the CLI draws bars; tests pass None
+ProgressFactory = Callable[[str, int], Callable[[int], None]]
+
+
+@dataclass
+class BuildSettings:
+    """What to build. Clips default to every DeepMimic clip shipped in pybullet_data."""
+
+    robot: str = "theo"
+    clips: Sequence[str | Path] = field(default_factory=list)
+    n_robot: int = 200_000
+    n_human_model: int = 50_000
+    seed: int = 0
+    sigma: float = 0.35
+    max_pair_error_m: float = 0.15  # paired frames whose IK error is larger are not used as glue
+
+    def sources(self) -> list[str]:
+        return [str(c) for c in self.clips] or [str(p) for p in deepmimic_clips()]
+
+
+def _noop(stage: str, total: int) -> Callable[[int], None]:
+    return lambda n: None
+
+
+def build_dataset(settings: BuildSettings, root: Path, force: bool = False,
+                  progress: ProgressFactory | None = None, log: Callable[[str], None] = print) -> dict:
+    """Build (or finish) the store for `settings.robot`; returns the manifest."""
+    progress = progress or _noop
+    kin = RobotKinematics(settings.robot)
+    caps = CapsuleModel(kin)
+    exact = CoalExactChecker(kin, caps.urdf)
+    checker = FeasibilityChecker(kin, caps, exact)
+    store = DatasetStore(root, kin.spec.name)
+    if force and store.manifest_path.is_file():
+        store.manifest_path.unlink()
+    sources = settings.sources()
+    if not sources:
+        raise DatasetError("no mocap clips: pass BVH files, bags or DeepMimic clip names")
+
+    paired_key = settings_key({"stage": "paired", "robot": kin.spec.name, "joints": kin.joint_names,
+                               "clips": sources, "max_error": settings.max_pair_error_m})
+    if store.has_stage("paired", paired_key):
+        log("paired: up to date, skipped")
+    else:
+        _build_paired(store, paired_key, kin, caps, exact, sources, settings.max_pair_error_m, progress, log)
+    paired = store.load_stage("paired")
+
+    robot_key = settings_key({"stage": "robot_domain", "paired": paired_key, "n": settings.n_robot,
+                              "seed": settings.seed, "sigma": settings.sigma})
+    if store.has_stage("robot_domain", robot_key):
+        log("robot_domain: up to date, skipped")
+    else:
+        rng = np.random.default_rng(settings.seed)
+        seeds = np.vstack([paired["robot_q"], kin.neutral()[None]])
+        advance = progress("robot domain poses", settings.n_robot)
+        qs = augment_poses(checker, seeds, settings.n_robot, rng, sigma=settings.sigma, progress=advance)
+        feats = robot_features(kin.joi_positions_many(qs))
+        store.write_stage("robot_domain", {"robot_q": qs, "robot_features": feats}, robot_key,
+                          {"seed": settings.seed, "sigma": settings.sigma, "seeds": len(seeds),
+                           "source": "augment: perturbed paired poses, kept if capsule- and exact-free"})
+        log(f"robot_domain: {len(qs)} feasible poses")
+
+    mocap_key = settings_key({"stage": "mocap_domain", "paired": paired_key, "n": settings.n_human_model,
+                              "seed": settings.seed})
+    if store.has_stage("mocap_domain", mocap_key):
+        log("mocap_domain: up to date, skipped")
+    else:
+        rng = np.random.default_rng(settings.seed + 1)
+        advance = progress("human model poses", settings.n_human_model)
+        model_kp = HumanArmModel().sample(settings.n_human_model, rng)
+        advance(settings.n_human_model)
+        clip_feats = paired["all_human_features"]  # every clip frame, glue or not
+        feats = np.vstack([clip_feats, pose_features(model_kp, HumanArmModel().hip_line(len(model_kp)))])
+        origin = np.concatenate([np.zeros(len(clip_feats), int), np.ones(len(model_kp), int)])
+        store.write_stage("mocap_domain", {"human_features": feats, "origin": origin}, mocap_key,
+                          {"seed": settings.seed + 1, "origin_codes": {"0": "paired clip frames",
+                                                                       "1": "human arm model samples"}})
+        log(f"mocap_domain: {len(feats)} human poses ({len(model_kp)} from the human arm model)")
+
+    robot = store.load_stage("robot_domain")
+    mocap = store.load_stage("mocap_domain")
+    stats = {
+        "human_features": FeatureStats.fit(mocap["human_features"]).to_dict(),
+        "robot_q": FeatureStats.fit(robot["robot_q"]).to_dict(),
+        "robot_features": FeatureStats.fit(robot["robot_features"]).to_dict(),
+    }
+    store.update(statistics=stats, joints=list(kin.joint_names), seed=settings.seed)
+    return store.manifest()
+
+
+def _build_paired(store: DatasetStore, key: str, kin: RobotKinematics, caps: CapsuleModel,
+                  exact: CoalExactChecker, sources: list[str], max_error: float, progress: ProgressFactory,
+                  log: Callable[[str], None]) -> None:
+    builder = TargetBuilder(kin)
+    ik = IkRetargeter(kin, caps, exact)
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("human_features", "keypoints", "robot_q",
+                                                          "robot_features", "clip", "frame", "ik_error")}
+    clip_info = []
+    skeletons = [load_clip(s) for s in sources]
+    advance = progress("paired data (IK + resolve)", sum(s.n_frames for s in skeletons))
+    for index, skel in enumerate(skeletons):
+        kp = skel.keypoint_positions()  # (T, 7, 3)
+        hips = skeleton_hip_line(skel)  # (T, 2, 3) or None: the heading comes from the hips when known
+        finite = np.all(np.isfinite(kp), axis=(1, 2))
+        if hips is not None:
+            finite &= np.all(np.isfinite(hips), axis=(1, 2))
+        good = np.flatnonzero(finite)
+        kp, hips = kp[good], None if hips is None else hips[good]
+        res = ik.retarget(builder.targets(kp, hips))
+        advance(skel.n_frames)
+        parts["human_features"].append(pose_features(kp, hips))
+        parts["keypoints"].append(kp)
+        parts["robot_q"].append(res.q)
+        parts["robot_features"].append(robot_features(kin.joi_positions_many(res.q)))
+        parts["clip"].append(np.full(len(kp), index))
+        parts["frame"].append(good)
+        parts["ik_error"].append(res.error_m)
+        clip_info.append({"source": skel.source, "license": skel.license, "frames": int(skel.n_frames),
+                          "fps": float(skel.fps), "dropped_nan_frames": int(skel.n_frames - len(good)),
+                          "ik_error_mm": float(np.nanmean(res.error_m) * 1e3),
+                          "ik_us_per_frame": res.seconds_per_frame * 1e6, "resolved_frames": int(res.resolved.sum())})
+        log(f"  {Path(skel.source).name}: {len(kp)} frames, IK error {np.nanmean(res.error_m) * 1e3:.1f} mm")
+    arrays = {k: np.concatenate(v) for k, v in parts.items()}
+    keep = arrays["ik_error"] <= max_error
+    if not keep.any():
+        raise DatasetError(f"no paired frame has an IK error below {max_error} m; check the clips")
+    arrays = {k: v[keep] for k, v in arrays.items()} | {"all_human_features": np.concatenate(parts["human_features"])}
+    store.write_stage("paired", arrays, key, {"clips": clip_info, "max_ik_error_m": max_error,
+                                              "dropped_for_ik_error": int((~keep).sum()),
+                                              "licenses": sorted({c["license"] for c in clip_info})})
+    log(f"paired: {int(keep.sum())} pairs from {len(clip_info)} clips "
+        f"({int((~keep).sum())} frames with IK error > {max_error * 1e3:.0f} mm kept out of the glue)")

@@ -1,0 +1,53 @@
+"""`lwl2 dataset build` on tiny sizes: three stages, manifest, restart, bad stores."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from lwl2_ros.cli.main import main
+from lwl2_ros.io.dataset_build import BuildSettings, build_dataset
+from lwl2_ros.io.dataset_store import DatasetError, DatasetStore
+
+
+def test_build_tiny_dataset_and_restart(tmp_path, models):
+    logs: list[str] = []
+    settings = BuildSettings(robot="theo", clips=["punch", "walk"], n_robot=300, n_human_model=200, seed=1)
+    manifest = build_dataset(settings, tmp_path, log=logs.append)
+    stages = manifest["stages"]
+    assert set(stages) == {"paired", "robot_domain", "mocap_domain"}
+    assert stages["robot_domain"]["counts"]["robot_q"] == 300
+    assert stages["paired"]["licenses"] == ["zlib (pybullet_data) / DeepMimic clips"]
+    assert {c["source"].split("/")[-1] for c in stages["paired"]["clips"]} == {"humanoid3d_punch.txt",
+                                                                               "humanoid3d_walk.txt"}
+    store = DatasetStore(tmp_path, "theo")
+    paired = store.load_stage("paired")
+    kin, caps, exact = models("theo")
+    assert paired["human_features"].shape[1] == 15 and paired["robot_q"].shape[1] == 13
+    assert np.all(paired["ik_error"] <= settings.max_pair_error_m)
+    assert all(caps.min_distance(q)[0] >= 0 and not exact.in_collision(q) for q in paired["robot_q"])
+    robot = store.load_stage("robot_domain")
+    assert all(kin.within_limits(q) and caps.min_distance(q)[0] >= 0 for q in robot["robot_q"][:100])
+    mocap = store.load_stage("mocap_domain")
+    assert (mocap["origin"] == 1).sum() == 200
+    stats = manifest["statistics"]["human_features"]
+    assert len(stats["mean"]) == 15 and min(stats["std"]) > 0
+    logs.clear()
+    build_dataset(settings, tmp_path, log=logs.append)
+    assert sum("skipped" in line for line in logs) == 3
+
+
+def test_cli_and_bad_store(tmp_path, capsys):
+    assert main(["dataset", "build", "--robot", "coman", "walk", "--store", str(tmp_path), "--robot-poses", "50",
+                 "--human-poses", "20", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert data["robot_domain"] == 50 and data["paired"] > 0
+    (tmp_path / "coman" / "manifest.json").write_text("{not json")
+    with pytest.raises(DatasetError, match="unreadable manifest"):
+        DatasetStore(tmp_path, "coman").manifest()
+    with pytest.raises(DatasetError, match="no stage 'paired'"):
+        DatasetStore(tmp_path / "empty", "theo").load_stage("paired")
+    assert main(["dataset", "build", "--robot", "theo", "no_such_clip", "--store", str(tmp_path)]) == 1
+    assert "no DeepMimic clip named 'no_such_clip'" in capsys.readouterr().err
