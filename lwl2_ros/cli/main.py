@@ -21,6 +21,7 @@ COMMANDS: list[tuple[tuple[str, ...], str, str]] = [
      "time our capsule/exact checks next to numpy, python-fcl and PyBullet"),
     (("bag", "from-mocap"), "lwl2_ros.cli.bag_from_mocap",
      "write a rosbag2 of PoseArray skeletons from a BVH, DeepMimic clip or bag"),
+    (("ik",), "lwl2_ros.cli.ik", "IK retargeter: tracking error and speed per clip"),
     (("dataset", "build"), "lwl2_ros.cli.dataset_build",
      "build the paired, robot-domain and mocap-domain training sets of a robot"),
     (("bag", "info"), "lwl2_ros.cli.bag_info", "list a bag's topics, types, counts and duration"),

@@ -31,3 +31,10 @@ def test_cli_errors_are_clean(capsys):
 def test_check_command(capsys):
     assert main(["check", "--robot", "theo", "--json"]) == 0
     assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["ok"] is True
+
+
+def test_ik_command_reports_error_and_speed(capsys):
+    assert main(["ik", "--robot", "coman", "walk", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert data["frames"] == 39 and data["limit_violations"] == 0 and data["collisions"] == 0
+    assert 0 < data["hands_mm"] < 50 and data["us_per_frame"] > 0
