@@ -48,8 +48,9 @@ def run(args: argparse.Namespace) -> int:
         hands = np.linalg.norm(joi[:, [2, 5]] - targets[:, [2, 5]], axis=2).mean()
         limits = int(sum(not kin.within_limits(q) for q in res.q))
         hits = int(sum(caps.min_distance(q)[0] < caps.margin or exact.in_collision(q) for q in res.q))
-        row = {"clip": Path(skel.source).name, "frames": skel.n_frames, "error_mm": float(np.nanmean(res.error_m) * 1e3),
-               "hands_mm": float(hands * 1e3), "us_per_frame": res.seconds_per_frame * 1e6,
+        row = {"clip": Path(skel.source).name, "frames": skel.n_frames,
+               "error_mm": float(np.nanmean(res.error_m) * 1e3), "hands_mm": float(hands * 1e3),
+               "us_per_frame": res.seconds_per_frame * 1e6,
                "resolved": int(res.resolved.sum()), "limit_violations": limits, "collisions": hits}
         rows.append(row)
         table.add_row(row["clip"], str(row["frames"]), f"{row['error_mm']:.1f}", f"{row['hands_mm']:.1f}",
