@@ -1,0 +1,159 @@
+"""The pose graph of paper §IV-C: nodes are feasible poses (an LA-DPP subset of the bank), edges join
+near neighbours in joint space whose straight line is collision-free at control-period resolution;
+an edge costs the control periods the velocity limits need. Shortest paths by BFS (hops, as in the
+paper) or Dijkstra (control periods)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse.csgraph import breadth_first_order, connected_components, dijkstra
+from scipy.spatial import cKDTree
+
+from .errors import ConfigError, Lwl2Error
+from .feasibility import FeasibilityChecker
+from .segment_check import line_is_free, steps_needed
+
+SCHEMA_VERSION = 1
+
+
+class PoseGraphError(Lwl2Error):
+    """A pose graph that cannot be built, loaded or searched."""
+
+
+@dataclass
+class PoseGraph:
+    """Nodes (N, n) in controlled-joint order, undirected edges (E, 2) with costs (E,) in control periods."""
+
+    nodes: np.ndarray
+    edges: np.ndarray
+    costs: np.ndarray
+    max_step: np.ndarray  # (n,) largest joint step of one control period used to check the edges
+
+    def __post_init__(self) -> None:
+        n_nodes = len(self.nodes)
+        self.edges = np.asarray(self.edges, dtype=np.int64).reshape(-1, 2)
+        self.costs = np.asarray(self.costs, dtype=float).reshape(-1)
+        if len(self.costs) != len(self.edges):
+            raise PoseGraphError(f"{len(self.edges)} edges but {len(self.costs)} costs")
+        if self.edges.size and (self.edges.min() < 0 or self.edges.max() >= n_nodes):
+            raise PoseGraphError(f"edge indices outside 0..{n_nodes - 1}")
+        both = np.vstack([self.edges, self.edges[:, ::-1]])
+        weights = np.concatenate([self.costs, self.costs])
+        self._adjacency: csr_matrix = coo_matrix((weights, (both[:, 0], both[:, 1])), shape=(n_nodes, n_nodes)).tocsr()
+        self._tree = cKDTree(self.nodes / self.max_step)
+
+    # ----------------------------------------------------------------- structure
+    @property
+    def n_nodes(self) -> int:
+        return len(self.nodes)
+
+    def components(self) -> tuple[int, np.ndarray]:
+        """Number of connected components and the label of each node."""
+        return connected_components(self._adjacency, directed=False)
+
+    def largest_component_share(self) -> float:
+        _, labels = self.components()
+        return float(np.bincount(labels).max() / self.n_nodes) if self.n_nodes else 0.0
+
+    def neighbours(self, i: int) -> np.ndarray:
+        row = self._adjacency.getrow(i)
+        return row.indices
+
+    def summary(self) -> dict:
+        count, labels = self.components()
+        degree = np.diff(self._adjacency.indptr)
+        return {"nodes": self.n_nodes, "edges": int(len(self.edges)), "components": int(count),
+                "largest_component_share": float(np.bincount(labels).max() / max(self.n_nodes, 1)),
+                "mean_degree": float(degree.mean()) if self.n_nodes else 0.0,
+                "isolated_nodes": int((degree == 0).sum())}
+
+    # ----------------------------------------------------------------- search
+    def shortest_path(self, start: int, goal: int, weighted: bool = False) -> list[int] | None:
+        """Node indices start → goal: fewest hops (BFS) or fewest control periods (Dijkstra); None if
+        they are not connected."""
+        for i in (start, goal):
+            if not 0 <= i < self.n_nodes:
+                raise PoseGraphError(f"node {i} is not in the graph (0..{self.n_nodes - 1})")
+        if start == goal:
+            return [start]
+        if weighted:
+            _, pred = dijkstra(self._adjacency, directed=False, indices=start, return_predecessors=True)
+        else:
+            _, pred = breadth_first_order(self._adjacency, start, directed=False, return_predecessors=True)
+        if pred[goal] < 0:
+            return None
+        path = [goal]
+        while path[-1] != start:
+            path.append(int(pred[path[-1]]))
+        return path[::-1]
+
+    def nearest_nodes(self, q: np.ndarray, k: int = 8) -> np.ndarray:
+        """Indices of the k nodes nearest to q in control periods (joint steps scaled by max_step)."""
+        k = min(k, self.n_nodes)
+        _, idx = self._tree.query(np.asarray(q) / self.max_step, k=k)
+        return np.atleast_1d(idx)
+
+    def connect(self, checker: FeasibilityChecker, q: np.ndarray, k: int = 8) -> int | None:
+        """The nearest node reachable from q by a free straight line, or None."""
+        for i in self.nearest_nodes(q, k):
+            if line_is_free(checker, q, self.nodes[i], self.max_step):
+                return int(i)
+        return None
+
+    # ----------------------------------------------------------------- files
+    def save(self, path: Path) -> Path:
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.tmp.npz")
+        np.savez(tmp, schema_version=SCHEMA_VERSION, nodes=self.nodes, edges=self.edges, costs=self.costs,
+                 max_step=self.max_step)
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load(cls, path: Path) -> PoseGraph:
+        try:
+            with np.load(path) as data:
+                if int(data["schema_version"]) != SCHEMA_VERSION:
+                    raise PoseGraphError(f"{path}: pose graph schema {int(data['schema_version'])}, "
+                                         f"expected {SCHEMA_VERSION}")
+                return cls(data["nodes"], data["edges"], data["costs"], data["max_step"])
+        except (OSError, ValueError, KeyError, EOFError) as err:
+            raise PoseGraphError(f"{path}: not a readable pose graph ({err})") from None
+
+
+def build_pose_graph(checker: FeasibilityChecker, nodes: np.ndarray, neighbours: int = 10,
+                     radius: float | None = None, period_s: float | None = None,
+                     progress: Callable[[int], None] | None = None) -> PoseGraph:
+    """Join every node to its `neighbours` nearest nodes (within `radius` control periods if given)
+    whose straight line is free, checked at the joint step of one control period."""
+    kin = checker.kin
+    nodes = np.asarray(nodes, dtype=float)
+    if nodes.ndim != 2 or nodes.shape[1] != kin.n or len(nodes) < 2:
+        raise ConfigError(f"pose graph nodes must be (N >= 2, {kin.n}), got {nodes.shape}")
+    if neighbours < 1:
+        raise ConfigError(f"neighbours must be >= 1, got {neighbours}")
+    period = kin.spec.control_period_s if period_s is None else float(period_s)
+    max_step = kin.velocity_limit * period  # (n,)
+    tree = cKDTree(nodes / max_step)
+    k = min(neighbours + 1, len(nodes))
+    dist, idx = tree.query(nodes / max_step, k=k, distance_upper_bound=np.inf if radius is None else radius)
+    edges, costs, seen = [], [], set()
+    for i in range(len(nodes)):
+        for d, j in zip(np.atleast_1d(dist[i]), np.atleast_1d(idx[i])):
+            if j == i or j >= len(nodes) or not np.isfinite(d):
+                continue
+            key = (min(i, j), max(i, j))
+            if key in seen:
+                continue
+            seen.add(key)
+            if line_is_free(checker, nodes[i], nodes[j], max_step):
+                edges.append(key)
+                costs.append(steps_needed(nodes[i], nodes[j], max_step))
+        if progress is not None:
+            progress(1)
+    return PoseGraph(nodes, np.array(edges, dtype=np.int64).reshape(-1, 2), np.array(costs, float), max_step)

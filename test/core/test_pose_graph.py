@@ -1,0 +1,89 @@
+"""Pose graph: shortest-path properties on random graphs, and free edges on a real robot."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy.sparse.csgraph import floyd_warshall
+
+from lwl2_ros.core.feasibility import FeasibilityChecker
+from lwl2_ros.core.pose_graph import PoseGraph, PoseGraphError, build_pose_graph
+from lwl2_ros.core.segment_check import line_is_free, steps_needed
+
+
+def random_graph(rng, n=40, p=0.08) -> PoseGraph:
+    nodes = rng.uniform(-1, 1, (n, 3))
+    pairs = [(i, j) for i, j in itertools.combinations(range(n), 2) if rng.random() < p]
+    costs = rng.integers(1, 9, len(pairs)).astype(float)
+    return PoseGraph(nodes, np.array(pairs).reshape(-1, 2), costs, np.full(3, 0.05))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_shortest_paths_are_valid_and_shortest(seed):
+    rng = np.random.default_rng(seed)
+    graph = random_graph(rng)
+    dense = graph._adjacency.toarray()
+    hops = floyd_warshall(dense > 0, directed=False, unweighted=True)
+    weighted = floyd_warshall(dense, directed=False)
+    edges = {frozenset(e) for e in graph.edges.tolist()}
+    for start, goal in rng.integers(0, graph.n_nodes, (30, 2)):
+        for use_weights, reference in ((False, hops), (True, weighted)):
+            path = graph.shortest_path(int(start), int(goal), weighted=use_weights)
+            if not np.isfinite(reference[start, goal]):
+                assert path is None
+                continue
+            assert path[0] == start and path[-1] == goal
+            assert all(frozenset((a, b)) in edges for a, b in zip(path, path[1:]))
+            if use_weights:
+                cost = sum(dense[a, b] for a, b in zip(path, path[1:]))
+                assert cost == pytest.approx(reference[start, goal])
+            else:
+                assert len(path) - 1 == reference[start, goal]
+
+
+def test_summary_and_errors(tmp_path):
+    graph = random_graph(np.random.default_rng(0), n=30, p=0.3)
+    info = graph.summary()
+    assert info["nodes"] == 30 and info["edges"] == len(graph.edges) and info["components"] >= 1
+    with pytest.raises(PoseGraphError, match="not in the graph"):
+        graph.shortest_path(0, 99)
+    path = graph.save(tmp_path / "graph.npz")
+    again = PoseGraph.load(path)
+    np.testing.assert_array_equal(again.edges, graph.edges)
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    with pytest.raises(PoseGraphError, match="not a readable pose graph"):
+        PoseGraph.load(tmp_path / "bad.npz")
+
+
+def test_real_graph_edges_are_free_at_control_resolution(models, rng):
+    kin, caps, exact = models("theo")
+    checker = FeasibilityChecker(kin, caps, exact)
+    poses = kin.random_poses(400, rng)
+    nodes = np.array([q for q in poses if checker.is_feasible(q)][:120])
+    graph = build_pose_graph(checker, nodes, neighbours=6)
+    assert len(graph.edges) > 50
+    for (i, j), cost in zip(graph.edges[:40], graph.costs[:40]):
+        q0, q1 = nodes[i], nodes[j]
+        assert cost == steps_needed(q0, q1, graph.max_step)
+        for t in np.linspace(0, 1, int(cost) + 1):  # every command of the edge, one per control period
+            assert checker.is_feasible(q0 + t * (q1 - q0))
+    start, goal = graph.edges[0]
+    path = graph.shortest_path(int(start), int(goal))
+    assert path == [start, goal]
+
+
+def test_line_check_agrees_with_dense_sampling(models):
+    kin, caps, exact = models("theo")
+    checker = FeasibilityChecker(kin, caps, exact)
+    step = kin.velocity_limit * kin.spec.control_period_s
+    rng = np.random.default_rng(5)
+    free = [q for q in kin.random_poses(200, rng) if checker.is_feasible(q)]
+    verdicts = set()
+    for q0, q1 in zip(free[::2], free[1::2]):
+        dense = all(checker.is_feasible(q0 + t * (q1 - q0)) for t in np.linspace(0, 1, 400))
+        fast = line_is_free(checker, q0, q1, step)
+        assert dense or not fast  # a line called free is free at every dense sample too
+        verdicts.add(fast)
+    assert verdicts == {True, False}  # both kinds of line were met
