@@ -58,9 +58,16 @@ class CommandLimiter:
             self.v = np.zeros_like(self.v)
             return Command(self.q.copy(), self.v.copy(), True, "target is not a finite pose of the right size")
         error = target - self.q
-        brake = np.sqrt(2.0 * self.amax * np.abs(error))  # speed from which we can still stop in time
-        v_des = np.clip(error / dt, -brake, brake)
-        v_des = np.clip(v_des, -self.vmax, self.vmax)
+        # move along the straight line to the target: `reach` is the time to get there at full speed,
+        # `direction` the joint velocities at full speed (the slowest-to-arrive joint at its limit)
+        reach = float(np.max(np.abs(error) / self.vmax))
+        if reach < 1e-12:
+            v_des = np.zeros_like(error)
+        else:
+            direction = error / reach
+            alpha = self.amax / float(np.max(self.vmax))  # line acceleration keeping every joint within amax
+            speed = min(1.0, reach / dt, np.sqrt(2.0 * alpha * reach))  # fraction of full speed, braking in time
+            v_des = speed * direction
         v = self.v + np.clip(v_des - self.v, -self.amax * dt, self.amax * dt)
         over = np.max(np.abs(v) / self.vmax)
         if over > 1.0:

@@ -1,0 +1,105 @@
+"""The streaming retargeter: skeleton frames in, joint commands out at the control rate.
+
+Per frame: 15-D features → encoder → latent code → LWL² lookup (largest feasible k) → target. Per
+new target: if the straight line from the current command is free, go there; else map both ends to
+their nearest pose-graph nodes, follow the shortest path, then the last straight line. Per control
+tick: the velocity/acceleration limiter steps towards the next waypoint and checks the command. A bad
+frame (NaN, wrong size) never moves the robot: the last safe target is kept and the reason reported.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .command_stream import Command, CommandLimiter
+from .feasibility import FeasibilityChecker
+from .features import pose_features
+from .lwl2_lookup import Lwl2Lookup
+from .pose_graph import PoseGraph
+from .segment_check import line_is_free
+
+Encoder = Callable[[np.ndarray], np.ndarray]  # (B, 15) raw features → (B, z) latent codes
+
+
+@dataclass(frozen=True)
+class FrameResult:
+    """What one skeleton frame did."""
+
+    accepted: bool
+    target: np.ndarray | None  # (n,) the new target, None when the frame was rejected
+    k: int
+    min_distance: float
+    mode: str  # "direct", "graph", "hold"
+    reason: str
+    seconds: float  # encode + lookup + transition planning
+
+
+class StreamingRetargeter:
+    """LWL² targets + transition logic + limited, checked commands."""
+
+    def __init__(self, checker: FeasibilityChecker, lookup: Lwl2Lookup, encode: Encoder,
+                 graph: PoseGraph | None = None, q0: np.ndarray | None = None, period_s: float | None = None,
+                 velocity_scale: float = 1.0, acceleration: float = 40.0):
+        self.checker, self.lookup, self.encode, self.graph = checker, lookup, encode, graph
+        kin = checker.kin
+        self.limiter = CommandLimiter(checker, kin.neutral() if q0 is None else q0, period_s, velocity_scale,
+                                      acceleration)
+        self.max_step = kin.velocity_limit * self.limiter.period * velocity_scale  # (n,)
+        self.target: np.ndarray | None = None
+        self.waypoints: list[np.ndarray] = []
+        self.mode = "hold"
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.limiter.q
+
+    def on_frame(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None) -> FrameResult:
+        """Retarget one skeleton frame ((7, 3) keypoints, optional (2, 3) hips) to a new target."""
+        t0 = time.perf_counter()
+        kp = np.asarray(keypoints, dtype=float)
+        if kp.shape != (7, 3) or not np.all(np.isfinite(kp)) or (
+                hip_line is not None and (np.shape(hip_line) != (2, 3) or not np.all(np.isfinite(hip_line)))):
+            return FrameResult(False, None, 0, float("nan"), self.mode,
+                               "skeleton frame has NaN/missing joints or the wrong size: holding the last target",
+                               time.perf_counter() - t0)
+        feats = pose_features(kp[None], None if hip_line is None else np.asarray(hip_line)[None])  # (1, 15)
+        z = np.asarray(self.encode(feats), dtype=float).reshape(-1)
+        if not np.all(np.isfinite(z)):
+            return FrameResult(False, None, 0, float("nan"), self.mode, "encoder returned non-finite values",
+                               time.perf_counter() - t0)
+        found = self.lookup.query(z)
+        reason = self.set_target(found.q)
+        return FrameResult(True, found.q, found.k, found.min_distance, self.mode, reason, time.perf_counter() - t0)
+
+    def set_target(self, target: np.ndarray) -> str:
+        """Plan the transition from the current command to a feasible target; returns why if held."""
+        q = self.limiter.q
+        self.target = np.asarray(target, dtype=float)
+        if line_is_free(self.checker, q, self.target, self.max_step):
+            self.waypoints, self.mode = [self.target], "direct"
+            return ""
+        if self.graph is None:
+            self.waypoints, self.mode = [], "hold"
+            return "straight line to the target collides and there is no pose graph: holding"
+        start = self.graph.connect(self.checker, q)
+        goal = self.graph.connect(self.checker, self.target)
+        path = None if start is None or goal is None else self.graph.shortest_path(start, goal, weighted=True)
+        if path is None:
+            self.waypoints, self.mode = [], "hold"
+            where = "current pose" if start is None else "target" if goal is None else "graph"
+            return f"no collision-free transition ({where} not connected): holding"
+        self.waypoints = [self.graph.nodes[i] for i in path] + [self.target]
+        self.mode = "graph"
+        return ""
+
+    def tick(self) -> Command:
+        """One control period: step towards the next waypoint (or hold)."""
+        while len(self.waypoints) > 1 and np.all(np.abs(self.waypoints[0] - self.limiter.q) < 1e-9):
+            self.waypoints.pop(0)  # reached: continue with the next one
+        if not self.waypoints:
+            return self.limiter.step(self.limiter.q)
+        return self.limiter.step(self.waypoints[0])

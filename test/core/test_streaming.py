@@ -1,0 +1,101 @@
+"""Streaming retargeter: every command feasible and within velocity limits, bad frames held,
+graph transitions around collisions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lwl2_ros.core.feasibility import FeasibilityChecker
+from lwl2_ros.core.features import robot_features
+from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
+from lwl2_ros.core.pose_graph import build_pose_graph
+from lwl2_ros.core.segment_check import line_is_free
+from lwl2_ros.core.streaming import StreamingRetargeter
+from lwl2_ros.io.mocap import load_clip
+
+
+@pytest.fixture(scope="module")
+def setup(models):
+    kin, caps, exact = models("theo")
+    checker = FeasibilityChecker(kin, caps, exact)
+    rng = np.random.default_rng(21)
+    poses = np.array([q for q in kin.random_poses(3000, rng) if checker.is_feasible(q)])
+    # an oracle "latent space": the 15-D features themselves (robot side from FK)
+    codes = robot_features(kin.joi_positions_many(poses))
+    bank = PoseBank(poses, codes, checker)
+    return kin, checker, bank
+
+
+def test_stream_a_clip(setup):
+    kin, checker, bank = setup
+    stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f)
+    skel = load_clip("walk")
+    kp = skel.keypoint_positions()
+    hips = skel.positions[:, [skel.names.index("r_hip"), skel.names.index("l_hip")]]
+    prev = stream.q.copy()
+    ticks_per_frame = int(round(1 / (skel.fps * stream.limiter.period)))
+    for t in range(len(kp)):
+        frame = stream.on_frame(kp[t], hips[t])
+        assert frame.accepted and 1 <= frame.k <= 3
+        for _ in range(ticks_per_frame):
+            cmd = stream.tick()
+            assert checker.is_feasible(cmd.q)
+            assert np.all(np.abs(cmd.q - prev) <= kin.velocity_limit * stream.limiter.period + 1e-12)
+            prev = cmd.q
+
+
+def test_bad_frames_hold(setup):
+    kin, checker, bank = setup
+    stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f)
+    kp = load_clip("walk").keypoint_positions()
+    assert stream.on_frame(kp[0]).accepted
+    target = stream.target.copy()
+    bad = kp[1].copy()
+    bad[3, 0] = np.nan
+    frame = stream.on_frame(bad)
+    assert not frame.accepted and "NaN" in frame.reason
+    np.testing.assert_array_equal(stream.target, target)
+    assert not stream.on_frame(kp[1][:5]).accepted
+    assert not StreamingRetargeter(checker, Lwl2Lookup(bank, checker),
+                                   lambda f: f * np.nan).on_frame(kp[0]).accepted
+
+
+def test_graph_transition_around_a_collision(setup):
+    kin, checker, bank = setup
+    step = kin.velocity_limit * kin.spec.control_period_s
+    graph = build_pose_graph(checker, bank.poses[:600], neighbours=8)
+    _, labels = graph.components()
+    main = np.flatnonzero(labels == np.bincount(labels).argmax())
+    pair = None
+    for i in main[:60]:
+        for j in main[::-1][:60]:
+            if not line_is_free(checker, graph.nodes[i], graph.nodes[j], step):
+                pair = (i, j)
+                break
+        if pair:
+            break
+    assert pair is not None
+    stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f, graph=graph,
+                                 q0=graph.nodes[pair[0]])
+    assert stream.set_target(graph.nodes[pair[1]]) == "" and stream.mode == "graph"
+    prev = stream.q.copy()
+    for _ in range(5000):
+        cmd = stream.tick()
+        assert checker.is_feasible(cmd.q)
+        assert np.all(np.abs(cmd.q - prev) <= step + 1e-12)
+        prev = cmd.q
+        if np.allclose(cmd.q, graph.nodes[pair[1]], atol=1e-9):
+            break
+    np.testing.assert_allclose(stream.q, graph.nodes[pair[1]], atol=1e-9)
+
+
+def test_without_graph_a_colliding_transition_holds(setup):
+    kin, checker, bank = setup
+    step = kin.velocity_limit * kin.spec.control_period_s
+    a = bank.poses[0]
+    b = next(q for q in bank.poses[1:] if not line_is_free(checker, a, q, step))
+    stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f, q0=a)
+    assert "no pose graph" in stream.set_target(b)
+    np.testing.assert_array_equal(stream.tick().q, a)
+
