@@ -19,12 +19,16 @@ COMMANDS: list[tuple[tuple[str, ...], str, str]] = [
     (("check",), "lwl2_ros.cli.check", "check joint poses for limits and self-collision"),
     (("bench", "collision"), "lwl2_ros.cli.bench_collision",
      "time our capsule/exact checks next to numpy, python-fcl and PyBullet"),
+    (("bench", "ladpp"), "lwl2_ros.cli.bench_ladpp", "time LA-DPP selection (ours vs the paper's block scheme)"),
     (("bag", "from-mocap"), "lwl2_ros.cli.bag_from_mocap",
      "write a rosbag2 of PoseArray skeletons from a BVH, DeepMimic clip or bag"),
+    (("evaluate",), "lwl2_ros.cli.evaluate",
+     "Tables I/II: tracking, bone direction and collision rates of lwl2, ale, decoder and ik on the same clips"),
     (("ik",), "lwl2_ros.cli.ik", "IK retargeter: tracking error and speed per clip"),
     (("dataset", "build"), "lwl2_ros.cli.dataset_build",
      "build the paired, robot-domain and mocap-domain training sets of a robot"),
     (("bag", "info"), "lwl2_ros.cli.bag_info", "list a bag's topics, types, counts and duration"),
+    (("train",), "lwl2_ros.cli.train", "train the shared latent space (WAE) or the ALE baseline and export it"),
 ]
 
 

@@ -26,7 +26,8 @@ class CommandLimiter:
     """Moves towards the latest target by at most the velocity and acceleration limits per period.
 
     Args:
-        checker: feasibility check applied to every command.
+        checker: feasibility check applied to every command (`check=False` turns it off: only for scoring
+            baselines that have no safety layer, never for commands sent to a robot).
         period_s: control period (default: the robot's).
         velocity_scale: fraction of the URDF velocity limits to use.
         acceleration: acceleration limit [rad/s²] for every joint.
@@ -34,9 +35,10 @@ class CommandLimiter:
     """
 
     def __init__(self, checker: FeasibilityChecker, q0: np.ndarray, period_s: float | None = None,
-                 velocity_scale: float = 1.0, acceleration: float = 40.0):
+                 velocity_scale: float = 1.0, acceleration: float = 40.0, check: bool = True):
         kin = checker.kin
         self.checker = checker
+        self.check = check
         self.period = kin.spec.control_period_s if period_s is None else float(period_s)
         if not 0 < self.period < 1:
             raise ConfigError(f"control period must be in (0, 1) s, got {self.period}")
@@ -76,6 +78,13 @@ class CommandLimiter:
         overshoot = np.abs(step) > np.abs(error)  # never step past the target
         step = np.where(overshoot, error, step)
         q_next = self.q + step
+        if not self.check:
+            self.v, self.q = step / dt, q_next
+            return Command(self.q.copy(), self.v.copy(), False)
+        within = bool(np.all(np.abs(step) <= self.vmax * dt + 1e-12))
+        if within and self.checker.is_feasible(q_next):  # fast path; the full report only to say why
+            self.v, self.q = step / dt, q_next
+            return Command(self.q.copy(), self.v.copy(), False)
         report = self.checker.check(q_next, self.q, dt, self.velocity_scale)
         if not report.ok:
             self.v = np.zeros_like(self.v)
