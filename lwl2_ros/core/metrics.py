@@ -22,8 +22,7 @@ def bone_direction_error(joi: np.ndarray, targets: np.ndarray) -> np.ndarray:
     for a, b in BONES:
         u = joi[:, b] - joi[:, a]
         v = targets[:, b] - targets[:, a]
-        cos = np.sum(u * v, axis=1) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1) + 1e-12)
-        out += np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+        out += np.degrees(np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.sum(u * v, axis=1)))
     return out / len(BONES)
 
 
