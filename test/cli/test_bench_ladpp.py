@@ -1,0 +1,43 @@
+"""`lwl2 bench ladpp --json` prints the contract fields (DESIGN §5) with sane values, and reuses its pose cache."""
+
+from __future__ import annotations
+
+import json
+
+from lwl2_ros.cli.main import main
+
+FIELDS = ("ours_s", "ours_peak_mb", "paper_s", "paper_peak_mb", "ours_min_dist", "random_min_dist",
+          "exact_min_dist")
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def test_bench_ladpp_json(capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("LWL2_CACHE_DIR", str(tmp_path))
+    assert main(["bench", "ladpp", "--n", "3000", "--m", "200", "--json"]) == 0
+    out = capsys.readouterr().out
+    data = json.loads(out.strip().splitlines()[-1])
+    for key in FIELDS:
+        assert _is_number(data[key]), key
+    assert "LA-DPP: select 200 of 3000" in out
+    assert data["n"] == 3000 and data["m"] == 200 and data["feature_dim"] == 24
+    assert data["ours_s"] > 0 and data["paper_s"] > 0 and data["ours_peak_mb"] > 0
+    assert data["ours_min_dist"] >= 1.5 * data["random_min_dist"]
+    assert data["exact_n"] == 3000 and data["exact_m"] == 200 and data["exact_match"] is True
+    assert data["exact_min_dist"] == data["ours_subset_min_dist"] == data["ours_min_dist"]
+    assert data["poses_cached"] is False and len(list(tmp_path.glob("feasible_theo_n3000_seed0_*.npy"))) == 1
+
+    assert main(["bench", "ladpp", "--n", "3000", "--m", "200", "--json"]) == 0
+    again = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert again["poses_cached"] is True and again["poses_s"] == 0
+    assert again["ours_min_dist"] == data["ours_min_dist"]
+
+
+def test_bench_ladpp_bad_arguments(capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("LWL2_CACHE_DIR", str(tmp_path))
+    assert main(["bench", "ladpp", "--n", "100", "--m", "500"]) == 1
+    assert "--m must be in [2, --n=100], got 500" in capsys.readouterr().err
+    assert main(["bench", "ladpp", "--n", "100", "--m", "10", "--beta", "0"]) == 1
+    assert "--beta must be a finite value > 0, got 0.0" in capsys.readouterr().err
