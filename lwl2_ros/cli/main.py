@@ -20,6 +20,8 @@ COMMANDS: list[tuple[tuple[str, ...], str, str]] = [
     (("bench", "collision"), "lwl2_ros.cli.bench_collision",
      "time our capsule/exact checks next to numpy, python-fcl and PyBullet"),
     (("bench", "ladpp"), "lwl2_ros.cli.bench_ladpp", "time LA-DPP selection (ours vs the paper's block scheme)"),
+    (("bench", "retarget"), "lwl2_ros.cli.bench_retarget",
+     "per-frame cost of the full streaming step next to the IK retargeter"),
     (("bag", "from-mocap"), "lwl2_ros.cli.bag_from_mocap",
      "write a rosbag2 of PoseArray skeletons from a BVH, DeepMimic clip or bag"),
     (("evaluate",), "lwl2_ros.cli.evaluate",

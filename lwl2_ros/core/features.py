@@ -224,3 +224,31 @@ class FeatureStats:
             raise FeatureError(f"FeatureStats.from_dict: missing keys {missing}; expected mean, std, min_std")
         return cls(np.asarray(d["mean"], dtype=float), np.asarray(d["std"], dtype=float),
                    float(d.get("min_std", 1e-3)))
+
+
+def frame_features(kp: np.ndarray, hip_line: np.ndarray | None = None) -> np.ndarray | None:
+    """Fast single-frame `pose_features` for streaming: (7, 3) keypoints (+ optional (2, 3) hips) → (15,).
+
+    Returns None when the frame is not finite or its heading or a bone is degenerate, so the caller can
+    fall back to `pose_features` (which handles those cases) or reject the frame.
+    """
+    if not np.isfinite(kp).all() or (hip_line is not None and not np.isfinite(hip_line).all()):
+        return None
+    lr = (hip_line[1] - hip_line[0]) if hip_line is not None else (kp[_LS] - kp[_RS])
+    fx, fy = lr[1], -lr[0]  # (lr × z) horizontal
+    norm = (fx * fx + fy * fy) ** 0.5
+    if not norm >= 0.1 * float(np.sqrt(lr @ lr)) or norm == 0.0:
+        return None
+    cx, cy = fx / norm, fy / norm  # heading x axis; y axis = z × x = (-cy, cx, 0)
+    neck = 0.5 * (kp[_RS] + kp[_LS])
+    bones = np.stack([neck - kp[_HIPS], kp[_RE] - kp[_RS], kp[_RH] - kp[_RE], kp[_LE] - kp[_LS],
+                      kp[_LH] - kp[_LE]])  # (5, 3)
+    lengths = np.sqrt(np.einsum("ij,ij->i", bones, bones))
+    if not np.all(lengths >= 1e-9):
+        return None
+    bones = bones / lengths[:, None]
+    out = np.empty((5, 3))
+    out[:, 0] = bones[:, 0] * cx + bones[:, 1] * cy
+    out[:, 1] = -bones[:, 0] * cy + bones[:, 1] * cx
+    out[:, 2] = bones[:, 2]
+    return out.reshape(15)

@@ -44,3 +44,64 @@ def _coarse_to_fine(n: int) -> list[int]:
                 out.append(k)
         step //= 2
     return out
+
+
+def capsule_motion_bounds(checker: FeasibilityChecker) -> np.ndarray:
+    """(n_pairs, n) bounds B such that a joint move Δq changes every checked pair's signed distance by at
+    most (B @ |Δq|)[pair] along the straight line. The distance rate is nᵀ(v_a − v_b) at the witness
+    points; a revolute joint i above only capsule a adds at most |q̇_i| · |p − o_i|, bounded by the joint
+    offsets down the chain plus the capsule's end point and radius; a joint above both adds
+    nᵀ(ω × (p_a − p_b)) = 0, since n is parallel to p_a − p_b."""
+    kin, caps = checker.kin, checker.capsules
+    model = kin.model
+    n_caps = len(caps.capsules)
+    per_capsule = np.zeros((n_caps, kin.n))  # (n_caps, n) in controlled-joint order
+    pin_to_ctrl = {int(p): c for c, p in enumerate(kin._perm)}  # Pinocchio idx_q → controlled index
+    for c, fid in enumerate(caps.frame_ids):
+        frame = model.frames[fid]
+        reach = max(np.linalg.norm(frame.placement.act(caps.local_a[c])),
+                    np.linalg.norm(frame.placement.act(caps.local_b[c]))) + caps.radii[c]
+        joint = frame.parentJoint
+        while joint > 0:  # walk up: distance from this joint's origin to the capsule grows by the offsets
+            per_capsule[c, pin_to_ctrl[model.joints[joint].idx_q]] = reach
+            reach += np.linalg.norm(model.jointPlacements[joint].translation)
+            joint = model.parents[joint]
+    # a joint above both capsules of a pair moves them rigidly together: it cannot change their distance
+    ancestor = per_capsule > 0.0  # (n_caps, n)
+    a, b = caps.pairs[:, 0], caps.pairs[:, 1]
+    own = ancestor[a] ^ ancestor[b]  # (n_pairs, n) joints above exactly one of the two
+    return own * (per_capsule[a] + per_capsule[b])
+
+
+class LineChecker:
+    """A fast straight-line check for planning: the capsule clearance at both ends against a bound on how
+    much any pair can approach along the line (no samples needed when the ends are clear enough), else
+    capsule samples at control-period resolution (coarse to fine). The exact geometry is left to the
+    per-command check, which every emitted command gets anyway."""
+
+    def __init__(self, checker: FeasibilityChecker, max_step: np.ndarray):
+        self.checker = checker
+        self.max_step = np.asarray(max_step, dtype=float)
+        self.bounds = capsule_motion_bounds(checker)  # (n_pairs, n)
+        self.margin = checker.capsules.margin
+
+    def clearance(self, q: np.ndarray) -> float:
+        return self.checker.capsules.min_distance(q)[0] - self.margin
+
+    def is_free(self, q0: np.ndarray, q1: np.ndarray, d0: float | None = None, d1: float | None = None) -> bool:
+        """True when the capsules stay clear along q0 → q1 (ends within limits; limits are a box, so the
+        whole line is). d0, d1: the ends' clearances above the margin when already known."""
+        d0 = self.clearance(q0) if d0 is None else d0
+        d1 = self.clearance(q1) if d1 is None else d1
+        if d0 < 0.0 or d1 < 0.0:
+            return False
+        delta = q1 - q0
+        approach = float(np.max(self.bounds @ np.abs(delta)))  # largest distance change per unit of t
+        if d0 + d1 > approach:  # max(d0 − a·t, d1 − a·(1 − t)) > 0 for every t
+            return True
+        n = steps_needed(q0, q1, self.max_step)
+        caps = self.checker.capsules
+        for k in _coarse_to_fine(n - 1):  # the interior samples, middle first
+            if caps.min_distance(q0 + (k + 1) / n * delta)[0] < self.margin:
+                return False
+        return True

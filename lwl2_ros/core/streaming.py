@@ -17,10 +17,10 @@ import numpy as np
 
 from .command_stream import Command, CommandLimiter
 from .feasibility import FeasibilityChecker
-from .features import pose_features
+from .features import frame_features, pose_features
 from .lwl2_lookup import Lwl2Lookup
 from .pose_graph import PoseGraph
-from .segment_check import line_is_free
+from .segment_check import LineChecker
 
 Encoder = Callable[[np.ndarray], np.ndarray]  # (B, 15) raw features → (B, z) latent codes
 
@@ -49,6 +49,7 @@ class StreamingRetargeter:
         self.limiter = CommandLimiter(checker, kin.neutral() if q0 is None else q0, period_s, velocity_scale,
                                       acceleration)
         self.max_step = kin.velocity_limit * self.limiter.period * velocity_scale  # (n,)
+        self.lines = LineChecker(checker, self.max_step)
         self.target: np.ndarray | None = None
         self.waypoints: list[np.ndarray] = []
         self.mode = "hold"
@@ -66,20 +67,27 @@ class StreamingRetargeter:
             return FrameResult(False, None, 0, float("nan"), self.mode,
                                "skeleton frame has NaN/missing joints or the wrong size: holding the last target",
                                time.perf_counter() - t0)
-        feats = pose_features(kp[None], None if hip_line is None else np.asarray(hip_line)[None])  # (1, 15)
-        z = np.asarray(self.encode(feats), dtype=float).reshape(-1)
+        hips = None if hip_line is None else np.asarray(hip_line, dtype=float)
+        feats = frame_features(kp, hips)  # fast path; degenerate headings go through pose_features
+        if feats is None:
+            feats = pose_features(kp[None], None if hips is None else hips[None], allow_nan=True)[0]
+        if not np.all(np.isfinite(feats)):
+            return FrameResult(False, None, 0, float("nan"), self.mode, "skeleton frame has a zero-length bone",
+                               time.perf_counter() - t0)
+        z = np.asarray(self.encode(feats[None]), dtype=float).reshape(-1)
         if not np.all(np.isfinite(z)):
             return FrameResult(False, None, 0, float("nan"), self.mode, "encoder returned non-finite values",
                                time.perf_counter() - t0)
         found = self.lookup.query(z)
-        reason = self.set_target(found.q)
+        reason = self.set_target(found.q, found.min_distance - self.checker.capsules.margin)
         return FrameResult(True, found.q, found.k, found.min_distance, self.mode, reason, time.perf_counter() - t0)
 
-    def set_target(self, target: np.ndarray) -> str:
-        """Plan the transition from the current command to a feasible target; returns why if held."""
+    def set_target(self, target: np.ndarray, clearance: float | None = None) -> str:
+        """Plan the transition from the current command to a feasible target (its capsule clearance
+        above the margin when known); returns why if held."""
         q = self.limiter.q
         self.target = np.asarray(target, dtype=float)
-        if line_is_free(self.checker, q, self.target, self.max_step):
+        if self.lines.is_free(q, self.target, d1=clearance):
             self.waypoints, self.mode = [self.target], "direct"
             return ""
         if self.graph is None:

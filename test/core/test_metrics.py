@@ -12,7 +12,8 @@ def test_tracking_and_bone_errors_by_hand():
     targets = np.zeros((1, 6, 3))
     targets[0, :, 0] = [0, 1, 2, 0, 1, 2]  # straight arms along +x
     joi = targets.copy()
-    assert tracking_error(joi, targets)[0] == 0.0 and bone_direction_error(joi, targets)[0] == pytest.approx(0.0, abs=1e-9)
+    assert tracking_error(joi, targets)[0] == 0.0
+    assert bone_direction_error(joi, targets)[0] == pytest.approx(0.0, abs=1e-9)
     joi[0, 2] = [1, 1, 0]  # right hand bent 90° at the elbow, 1.414 m from its target
     assert tracking_error(joi, targets)[0] == pytest.approx(np.sqrt(2) / 6)
     assert bone_direction_error(joi, targets)[0] == pytest.approx(90.0 / 4)

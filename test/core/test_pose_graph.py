@@ -87,3 +87,25 @@ def test_line_check_agrees_with_dense_sampling(models):
         assert dense or not fast  # a line called free is free at every dense sample too
         verdicts.add(fast)
     assert verdicts == {True, False}  # both kinds of line were met
+
+
+def test_capsule_motion_bound_holds_and_line_checker_agrees(models):
+    from lwl2_ros.core.segment_check import LineChecker
+
+    kin, caps, exact = models("coman")
+    checker = FeasibilityChecker(kin, caps, exact)
+    step = kin.velocity_limit * kin.spec.control_period_s
+    lines = LineChecker(checker, step)
+    rng = np.random.default_rng(9)
+    free = [q for q in kin.random_poses(300, rng) if checker.is_feasible(q)]
+    for q0, q1 in zip(free[:40], free[40:80]):
+        d0 = caps.distances(q0)
+        for t in np.linspace(0, 1, 15):
+            q = q0 + t * (q1 - q0)
+            assert np.all(np.abs(caps.distances(q) - d0) <= lines.bounds @ np.abs(q - q0) + 1e-12)
+        for scale in (0.05, 0.3, 1.0):
+            end = q0 + scale * (q1 - q0)
+            if checker.is_feasible(end) and lines.is_free(q0, end):
+                # a line called free has clear capsules at every control-period sample
+                n = int(np.ceil(np.max(np.abs(end - q0) / step)))
+                assert all(caps.min_distance(q0 + k / n * (end - q0))[0] >= 0 for k in range(n + 1))
