@@ -24,6 +24,8 @@ COMMANDS: list[tuple[tuple[str, ...], str, str]] = [
      "per-frame cost of the full streaming step next to the IK retargeter"),
     (("bag", "from-mocap"), "lwl2_ros.cli.bag_from_mocap",
      "write a rosbag2 of PoseArray skeletons from a BVH, DeepMimic clip or bag"),
+    (("graph", "build"), "lwl2_ros.cli.graph_build",
+     "build the pose graph of a model folder (LA-DPP nodes, free straight-line edges)"),
     (("evaluate",), "lwl2_ros.cli.evaluate",
      "Tables I/II: tracking, bone direction and collision rates of lwl2, ale, decoder and ik on the same clips"),
     (("ik",), "lwl2_ros.cli.ik", "IK retargeter: tracking error and speed per clip"),

@@ -157,3 +157,35 @@ def build_pose_graph(checker: FeasibilityChecker, nodes: np.ndarray, neighbours:
         if progress is not None:
             progress(1)
     return PoseGraph(nodes, np.array(edges, dtype=np.int64).reshape(-1, 2), np.array(costs, float), max_step)
+
+
+def bridge_components(graph: PoseGraph, checker: FeasibilityChecker, candidates: int = 30,
+                      progress: Callable[[int], None] | None = None) -> PoseGraph:
+    """Join smaller components to the largest: for each node outside it, try free straight lines to its
+    `candidates` nearest nodes inside it (nearest first) until its component is joined."""
+    count, labels = graph.components()
+    if count <= 1:
+        return graph
+    main = int(np.bincount(labels).argmax())
+    inside = np.flatnonzero(labels == main)
+    tree = cKDTree(graph.nodes[inside] / graph.max_step)
+    joined = {main}
+    new_edges, new_costs = [], []
+    for i in np.flatnonzero(labels != main):
+        if labels[i] in joined:
+            if progress is not None:
+                progress(1)
+            continue
+        _, near = tree.query(graph.nodes[i] / graph.max_step, k=min(candidates, len(inside)))
+        for j in inside[np.atleast_1d(near)]:
+            if line_is_free(checker, graph.nodes[i], graph.nodes[j], graph.max_step):
+                new_edges.append((min(i, j), max(i, j)))
+                new_costs.append(steps_needed(graph.nodes[i], graph.nodes[j], graph.max_step))
+                joined.add(int(labels[i]))
+                break
+        if progress is not None:
+            progress(1)
+    if not new_edges:
+        return graph
+    return PoseGraph(graph.nodes, np.vstack([graph.edges, np.array(new_edges)]),
+                     np.concatenate([graph.costs, new_costs]), graph.max_step)

@@ -109,3 +109,20 @@ def test_capsule_motion_bound_holds_and_line_checker_agrees(models):
                 # a line called free has clear capsules at every control-period sample
                 n = int(np.ceil(np.max(np.abs(end - q0) / step)))
                 assert all(caps.min_distance(q0 + k / n * (end - q0))[0] >= 0 for k in range(n + 1))
+
+
+def test_bridging_joins_components(models):
+    from lwl2_ros.core.pose_graph import bridge_components
+
+    kin, caps, exact = models("theo")
+    checker = FeasibilityChecker(kin, caps, exact)
+    rng = np.random.default_rng(4)
+    nodes = np.array([q for q in kin.random_poses(600, rng) if checker.is_feasible(q)][:200])
+    sparse = build_pose_graph(checker, nodes, neighbours=1)  # deliberately under-connected
+    before, _ = sparse.components()
+    bridged = bridge_components(sparse, checker)
+    after, _ = bridged.components()
+    assert before > 1 and after < before and len(bridged.edges) > len(sparse.edges)
+    step = kin.velocity_limit * kin.spec.control_period_s
+    for i, j in bridged.edges[len(sparse.edges):]:
+        assert line_is_free(checker, nodes[i], nodes[j], step)
