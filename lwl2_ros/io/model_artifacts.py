@@ -1,0 +1,177 @@
+"""Run-time loading of a trained model folder (written by `lwl2 train`) without torch: onnxruntime sessions
+for the mocap encoder, the robot encoder and the robot decoder, and the pose bank (feasible robot poses with
+their latent codes) for the LWL² look-up.
+
+Every file named in manifest.json is checked against its sha256; the robot and joint names must match the
+robot the caller runs. Problems raise `ModelArtifactError` naming the file and what to do.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lwl2_ros.core.errors import Lwl2Error
+from lwl2_ros.core.features import FeatureError, FeatureStats
+
+MODEL_SCHEMA_VERSION = 1
+REQUIRED_FILES = ("encoder_human", "encoder_robot", "decoder_robot", "pose_bank")
+_REQUIRED_KEYS = ("schema_version", "method", "robot", "joint_names", "latent_dim", "statistics", "files")
+
+
+class ModelArtifactError(Lwl2Error):
+    """A missing, corrupt, tampered or mismatched model folder."""
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+@dataclass
+class ModelArtifacts:
+    """A loaded model folder. Inputs and outputs are raw (the z-scoring is inside the ONNX graphs)."""
+
+    folder: Path
+    manifest: dict
+    stats: dict[str, FeatureStats]  # "human_features" (15,), "robot_q" (n,)
+    sessions: dict  # "encoder_human", "encoder_robot", "decoder_robot" → onnxruntime.InferenceSession
+    bank_q: np.ndarray  # (M, n) float32 feasible robot poses [rad]
+    bank_z: np.ndarray  # (M, z) float32 their codes Q_r(q)
+
+    @property
+    def robot(self) -> str:
+        return self.manifest["robot"]
+
+    @property
+    def method(self) -> str:
+        return self.manifest["method"]
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(self.manifest["joint_names"])
+
+    @property
+    def latent_dim(self) -> int:
+        return int(self.manifest["latent_dim"])
+
+    def _run(self, key: str, x: np.ndarray, dim: int, what: str) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float32)
+        if x.ndim == 1:
+            x = x[None]
+        if x.ndim != 2 or x.shape[1] != dim:
+            raise ModelArtifactError(f"{what} must have shape (B, {dim}), got {np.shape(x)}")
+        sess = self.sessions[key]
+        return sess.run(None, {sess.get_inputs()[0].name: np.ascontiguousarray(x)})[0]
+
+    def encode_human(self, features: np.ndarray) -> np.ndarray:
+        """(B, 15) raw human pose features (not z-scored) → (B, z) codes."""
+        return self._run("encoder_human", features, int(self.manifest.get("feature_dim", 15)), "human features")
+
+    def encode_robot(self, q: np.ndarray) -> np.ndarray:
+        """(B, n) joint angles [rad] → (B, z) codes."""
+        return self._run("encoder_robot", q, len(self.joint_names), "robot poses")
+
+    def decode_robot(self, z: np.ndarray) -> np.ndarray:
+        """(B, z) codes → (B, n) joint angles [rad], not clipped to the joint limits."""
+        return self._run("decoder_robot", z, self.latent_dim, "latent codes")
+
+
+def load_model_folder(path: str | Path, robot=None) -> ModelArtifacts:
+    """Load and verify a model folder. `robot`: None, a robot name, or a `RobotKinematics` (name and joint
+    names must then match)."""
+    import onnxruntime as ort
+
+    folder = Path(path)
+    if not folder.is_dir():
+        raise ModelArtifactError(f"model folder not found: {folder}; train one with `lwl2 train --robot R`")
+    manifest_path = folder / "manifest.json"
+    if not manifest_path.is_file():
+        raise ModelArtifactError(f"{folder} has no manifest.json; it is not a model folder written by `lwl2 train`")
+    try:
+        manifest = json.loads(manifest_path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ModelArtifactError(f"{manifest_path}: unreadable manifest ({err})") from None
+    if not isinstance(manifest, dict):
+        raise ModelArtifactError(f"{manifest_path}: expected a JSON object")
+    if manifest.get("schema_version") != MODEL_SCHEMA_VERSION:
+        raise ModelArtifactError(f"{manifest_path}: model schema version {manifest.get('schema_version')!r}, this "
+                                 f"lwl2_ros reads version {MODEL_SCHEMA_VERSION}; retrain with `lwl2 train`")
+    missing = [k for k in _REQUIRED_KEYS if k not in manifest]
+    if missing:
+        raise ModelArtifactError(f"{manifest_path}: manifest lacks {missing}")
+    _check_robot(manifest, robot, manifest_path)
+    try:
+        stats = {k: FeatureStats.from_dict(manifest["statistics"][k]) for k in ("human_features", "robot_q")}
+    except (KeyError, TypeError, FeatureError) as err:
+        raise ModelArtifactError(f"{manifest_path}: bad feature statistics ({err})") from None
+
+    files = manifest["files"]
+    paths = {}
+    for key in REQUIRED_FILES:
+        entry = files.get(key) if isinstance(files, dict) else None
+        if not isinstance(entry, dict) or "file" not in entry or "sha256" not in entry:
+            raise ModelArtifactError(f"{manifest_path}: files.{key} (file name and sha256) is missing")
+        p = folder / entry["file"]
+        if not p.is_file():
+            raise ModelArtifactError(f"model file missing: {p} (named in {manifest_path})")
+        digest = _sha256(p)
+        if digest != entry["sha256"]:
+            raise ModelArtifactError(f"{p}: sha256 {digest[:12]}… does not match the manifest's "
+                                     f"{str(entry['sha256'])[:12]}…; the file was changed or is incomplete, "
+                                     "export the model again")
+        paths[key] = p
+
+    opts = ort.SessionOptions()
+    opts.intra_op_num_threads = 1
+    opts.inter_op_num_threads = 1
+    sessions = {}
+    for key in ("encoder_human", "encoder_robot", "decoder_robot"):
+        try:
+            sessions[key] = ort.InferenceSession(str(paths[key]), opts, providers=["CPUExecutionProvider"])
+        except Exception as err:  # onnxruntime raises its own Fail / InvalidProtobuf / RuntimeException kinds
+            raise ModelArtifactError(f"{paths[key]}: corrupt ONNX model ({type(err).__name__}: "
+                                     f"{str(err).splitlines()[0][:200]})") from None
+    try:
+        with np.load(paths["pose_bank"]) as bank:
+            bank_q, bank_z = bank["q"].astype(np.float32), bank["z"].astype(np.float32)
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as err:
+        raise ModelArtifactError(f"{paths['pose_bank']}: corrupt pose bank ({type(err).__name__}: {err})") from None
+    n, z = len(manifest["joint_names"]), int(manifest["latent_dim"])
+    if bank_q.ndim != 2 or bank_q.shape[1] != n or bank_z.shape != (len(bank_q), z):
+        raise ModelArtifactError(f"{paths['pose_bank']}: q {bank_q.shape} and z {bank_z.shape} do not fit "
+                                 f"{n} joints and latent_dim {z}")
+    art = ModelArtifacts(folder, manifest, stats, sessions, bank_q, bank_z)
+    _check_graphs(art, n, z)
+    return art
+
+
+def _check_robot(manifest: dict, robot, where: Path) -> None:
+    if robot is None:
+        return
+    name = robot if isinstance(robot, str) else robot.spec.name
+    if manifest["robot"] != name:
+        raise ModelArtifactError(f"{where}: model is for robot {manifest['robot']!r}, not {name!r}")
+    if not isinstance(robot, str) and list(manifest["joint_names"]) != list(robot.joint_names):
+        raise ModelArtifactError(f"{where}: model joints {manifest['joint_names']} differ from robot {name!r}'s "
+                                 f"{list(robot.joint_names)}; retrain for this robot")
+
+
+def _check_graphs(art: ModelArtifacts, n: int, z: int) -> None:
+    """The graphs' input/output widths agree with the manifest."""
+    want = {"encoder_human": (int(art.manifest.get("feature_dim", 15)), z), "encoder_robot": (n, z),
+            "decoder_robot": (z, n)}
+    for key, (w_in, w_out) in want.items():
+        sess = art.sessions[key]
+        got_in, got_out = sess.get_inputs()[0].shape[-1], sess.get_outputs()[0].shape[-1]
+        if (isinstance(got_in, int) and got_in != w_in) or (isinstance(got_out, int) and got_out != w_out):
+            raise ModelArtifactError(f"{art.folder / art.manifest['files'][key]['file']}: graph maps "
+                                     f"{got_in} → {got_out} values, the manifest says {w_in} → {w_out}")

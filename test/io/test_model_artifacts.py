@@ -1,0 +1,131 @@
+"""Loading a model folder at run time: no torch, outputs as exported, and a clear error for each bad folder."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lwl2_ros.core.kinematics import RobotKinematics
+from lwl2_ros.io.dataset_build import BuildSettings, build_dataset
+from lwl2_ros.io.dataset_store import DatasetStore
+from lwl2_ros.io.model_artifacts import ModelArtifactError, load_model_folder
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory) -> Path:
+    from lwl2_ros.learning.config import TrainConfig, WaeConfig
+    from lwl2_ros.learning.pipeline import train_and_export
+
+    root = tmp_path_factory.mktemp("store")
+    build_dataset(BuildSettings(n_robot=300, n_human_model=200, clips=["walk"]), root, log=lambda s: None)
+    out = tmp_path_factory.mktemp("model") / "lwl2"
+    train_and_export(DatasetStore(root, "theo"), WaeConfig(latent_dim=3, width=16, blocks=1, discriminator_width=8),
+                     TrainConfig(steps=10, batch_size=32, paired_batch_size=8, eval_every=5, threads=1), out)
+    return out
+
+
+@pytest.fixture
+def copy(folder, tmp_path) -> Path:
+    dst = tmp_path / "model"
+    shutil.copytree(folder, dst)
+    return dst
+
+
+def edit_manifest(path: Path, **changes) -> None:
+    doc = json.loads((path / "manifest.json").read_text())
+    doc.update(changes)
+    (path / "manifest.json").write_text(json.dumps(doc))
+
+
+def rehash(path: Path, key: str) -> None:
+    doc = json.loads((path / "manifest.json").read_text())
+    doc["files"][key]["sha256"] = hashlib.sha256((path / doc["files"][key]["file"]).read_bytes()).hexdigest()
+    (path / "manifest.json").write_text(json.dumps(doc))
+
+
+def test_loads_without_torch_in_a_subprocess(folder):
+    code = ("import sys, json, numpy as np\n"
+            "from lwl2_ros.io.model_artifacts import load_model_folder\n"
+            f"art = load_model_folder({str(folder)!r}, 'theo')\n"
+            "z = art.encode_human(np.zeros((2, 15)) + 0.2)\n"
+            "q = art.decode_robot(z)\n"
+            "zb = art.encode_robot(art.bank_q[:5])\n"
+            "print(json.dumps({'torch': 'torch' in sys.modules, 'z': list(z.shape), 'q': list(q.shape),\n"
+            "                  'bank_diff': float(np.abs(zb - art.bank_z[:5]).max())}))\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120,
+                          check=False)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out == {"torch": False, "z": [2, 3], "q": [2, 13], "bank_diff": out["bank_diff"]}
+    assert out["bank_diff"] <= 1e-6  # the bank codes are the robot encoder's
+
+
+def test_api_and_robot_check(folder):
+    kin = RobotKinematics("theo")
+    art = load_model_folder(folder, kin)
+    assert art.robot == "theo" and art.method == "lwl2" and art.joint_names == kin.joint_names
+    assert art.bank_q.shape == (300, 13) and art.bank_z.shape == (300, 3) and art.bank_q.dtype == np.float32
+    assert art.sessions["encoder_human"].get_session_options().intra_op_num_threads == 1
+    assert art.encode_human(np.full(15, 0.1)).shape == (1, 3)  # one pose as a (15,) vector
+    with pytest.raises(ModelArtifactError, match=r"human features must have shape \(B, 15\)"):
+        art.encode_human(np.zeros((2, 14)))
+    with pytest.raises(ModelArtifactError, match="model is for robot 'theo', not 'coman'"):
+        load_model_folder(folder, "coman")
+    with pytest.raises(ModelArtifactError, match="model is for robot 'theo', not 'coman'"):
+        load_model_folder(folder, RobotKinematics("coman"))
+
+
+def test_missing_folder_manifest_and_file(copy, tmp_path):
+    with pytest.raises(ModelArtifactError, match="model folder not found"):
+        load_model_folder(tmp_path / "nowhere")
+    (copy / "decoder_robot.onnx").unlink()
+    with pytest.raises(ModelArtifactError, match="model file missing: .*decoder_robot.onnx"):
+        load_model_folder(copy)
+    (copy / "manifest.json").unlink()
+    with pytest.raises(ModelArtifactError, match="has no manifest.json"):
+        load_model_folder(copy)
+
+
+def test_sha256_mismatch(copy):
+    with open(copy / "encoder_human.onnx", "ab") as fh:
+        fh.write(b"\0")
+    with pytest.raises(ModelArtifactError, match="encoder_human.onnx: sha256 .* does not match"):
+        load_model_folder(copy)
+
+
+def test_corrupt_onnx_and_npz(copy, folder):
+    data = (copy / "encoder_robot.onnx").read_bytes()
+    (copy / "encoder_robot.onnx").write_bytes(data[: len(data) // 3])
+    rehash(copy, "encoder_robot")
+    with pytest.raises(ModelArtifactError, match="encoder_robot.onnx: corrupt ONNX model"):
+        load_model_folder(copy)
+    shutil.copy(folder / "encoder_robot.onnx", copy / "encoder_robot.onnx")
+    rehash(copy, "encoder_robot")
+    data = (copy / "pose_bank.npz").read_bytes()
+    (copy / "pose_bank.npz").write_bytes(data[: len(data) // 2])
+    rehash(copy, "pose_bank")
+    with pytest.raises(ModelArtifactError, match="pose_bank.npz: corrupt pose bank"):
+        load_model_folder(copy)
+
+
+def test_other_joint_names_schema_and_bad_manifest(copy):
+    kin = RobotKinematics("theo")
+    names = list(kin.joint_names)
+    edit_manifest(copy, joint_names=names[::-1])
+    with pytest.raises(ModelArtifactError, match="model joints .* differ from robot 'theo'"):
+        load_model_folder(copy, kin)
+    edit_manifest(copy, joint_names=names, schema_version=7)
+    with pytest.raises(ModelArtifactError, match="model schema version 7, this lwl2_ros reads version 1"):
+        load_model_folder(copy)
+    (copy / "manifest.json").write_text("{truncated")
+    with pytest.raises(ModelArtifactError, match="unreadable manifest"):
+        load_model_folder(copy)
