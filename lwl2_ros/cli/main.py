@@ -33,6 +33,16 @@ COMMANDS: list[tuple[tuple[str, ...], str, str]] = [
      "build the paired, robot-domain and mocap-domain training sets of a robot"),
     (("bag", "info"), "lwl2_ros.cli.bag_info", "list a bag's topics, types, counts and duration"),
     (("train",), "lwl2_ros.cli.train", "train the shared latent space (WAE) or the ALE baseline and export it"),
+    (("experiment", "synthetic"), "lwl2_ros.cli.experiment_synthetic",
+     "the paper's synthetic experiments (Fig. 2 and 3): shared latent vs glue only, LA-DPP vs none"),
+    (("experiment", "latent-map"), "lwl2_ros.cli.experiment_latent_map",
+     "Fig. 5: a 2-D latent space of a robot coloured by hand height, with and without LA-DPP"),
+    (("retarget",), "lwl2_ros.cli.retarget",
+     "retarget a BVH, DeepMimic clip or mocap bag offline to a rosbag2 of JointState commands and CSV"),
+    (("puppeteer",), "lwl2_ros.cli.puppeteer",
+     "start the node suite (mocap player, retargeter, planner, guard, sim or driver) as processes"),
+    (("bench", "pipeline"), "lwl2_ros.cli.bench_pipeline",
+     "latency and losses through the node processes next to a bare relay chain of the same hops"),
 ]
 
 
