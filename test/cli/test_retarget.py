@@ -1,0 +1,42 @@
+"""`lwl2 retarget`: a clip in, a JointState bag and CSV out, every command feasible; clear errors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from lwl2_ros.cli.main import main
+from lwl2_ros.core.capsules import CapsuleModel
+from lwl2_ros.core.exact_collision import CoalExactChecker
+from lwl2_ros.core.feasibility import FeasibilityChecker
+from lwl2_ros.core.kinematics import RobotKinematics
+from lwl2_ros.io.bags import read_joint_state_bag
+
+
+def test_retarget_clip_to_bag_and_csv(tiny_model, tmp_path, capsys):
+    models = tiny_model("theo").parent
+    out = tmp_path / "walk_cmds"
+    assert main(["retarget", "walk", "--robot", "theo", "-o", str(out), "--models", str(models), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert data["collision_commands"] == 0 and data["commands"] > data["frames"] > 10
+    names, _, q, _ = read_joint_state_bag(out)
+    kin = RobotKinematics("theo")
+    caps = CapsuleModel(kin)
+    checker = FeasibilityChecker(kin, caps, CoalExactChecker(kin, caps.urdf))
+    assert q.shape == (data["commands"], kin.n) and list(names) == list(kin.joint_names)
+    assert all(checker.is_feasible(row) for row in q[::5])
+    csv = np.loadtxt(data["csv"], delimiter=",", skiprows=1)
+    np.testing.assert_allclose(csv[:, 1:], q, atol=1e-6)
+    step = np.abs(np.diff(q, axis=0)).max(axis=0)
+    assert np.all(step <= kin.velocity_limit * kin.spec.control_period_s + 1e-9)
+
+
+def test_retarget_refuses_to_overwrite_and_unknown_clip(tiny_model, tmp_path, capsys):
+    out = tmp_path / "x"
+    out.mkdir()
+    assert main(["retarget", "walk", "-o", str(out), "--models", str(tiny_model("theo").parent)]) == 1
+    assert "pass --force" in capsys.readouterr().err
+    assert main(["retarget", "no_such_clip", "-o", str(tmp_path / "y"),
+                 "--models", str(tiny_model("theo").parent)]) == 1
+    assert "no_such_clip" in capsys.readouterr().err
