@@ -76,8 +76,8 @@ def capsule_motion_bounds(checker: FeasibilityChecker) -> np.ndarray:
 class LineChecker:
     """A fast straight-line check for planning: the capsule clearance at both ends against a bound on how
     much any pair can approach along the line (no samples needed when the ends are clear enough), else
-    capsule samples at control-period resolution (coarse to fine). The exact geometry is left to the
-    per-command check, which every emitted command gets anyway."""
+    bisection at control-period samples, each piece certified by the same bound or split further. The
+    exact geometry is left to the per-command check, which every emitted command gets anyway."""
 
     def __init__(self, checker: FeasibilityChecker, max_step: np.ndarray):
         self.checker = checker
@@ -97,11 +97,20 @@ class LineChecker:
             return False
         delta = q1 - q0
         approach = float(np.max(self.bounds @ np.abs(delta)))  # largest distance change per unit of t
-        if d0 + d1 > approach:  # max(d0 − a·t, d1 − a·(1 − t)) > 0 for every t
-            return True
         n = steps_needed(q0, q1, self.max_step)
         caps = self.checker.capsules
-        for k in _coarse_to_fine(n - 1):  # the interior samples, middle first
-            if caps.min_distance(q0 + (k + 1) / n * delta)[0] < self.margin:
+        # conservative bisection on t ∈ [0, 1]: a piece [ta, tb] whose end clearances outweigh the largest
+        # possible approach over it is free everywhere; otherwise split it at its middle sample. Pieces no
+        # longer than one control step with clear ends are as fine as sampling every step.
+        stack = [(0, n, d0, d1)]  # (first step, last step, clearance there, clearance there)
+        while stack:
+            a, b, da, db = stack.pop()
+            if da + db > approach * (b - a) / n or b - a <= 1:
+                continue
+            m = (a + b) // 2
+            dm = caps.min_distance(q0 + m / n * delta)[0] - self.margin
+            if dm < 0.0:
                 return False
+            stack.append((m, b, dm, db))
+            stack.append((a, m, da, dm))
         return True

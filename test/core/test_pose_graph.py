@@ -105,10 +105,11 @@ def test_capsule_motion_bound_holds_and_line_checker_agrees(models):
             assert np.all(np.abs(caps.distances(q) - d0) <= lines.bounds @ np.abs(q - q0) + 1e-12)
         for scale in (0.05, 0.3, 1.0):
             end = q0 + scale * (q1 - q0)
-            if checker.is_feasible(end) and lines.is_free(q0, end):
-                # a line called free has clear capsules at every control-period sample
-                n = int(np.ceil(np.max(np.abs(end - q0) / step)))
-                assert all(caps.min_distance(q0 + k / n * (end - q0))[0] >= 0 for k in range(n + 1))
+            if checker.is_feasible(end):
+                # the bisection's verdict is the sampled one: free iff every control-period sample is clear
+                n = int(np.ceil(np.max(np.abs(end - q0) / step) - 1e-12))
+                sampled = all(caps.min_distance(q0 + k / n * (end - q0))[0] >= caps.margin for k in range(n + 1))
+                assert lines.is_free(q0, end) == sampled
 
 
 def test_bridging_joins_components(models):
