@@ -18,7 +18,9 @@ def tree(folder: str) -> list[tuple[str, list[str]]]:
     return entries
 
 
-NODES = []  # (console name, module:function) of the rclpy nodes, added with the node suite
+NODE_MODULES = ("mocap_player", "retargeter", "transition_planner", "collision_guard", "pybullet_sim", "robot_driver",
+                "suite")
+NODES = [(n, f"lwl2_ros.nodes.{n}:main") for n in NODE_MODULES]  # `ros2 run lwl2_ros <name>`
 
 setup(
     name=PACKAGE,

@@ -1,0 +1,97 @@
+# lwl2_ros node parameters for Theo (ROBOTIS THORMANG3 upper body), in the ROS 2 params layout.
+#   ros2 run lwl2_ros <node> --ros-args --params-file config/theo.yaml
+#   python -m lwl2_ros.nodes.<node> --ros-args --params-file config/theo.yaml
+# Types, bounds and descriptions are declared in the nodes (`ros2 param describe <node> <name>`); a bad value
+# is refused at start-up with the reason. Empty lists (e.g. skeleton.joints: []) cannot be typed in YAML:
+# leave such parameters out to keep their defaults.
+
+mocap_player:
+  ros__parameters:
+    source: humanoid3d_punch        # skeleton bag, BVH or DeepMimic file, or DeepMimic clip name
+    bag_topic: /mocap/skeleton
+    topic: /mocap/skeleton
+    rate: 1.0                       # playback speed factor
+    loop: true
+    max_loops: 0                    # 0 = no limit
+    restamp: true                   # bags: stamp frames with the publish time
+    publish_clock: false
+    include_hips: true
+    frame_id: world
+    start_delay_s: 0.0
+    wait_for_subscribers: 0
+    wait_timeout_s: 10.0
+    diagnostics_period_s: 1.0
+
+retargeter:
+  ros__parameters:
+    robot: theo
+    method: lwl2                    # lwl2 or ik
+    model_dir: ""                   # "" = models/theo/lwl2
+    fallback_to_ik: true            # no trained model: use the IK retargeter (and say so)
+    k_max: 3
+    kernel: inverse_distance        # inverse_distance, gaussian or uniform
+    skeleton.hip_joints: [r_hip, l_hip]
+    stamp_reset_s: 1.0
+    diagnostics_period_s: 1.0
+
+transition_planner:
+  ros__parameters:
+    robot: theo
+    control_period_s: 0.008         # command period [s] (0 = the robot's, robot.yaml)
+    velocity_scale: 1.0             # fraction of the URDF velocity limits
+    acceleration: 40.0              # [rad/s^2]
+    model_dir: ""
+    pose_graph: ""                  # "" = <model_dir>/pose_graph.npz when present, "none" = straight lines only
+    start_tolerance_rad: 0.02
+    stamp_reset_s: 1.0
+    diagnostics_period_s: 1.0
+
+collision_guard:
+  ros__parameters:
+    robot: theo
+    control_period_s: 0.008
+    velocity_scale: 1.0
+    max_step_periods: 2.0
+    require_joint_states: true
+    start_tolerance_rad: 0.05
+    republish_on_reject: true
+    markers_period_s: 0.1           # /lwl2/capsules at most 10 Hz (0 = off)
+    markers_frame: ""               # "" = the robot's base link
+    stamp_reset_s: 1.0
+    diagnostics_period_s: 1.0
+
+pybullet_sim:
+  ros__parameters:
+    robot: theo
+    gui: false
+    mode: position                  # position (PyBullet motors) or kinematic
+    time_step_s: 0.004166666666666667
+    publish_period_s: 0.008         # /joint_states period [s]
+    real_time: true
+    max_steps_per_tick: 4
+    position_gain: 0.5
+    velocity_gain: 1.0
+    max_force: 500.0
+    gravity: true
+    contact_check_period_s: 0.05
+    publish_description: true
+    diagnostics_period_s: 1.0
+
+robot_driver:
+  ros__parameters:
+    robot: theo
+    control_period_s: 0.008
+    output_topic: /theo/joint_command
+    output_type: joint_state        # joint_state, float64_multi_array or joint_trajectory
+    state_topic: ""                 # "" = publish the output as /joint_states (open loop)
+    watchdog_s: 0.1
+    ease_after_s: 2.0
+    ease_velocity_scale: 0.2
+    catch_up_velocity_scale: 0.5
+    acceleration: 10.0
+    velocity_scale: 1.0
+    max_step_periods: 2.0
+    trajectory_time_s: 0.0          # joint_trajectory: 0 = one control period
+    check_collisions: true
+    publish_description: true
+    diagnostics_period_s: 1.0

@@ -1,0 +1,59 @@
+"""Puppeteering a real robot: (mocap_player) → retargeter → transition_planner → collision_guard → robot_driver.
+
+    ros2 launch lwl2_ros real_robot.launch.py robot:=theo output_topic:=/theo/joint_command \
+        output_type:=joint_state source:=''        # '' = a live mocap bridge publishes /mocap/skeleton
+
+Parameters come from config/<robot>.yaml (or `params_file:=...`); `suite:=true` runs the nodes in one
+process. Publish `std_msgs/Bool true` on /lwl2/estop (latched) to stop. `launch` and `launch_ros` are
+imported inside generate_launch_description, so this file can be compiled and checked without them.
+"""
+
+ROBOT_NODES = ("retargeter", "transition_planner", "collision_guard", "robot_driver")
+
+
+def generate_launch_description():
+    """The launch description (needs a ROS 2 install with launch and launch_ros)."""
+    from launch.actions import DeclareLaunchArgument
+    from launch.conditions import IfCondition, UnlessCondition
+    from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
+    from launch_ros.actions import Node
+    from launch_ros.substitutions import FindPackageShare
+
+    from launch import LaunchDescription
+
+    robot = LaunchConfiguration("robot")
+    params_file = LaunchConfiguration("params_file")
+    suite = LaunchConfiguration("suite")
+    source = LaunchConfiguration("source")
+    overrides = {
+        "retargeter": {"method": LaunchConfiguration("method")},
+        "robot_driver": {"output_topic": LaunchConfiguration("output_topic"),
+                         "output_type": LaunchConfiguration("output_type")},
+    }
+    args = [
+        DeclareLaunchArgument("robot", default_value="theo", description="robot folder name (theo, coman)"),
+        DeclareLaunchArgument("params_file", description="node parameters (default config/<robot>.yaml)",
+                              default_value=PathJoinSubstitution([FindPackageShare("lwl2_ros"), "config",
+                                                                  [robot, ".yaml"]])),
+        DeclareLaunchArgument("source", default_value="",
+                              description="mocap_player source ('' = no player: a live bridge publishes)"),
+        DeclareLaunchArgument("method", default_value="lwl2", description="retargeting method: lwl2 or ik"),
+        DeclareLaunchArgument("output_topic", default_value=["/", robot, "/joint_command"],
+                              description="the robot's command topic"),
+        DeclareLaunchArgument("output_type", default_value="joint_state",
+                              description="joint_state, float64_multi_array or joint_trajectory"),
+        DeclareLaunchArgument("suite", default_value="false", description="run the nodes in one process"),
+    ]
+    has_source = PythonExpression(["'", source, "' != ''"])
+    player = Node(package="lwl2_ros", executable="mocap_player", name="mocap_player", output="screen",
+                  parameters=[params_file, {"source": source}], condition=IfCondition(has_source))
+    separate = [
+        Node(package="lwl2_ros", executable=name, name=name, output="screen",
+             parameters=[params_file, overrides.get(name, {})], condition=UnlessCondition(suite))
+        for name in ROBOT_NODES
+    ]
+    merged = {k: v for name in ROBOT_NODES for k, v in overrides.get(name, {}).items()}
+    together = Node(package="lwl2_ros", executable="suite", output="screen",
+                    arguments=["--nodes", ",".join(ROBOT_NODES)], parameters=[params_file, merged],
+                    condition=IfCondition(suite))
+    return LaunchDescription([*args, player, *separate, together])

@@ -1,0 +1,269 @@
+"""collision_guard: the last gate, `/lwl2/planned` → `/joint_commands` (sensor_msgs/JointState, same stamp).
+
+Every command is checked again, with the guard's own models (nothing shared with the planner): joint
+limits, the capsules (coal), the exact URDF collision geometry with coal and with python-fcl as an
+independent second opinion (`FclExactChecker`), the velocity limits against the last forwarded command
+over the elapsed time (`StepGate`: at least one period, at most `max_step_periods`), and finite velocities
+within the limits. The first command must start within one step (+ `start_tolerance_rad`) of `/joint_states`.
+
+A command that fails, or one that is malformed (NaN or missing joints, wrong array lengths, unknown
+joint names), has a stamp older than the last forwarded one, or arrives under e-stop, is not forwarded:
+the guard republishes the last safe command (`republish_on_reject`) and says why on `/diagnostics`.
+`/lwl2/capsules` (visualization_msgs/MarkerArray) shows the capsules of the last checked command, red
+where a pair is closer than the margin, at most every `markers_period_s`.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import Point
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from scipy.spatial.transform import Rotation
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+from lwl2_ros.core.capsules import _z_to
+
+from .common import (
+    CAPSULES,
+    COMMANDS,
+    ERROR,
+    ESTOP,
+    LATCHED_QOS,
+    OK,
+    PLANNED,
+    STATES,
+    STREAM_QOS,
+    WARN,
+    JointMap,
+    NodeInputError,
+    Param,
+    Params,
+    Reporter,
+    RobotModels,
+    StepGate,
+    period_param,
+    robot_param,
+    spin_nodes,
+    stamp_ns,
+    steady_clock,
+)
+
+MARKER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+_RED = ColorRGBA(r=1.0, g=0.1, b=0.1, a=0.8)
+_FREE = ColorRGBA(r=0.2, g=0.6, b=1.0, a=0.35)
+
+
+def reason_kind(reasons: list[str]) -> str:
+    """The kind of a refusal, for counting: collision, joint_limit or velocity."""
+    text = " ".join(reasons)
+    if "capsules" in text or "exact" in text:
+        return "collision"
+    if "joint limit" in text:
+        return "joint_limit"
+    return "velocity"
+
+
+class CollisionGuard(Node):
+    """Checks every planned command independently; forwards it or holds the last safe one."""
+
+    def __init__(self, **kwargs):
+        super().__init__("collision_guard", **kwargs)
+        self.params = Params(self, [
+            robot_param(),
+            period_param(),
+            Param("velocity_scale", 1.0, "fraction of the URDF velocity limits a command may use", low=0.01,
+                  high=1.0, read_only=True),
+            Param("max_step_periods", 2.0, "after a pause a step may cover at most this many periods at the "
+                  "velocity limit", low=1.0, high=100.0, read_only=True),
+            Param("require_joint_states", True, "forward nothing before /joint_states arrived (the first "
+                  "command is checked against them)"),
+            Param("start_tolerance_rad", 0.05, "the first command may differ from /joint_states by one step plus "
+                  "this", low=0.0, high=1.0),
+            Param("republish_on_reject", True, "republish the last safe command in place of a refused one"),
+            Param("markers_period_s", 0.1, "publish /lwl2/capsules at most this often (0 = never)", low=0.0,
+                  high=60.0),
+            Param("markers_frame", "", "frame_id of the capsule markers ('' = the robot's base link)"),
+            Param("stamp_reset_s", 1.0, "a stamp this much older than the last forwarded starts a new stream "
+                  "(0 = never)", low=0.0, high=3600.0),
+            Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
+        ])
+        p = self.params
+        self.models = RobotModels.load(p["robot"], second_opinion=True)  # coal + python-fcl
+        kin = self.models.kin
+        self.period = self.models.period(p["control_period_s"])
+        self.joints = JointMap(kin.joint_names)
+        self.vmax = kin.velocity_limit * p["velocity_scale"]  # (n,)
+        self.gate = StepGate(kin.joint_names, self.vmax, self.period, p["max_step_periods"])
+        self.report = Reporter(self, hardware_id=kin.spec.name)
+        self.measured: np.ndarray | None = None
+        self.estop = False
+        self.last_msg: JointState | None = None  # the last forwarded command
+        self.last_ns: int | None = None
+        self.checked: np.ndarray | None = None  # (n,) the last parsed command (for the markers)
+        self._markers_dirty = False
+        self.received = self.forwarded = self.rejected = 0
+        self.unsafe = 0  # collision / limit / velocity refusals since the last status
+        self._times: list[float] = []
+        self.pub = self.create_publisher(JointState, COMMANDS, STREAM_QOS)
+        self.marker_pub = self.create_publisher(MarkerArray, CAPSULES, MARKER_QOS)
+        self.create_subscription(JointState, PLANNED, self._on_planned, STREAM_QOS)
+        self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
+        self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)
+        if p["markers_period_s"] > 0:
+            self.create_timer(p["markers_period_s"], self._publish_markers, clock=steady_clock())
+        self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
+        self.get_logger().info(f"guarding {kin.spec.name}: {len(self.models.caps.pairs)} capsule pairs, "
+                               f"{len(self.models.exact.pairs)} exact pairs (coal + python-fcl)")
+
+    # ------------------------------------------------------------------ inputs
+    def _on_state(self, msg: JointState) -> None:
+        try:
+            self.measured, _ = self.joints.read(msg, allow_extra=True)
+        except NodeInputError as err:
+            self.report.problem("bad_state", f"{STATES}: {err}: ignored")
+
+    def _on_estop(self, msg: Bool) -> None:
+        if bool(msg.data) != self.estop:
+            self.estop = bool(msg.data)
+            if self.estop:
+                self.get_logger().warning("e-stop: holding")
+            else:
+                self.get_logger().info("e-stop released")
+            self.report.status(WARN if self.estop else OK, "e-stop active" if self.estop else "e-stop released")
+            if self.estop and self.last_msg is not None:
+                self.pub.publish(self.last_msg)
+
+    def _on_planned(self, msg: JointState) -> None:
+        t0 = time.perf_counter()
+        now = time.monotonic()
+        self.received += 1
+        try:
+            q, v = self.joints.read(msg)
+        except NodeInputError as err:
+            self._reject("malformed", str(err))
+            return
+        self.checked, self._markers_dirty = q, True
+        if self.estop:
+            self._reject("estop", "e-stop is active", level=OK)
+            return
+        ns = stamp_ns(msg.header.stamp)
+        if self.last_ns is not None and ns < self.last_ns:
+            reset = self.params["stamp_reset_s"]
+            if not (reset > 0 and self.last_ns - ns > reset * 1e9):
+                self._reject("out_of_order", f"stamp {ns / 1e9:.6f} s is older than the last forwarded "
+                             f"{self.last_ns / 1e9:.6f} s")
+                return
+        reasons = self._check(q, v, now)
+        if reasons is None:
+            return
+        if reasons:
+            self.unsafe += 1
+            self._reject(reason_kind(reasons), "; ".join(reasons[:3]) + (" ..." if len(reasons) > 3 else ""))
+            return
+        self.pub.publish(msg)  # the planner's message as it is: same names, stamp, position, velocity
+        self.gate.accept(q, now)
+        self.last_msg, self.last_ns = msg, ns
+        self.forwarded += 1
+        self._times.append(time.perf_counter() - t0)
+
+    def _check(self, q: np.ndarray, v: np.ndarray | None, now: float) -> list[str] | None:
+        """Reasons to refuse q (empty: safe); None when already refused (no reference pose yet)."""
+        checker = self.models.checker
+        reasons = [] if checker.is_feasible(q) else checker.check(q).reasons
+        if self.gate.q is None:  # the first command: against the robot's own pose
+            if self.measured is None:
+                if self.params["require_joint_states"]:
+                    self._reject("no_state", f"no {STATES} yet: cannot check the first command")
+                    return None
+            else:
+                tol = self.vmax * self.period + self.params["start_tolerance_rad"]
+                far = np.flatnonzero(np.abs(q - self.measured) > tol)
+                reasons += [f"start jump: {self.joints.names[i]} is {abs(q[i] - self.measured[i]):.3f} rad from "
+                            f"{STATES} (max {tol[i]:.3f})" for i in far]
+        reasons += self.gate.violations(q, now)
+        if v is not None:
+            fast = np.flatnonzero(np.abs(v) > self.vmax * (1 + 1e-6) + 1e-9)
+            reasons += [f"velocity limit: {self.joints.names[i]} velocity {v[i]:.3f} rad/s (max "
+                        f"{self.vmax[i]:.3f})" for i in fast]
+        return reasons
+
+    def _reject(self, kind: str, message: str, level: bytes = WARN) -> None:
+        self.rejected += 1
+        held = self.params["republish_on_reject"] and self.last_msg is not None
+        self.report.problem(kind, f"{message}: " + ("holding the last safe command" if held else "not forwarded"),
+                            level=level)
+        if held:
+            self.pub.publish(self.last_msg)
+
+    # ------------------------------------------------------------------ markers and status
+    def markers(self, q: np.ndarray) -> MarkerArray:
+        """Capsules at pose q: a cylinder and two end spheres each, red where a pair is below the margin."""
+        caps = self.models.caps
+        seg = caps.segments(q)  # (n_caps, 2, 3)
+        d = caps.distances(q)  # (n_pairs,)
+        red = set(caps.pairs[d < caps.margin].reshape(-1).tolist())
+        frame = self.params["markers_frame"] or self.models.kin.spec.base_link
+        stamp = self.get_clock().now().to_msg()
+        out = MarkerArray()
+        for k, (a, b) in enumerate(seg):
+            r, axis = float(caps.radii[k]), b - a
+            length = float(np.linalg.norm(axis))
+            color = _RED if k in red else _FREE
+            rot = _z_to(axis / length) if length > 1e-12 else np.eye(3)
+            qx, qy, qz, qw = Rotation.from_matrix(rot).as_quat()
+            body = Marker(type=Marker.CYLINDER, action=Marker.ADD, ns="lwl2_capsules", id=2 * k, color=color,
+                          lifetime=Duration(sec=1))
+            body.header.frame_id, body.header.stamp = frame, stamp
+            body.pose.position.x, body.pose.position.y, body.pose.position.z = ((a + b) / 2).tolist()
+            body.pose.orientation.x, body.pose.orientation.y = float(qx), float(qy)
+            body.pose.orientation.z, body.pose.orientation.w = float(qz), float(qw)
+            body.scale.x = body.scale.y = 2 * r
+            body.scale.z = max(length, 1e-4)
+            ends = Marker(type=Marker.SPHERE_LIST, action=Marker.ADD, ns="lwl2_capsules", id=2 * k + 1,
+                          color=color, lifetime=Duration(sec=1))
+            ends.header.frame_id, ends.header.stamp = frame, stamp
+            ends.pose.orientation.w = 1.0
+            ends.scale.x = ends.scale.y = ends.scale.z = 2 * r
+            ends.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in (a, b)]
+            out.markers += [body, ends]
+        return out
+
+    def _publish_markers(self) -> None:
+        if self.checked is None or not self._markers_dirty or self.marker_pub.get_subscription_count() == 0:
+            return
+        self._markers_dirty = False
+        self.marker_pub.publish(self.markers(self.checked))
+
+    def _diagnose(self) -> None:
+        times, self._times = self._times, []
+        unsafe, self.unsafe = self.unsafe, 0
+        values: dict = {"received": self.received, "forwarded": self.forwarded, "rejected": self.rejected,
+                        "unsafe_refused": unsafe, "estop": self.estop}
+        values.update({f"rejected_{k}": n for k, n in self.report.counts.items()})
+        if times:
+            ms = np.array(times) * 1e3
+            values.update({"check_p50_ms": float(np.median(ms)), "check_max_ms": float(ms.max())})
+        if self.gate.q is not None:
+            values["clearance_mm"] = float(self.models.caps.min_distance(self.gate.q)[0] * 1e3)
+        if self.estop:
+            level, message = WARN, "e-stop: holding"
+        elif unsafe:
+            level, message = ERROR, f"refused {unsafe} unsafe command(s) (the planner should never send them)"
+        else:
+            level, message = OK, "forwarding" if self.forwarded else "waiting for commands"
+        self.report.status(level, message, values)
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_nodes([CollisionGuard], "collision_guard", args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,508 @@
+"""What every lwl2_ros node shares: topic names, QoS profiles, typed and validated parameters, the
+`/diagnostics` reporter, JointState/PoseArray ↔ numpy with name mapping, stamps and the robot models.
+
+Only `lwl2_ros/nodes/` imports rclpy and message packages (DESIGN §2); this module keeps the nodes thin.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseArray
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterValueException, ParameterException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from lwl2_ros.core.errors import Lwl2Error
+from lwl2_ros.core.skeleton import KEYPOINTS
+
+# ------------------------------------------------------------------------------------------ topics and QoS
+SKELETON = "/mocap/skeleton"
+SKELETON_INFO = "/mocap/skeleton_info"
+TARGET = "/lwl2/target"
+PLANNED = "/lwl2/planned"
+COMMANDS = "/joint_commands"
+STATES = "/joint_states"
+DESCRIPTION = "/robot_description"
+ESTOP = "/lwl2/estop"
+CAPSULES = "/lwl2/capsules"
+DIAGNOSTICS = "/diagnostics"
+CLOCK = "/clock"
+
+STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+"""Skeletons, targets, planned and forwarded commands, joint states: reliable, the 10 latest."""
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""E-stop, robot description, skeleton info: reliable, transient local (late joiners get the last one)."""
+DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+class NodeConfigError(Lwl2Error):
+    """A parameter value a node refuses at start-up (the message names the value and the valid range)."""
+
+
+class NodeInputError(Lwl2Error):
+    """A message a node refuses (NaN, wrong array lengths, unknown joint names, ...); the node holds."""
+
+
+# ------------------------------------------------------------------------------------------ parameters
+_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,
+          "double": ParameterType.PARAMETER_DOUBLE, "string": ParameterType.PARAMETER_STRING,
+          "string_array": ParameterType.PARAMETER_STRING_ARRAY,
+          "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY}
+_UNSET = {"string_array": Parameter.Type.STRING_ARRAY, "double_array": Parameter.Type.DOUBLE_ARRAY}
+
+
+@dataclass(frozen=True)
+class Param:
+    """One declared parameter: type (inferred from the default unless given), bounds, choices, a check."""
+
+    name: str
+    default: Any
+    description: str
+    kind: str = ""  # bool, int, double, string, string_array, double_array ("" = from the default)
+    low: float | None = None  # inclusive bounds of int/double parameters (and of double_array items)
+    high: float | None = None
+    choices: tuple[str, ...] = ()
+    check: Callable[[Any], str | None] | None = None  # returns why a value is bad, or None
+    read_only: bool = False
+
+    @property
+    def type(self) -> str:
+        if self.kind:
+            return self.kind
+        d = self.default
+        if isinstance(d, bool):
+            return "bool"
+        if isinstance(d, int):
+            return "int"
+        if isinstance(d, float):
+            return "double"
+        if isinstance(d, str):
+            return "string"
+        if isinstance(d, list | tuple) and d and all(isinstance(x, str) for x in d):
+            return "string_array"
+        if isinstance(d, list | tuple) and d:
+            return "double_array"
+        raise NodeConfigError(f"parameter {self.name}: give kind= for the empty default {d!r}")
+
+    def descriptor(self) -> ParameterDescriptor:
+        desc = ParameterDescriptor(name=self.name, type=_TYPES[self.type], description=self.description,
+                                   read_only=self.read_only)
+        if self.choices:
+            desc.additional_constraints = f"one of: {', '.join(self.choices)}"
+        if self.type == "int" and (self.low is not None or self.high is not None):
+            desc.integer_range = [IntegerRange(from_value=int(self.low if self.low is not None else -2**62),
+                                               to_value=int(self.high if self.high is not None else 2**62), step=1)]
+        elif self.type == "double" and (self.low is not None or self.high is not None):
+            desc.floating_point_range = [FloatingPointRange(
+                from_value=float(self.low if self.low is not None else -1e300),
+                to_value=float(self.high if self.high is not None else 1e300), step=0.0)]
+        return desc
+
+    def validate(self, value: Any) -> str | None:
+        """Why `value` is not acceptable for this parameter, or None."""
+        kind = self.type
+        if kind in ("int", "double"):
+            if not np.isfinite(value):
+                return f"{self.name} must be finite, got {value}"
+            if (self.low is not None and value < self.low) or (self.high is not None and value > self.high):
+                return f"{self.name}={value} is outside [{self.low}, {self.high}]"
+        if kind == "double_array":
+            arr = np.asarray(list(value), dtype=float)
+            if not np.all(np.isfinite(arr)):
+                return f"{self.name} has non-finite values: {list(value)}"
+            if (self.low is not None and np.any(arr < self.low)) or (self.high is not None and np.any(arr > self.high)):
+                return f"{self.name} values must be in [{self.low}, {self.high}], got {list(value)}"
+        if self.choices:
+            items = list(value) if kind == "string_array" else [value]
+            bad = [v for v in items if v not in self.choices]
+            if bad:
+                return f"{self.name}: {bad[0]!r} is not one of {list(self.choices)}"
+        return self.check(value) if self.check is not None else None
+
+
+class Params:
+    """The validated values of a node's parameters, kept current by a post-set callback.
+
+    Every parameter is declared with its type, range and description; an on-set callback rejects bad
+    values (start-up overrides from `--params-file`/`-p` included) with a reason naming the value.
+    `cross_check(values) -> reason | None` sees all values at once (e.g. names that must agree).
+    """
+
+    def __init__(self, node: Node, specs: Sequence[Param],
+                 cross_check: Callable[[dict[str, Any]], str | None] | None = None,
+                 on_change: Callable[[set[str]], None] | None = None):
+        self.node, self.cross_check, self.on_change = node, cross_check, None
+        self.specs = {s.name: s for s in specs}
+        self.values: dict[str, Any] = {s.name: _plain(s.default) for s in specs}
+        node.add_on_set_parameters_callback(self._on_set)
+        node.add_post_set_parameters_callback(self._post_set)
+        for spec in specs:
+            self._declare(spec)
+        reason = cross_check(dict(self.values)) if cross_check else None
+        if reason:
+            raise NodeConfigError(f"node {node.get_name()}: {reason}")
+        self.on_change = on_change  # from now on (declaration itself is not a change)
+
+    def _declare(self, spec: Param) -> None:
+        empty = isinstance(spec.default, list | tuple) and not spec.default
+        value = _UNSET[spec.type] if empty else spec.default
+        try:
+            param = self.node.declare_parameter(spec.name, value, spec.descriptor())
+        except (InvalidParameterValueException, ParameterException) as err:
+            raise NodeConfigError(f"node {self.node.get_name()}: parameter {spec.name}: {err}") from None
+        if param.type_ != Parameter.Type.NOT_SET:
+            self.values[spec.name] = _plain(param.value)
+
+    def _on_set(self, params: list[Parameter]) -> SetParametersResult:
+        proposed = dict(self.values)
+        for p in params:
+            spec = self.specs.get(p.name)
+            if spec is None or p.type_ == Parameter.Type.NOT_SET:
+                continue
+            reason = spec.validate(_plain(p.value))
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+            proposed[p.name] = _plain(p.value)
+        if self.cross_check is not None and all(p.name in self.values for p in params):
+            reason = self.cross_check(proposed)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, params: list[Parameter]) -> None:
+        changed = set()
+        for p in params:
+            if p.name in self.specs and p.type_ != Parameter.Type.NOT_SET:
+                self.values[p.name] = _plain(p.value)
+                changed.add(p.name)
+        if changed and self.on_change is not None:
+            self.on_change(changed)
+
+    def __getitem__(self, name: str) -> Any:
+        return self.values[name]
+
+
+def _plain(value: Any) -> Any:
+    """Parameter values as plain Python (arrays become lists)."""
+    if isinstance(value, list | tuple) or hasattr(value, "tolist"):
+        return list(value.tolist() if hasattr(value, "tolist") else value)
+    return value
+
+
+def robot_param(default: str = "theo") -> Param:
+    from lwl2_ros.core.robot_spec import load_robot
+
+    def known(name: str) -> str | None:
+        try:
+            load_robot(name)
+        except Lwl2Error as err:
+            return str(err)
+        return None
+
+    return Param("robot", default, "robot name (a folder in models/) or path to a robot folder", check=known,
+                 read_only=True)
+
+
+def period_param(what: str = "control") -> Param:
+    return Param("control_period_s", 0.0, f"{what} period [s]; 0 = the robot's control period (robot.yaml)",
+                 low=0.0, high=0.1)
+
+
+# ------------------------------------------------------------------------------------------ diagnostics
+OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+
+
+class Reporter:
+    """Logs and `/diagnostics` for one node: `status` for periodic summaries, `problem` for refused input
+    (counted per kind, each kind logged and published at most every `throttle_s`)."""
+
+    def __init__(self, node: Node, hardware_id: str = "", throttle_s: float = 0.2):
+        self.node, self.hardware_id, self.throttle_s = node, hardware_id, throttle_s
+        self.name = f"lwl2_ros/{node.get_name()}"
+        self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, DIAG_QOS)
+        self.counts: Counter[str] = Counter()
+        self._last: dict[str, float] = {}
+
+    def status(self, level: bytes, message: str, values: dict[str, Any] | None = None) -> None:
+        st = DiagnosticStatus(level=level, name=self.name, message=message, hardware_id=self.hardware_id)
+        st.values = [KeyValue(key=str(k), value=_fmt(v)) for k, v in (values or {}).items()]
+        arr = DiagnosticArray(status=[st])
+        arr.header.stamp = self.node.get_clock().now().to_msg()
+        self.pub.publish(arr)
+
+    def problem(self, kind: str, message: str, level: bytes = WARN, **values: Any) -> None:
+        """A refused input or a held command: count it, log and publish it (throttled per kind)."""
+        self.counts[kind] += 1
+        now = time.monotonic()
+        if now - self._last.get(kind, -1e9) < self.throttle_s:
+            return
+        self._last[kind] = now
+        log = self.node.get_logger()
+        if level == ERROR:  # separate call sites: rclpy refuses one call site logging at two severities
+            log.error(f"{kind}: {message}")
+        elif level == WARN:
+            log.warning(f"{kind}: {message}")
+        else:
+            log.info(f"{kind}: {message}")
+        self.status(level, f"{kind}: {message}", {"kind": kind, "count": self.counts[kind], **values})
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+# ------------------------------------------------------------------------------------------ stamps and time
+def stamp_ns(stamp: Time) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def to_stamp(ns: int) -> Time:
+    return Time(sec=int(ns) // 1_000_000_000, nanosec=int(ns) % 1_000_000_000)
+
+
+def steady_clock() -> Clock:
+    """Control loops run on the steady clock, also under `use_sim_time` (stamps use the node clock)."""
+    return Clock(clock_type=ClockType.STEADY_TIME)
+
+
+# ------------------------------------------------------------------------------------------ conversions
+class JointMap:
+    """sensor_msgs/JointState ↔ (n,) arrays in a robot's controlled-joint order, matched by name."""
+
+    def __init__(self, names: Iterable[str]):
+        self.names = tuple(names)
+        self.index = {n: i for i, n in enumerate(self.names)}
+
+    @property
+    def n(self) -> int:
+        return len(self.names)
+
+    def read(self, msg: JointState, allow_extra: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+        """(q (n,), v (n,) or None). Raises NodeInputError on mismatched lengths, unknown (unless
+        `allow_extra`), missing or duplicate names, and NaN/inf values."""
+        names = list(msg.name)
+        pos = np.asarray(msg.position, dtype=float)  # (len(names),)
+        vel = np.asarray(msg.velocity, dtype=float)
+        if pos.shape != (len(names),):
+            raise NodeInputError(f"wrong array length: {len(names)} joint names but {pos.size} positions")
+        if vel.size not in (0, len(names)):
+            raise NodeInputError(f"wrong array length: {len(names)} joint names but {vel.size} velocities")
+        if tuple(names) == self.names:
+            q, v = pos.copy(), (vel.copy() if vel.size else None)
+        else:
+            if len(set(names)) != len(names):
+                raise NodeInputError(f"duplicate joint names in {names}")
+            unknown = [n for n in names if n not in self.index]
+            if unknown and not allow_extra:
+                raise NodeInputError(f"unknown joint names {unknown}; this robot's joints: {list(self.names)}")
+            missing = [n for n in self.names if n not in names]
+            if missing:
+                raise NodeInputError(f"missing joints {missing} (got {names})")
+            where = {n: i for i, n in enumerate(names)}
+            order = np.array([where[n] for n in self.names], dtype=int)
+            q, v = pos[order], (vel[order] if vel.size else None)
+        if not np.all(np.isfinite(q)) or (v is not None and not np.all(np.isfinite(v))):
+            bad = [self.names[i] for i in np.flatnonzero(~np.isfinite(q))]
+            raise NodeInputError(f"NaN/inf joint values{' in ' + str(bad) if bad else ' (velocities)'}")
+        return q, v
+
+    def msg(self, q: np.ndarray, v: np.ndarray | None = None, stamp: Time | None = None,
+            frame_id: str = "") -> JointState:
+        out = JointState(name=list(self.names), position=[float(x) for x in q])
+        if v is not None:
+            out.velocity = [float(x) for x in v]
+        if stamp is not None:
+            out.header.stamp = stamp
+        out.header.frame_id = frame_id
+        return out
+
+
+class SkeletonMap:
+    """geometry_msgs/PoseArray (positions in the order of `joints`) → (7, 3) KEYPOINTS and the (2, 3) hips."""
+
+    def __init__(self, joints: Sequence[str], keypoints: dict[str, str] | Sequence[str] | None = None,
+                 hips: Sequence[str] = ("r_hip", "l_hip")):
+        self.joints = tuple(joints)
+        if not self.joints:
+            raise NodeInputError("no skeleton joint names: set parameter skeleton.joints or publish "
+                                 f"{SKELETON_INFO}")
+        if keypoints is None or len(keypoints) == 0:
+            kp = {k: k for k in KEYPOINTS}
+        elif isinstance(keypoints, dict):
+            kp = dict(keypoints)
+        else:
+            if len(keypoints) != len(KEYPOINTS):
+                raise NodeInputError(f"skeleton.keypoints needs {len(KEYPOINTS)} joint names (for {list(KEYPOINTS)}), "
+                                     f"got {len(keypoints)}")
+            kp = dict(zip(KEYPOINTS, keypoints))
+        missing = [k for k in KEYPOINTS if k not in kp]
+        if missing:
+            raise NodeInputError(f"keypoints {missing} are not mapped to skeleton joints")
+        unknown = sorted({kp[k] for k in KEYPOINTS} - set(self.joints))
+        if unknown:
+            raise NodeInputError(f"unknown joint names {unknown} in the keypoint map; skeleton joints: "
+                                 f"{list(self.joints)}")
+        self.keypoints = {k: kp[k] for k in KEYPOINTS}
+        self.kp_index = np.array([self.joints.index(kp[k]) for k in KEYPOINTS], dtype=int)  # (7,)
+        hips = tuple(hips)
+        self.hip_index = (np.array([self.joints.index(h) for h in hips], dtype=int)
+                          if len(hips) == 2 and all(h in self.joints for h in hips) else None)  # (2,) or None
+
+    def read(self, msg: PoseArray) -> tuple[np.ndarray, np.ndarray | None]:
+        """((7, 3) keypoints, (2, 3) hip line or None); NodeInputError on a wrong pose count or NaN."""
+        if len(msg.poses) != len(self.joints):
+            raise NodeInputError(f"wrong array length: PoseArray has {len(msg.poses)} poses, the skeleton names "
+                                 f"{len(self.joints)} joints")
+        pts = np.array([(p.position.x, p.position.y, p.position.z) for p in msg.poses], dtype=float)  # (J, 3)
+        kp = pts[self.kp_index]
+        hips = pts[self.hip_index] if self.hip_index is not None else None
+        bad = ~np.all(np.isfinite(kp), axis=1)
+        if bad.any():
+            raise NodeInputError(f"NaN/missing joints {[KEYPOINTS[i] for i in np.flatnonzero(bad)]} in the frame")
+        if hips is not None and not np.all(np.isfinite(hips)):
+            hips = None  # the hips only set the heading: fall back to the shoulder line
+        return kp, hips
+
+
+def pose_array(points: np.ndarray, stamp: Time, frame_id: str = "world") -> PoseArray:
+    """(J, 3) positions → PoseArray with identity orientations."""
+    from geometry_msgs.msg import Pose
+
+    msg = PoseArray()
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    poses = []
+    for x, y, z in np.asarray(points, dtype=float).tolist():
+        p = Pose()
+        p.position.x, p.position.y, p.position.z = x, y, z
+        p.orientation.w = 1.0
+        poses.append(p)
+    msg.poses = poses
+    return msg
+
+
+# ------------------------------------------------------------------------------------------ robot models
+@dataclass
+class RobotModels:
+    """One node's own kinematics, capsules, exact checkers and feasibility check (never shared between nodes,
+    so each gate is independent and Pinocchio data is not shared across callbacks)."""
+
+    kin: Any
+    caps: Any
+    exact: Any
+    checker: Any
+
+    @classmethod
+    def load(cls, robot: str, second_opinion: bool = False) -> RobotModels:
+        from lwl2_ros.core.capsules import CapsuleModel
+        from lwl2_ros.core.exact_collision import CoalExactChecker
+        from lwl2_ros.core.feasibility import FeasibilityChecker
+        from lwl2_ros.core.kinematics import RobotKinematics
+
+        kin = RobotKinematics(robot)
+        caps = CapsuleModel(kin)
+        exact = CoalExactChecker(kin, caps.urdf)
+        return cls(kin, caps, exact, FeasibilityChecker(kin, caps, exact, second_opinion=second_opinion))
+
+    def period(self, value: float) -> float:
+        """A `control_period_s` parameter: 0 means the robot's own."""
+        return float(value) if value > 0 else float(self.kin.spec.control_period_s)
+
+    def pose_check(self, what: str) -> Callable[[Any], str | None]:
+        """Validator of a double_array pose parameter: empty (default) or n values within the limits, feasible."""
+        def check(value: Any) -> str | None:
+            q = np.asarray(list(value), dtype=float)
+            if q.size == 0:
+                return None
+            if q.shape != (self.kin.n,):
+                return f"{what} needs {self.kin.n} values ({', '.join(self.kin.joint_names)}), got {q.size}"
+            report = self.checker.check(q)
+            return None if report.ok else f"{what} is not safe: {'; '.join(report.reasons[:3])}"
+        return check
+
+
+# ------------------------------------------------------------------------------------------ step gate
+class StepGate:
+    """The velocity check of a command stream against the last command let through.
+
+    Joint i may move at most `vmax[i] × clamp(elapsed, period, max_periods × period)` since the last
+    accepted command: the floor of one period tolerates timer jitter and the planner's immediate emission
+    on a new target; the cap keeps a command after a pause from jumping (the robot stood still meanwhile).
+    """
+
+    def __init__(self, names: Sequence[str], vmax: np.ndarray, period: float, max_periods: float = 2.0,
+                 tolerance: float = 1e-9):
+        self.names, self.vmax = tuple(names), np.asarray(vmax, dtype=float)  # (n,)
+        self.period, self.max_periods, self.tolerance = float(period), float(max_periods), float(tolerance)
+        self.q: np.ndarray | None = None  # (n,) the last accepted command
+        self.t = 0.0  # its time [s] (steady clock)
+
+    def limit(self, now: float) -> np.ndarray:
+        """(n,) the largest joint steps allowed at time `now`."""
+        dt = min(max(now - self.t, self.period), self.max_periods * self.period)
+        return self.vmax * dt + self.tolerance
+
+    def violations(self, q: np.ndarray, now: float) -> list[str]:
+        """Why `q` moves too fast from the last accepted command (empty: fine, or no command yet)."""
+        if self.q is None:
+            return []
+        limit = self.limit(now)
+        step = np.abs(q - self.q)
+        return [f"velocity limit: {self.names[i]} moves {step[i]:.4f} rad, at most {limit[i]:.4f} in "
+                f"{(now - self.t) * 1e3:.1f} ms" for i in np.flatnonzero(step > limit)]
+
+    def accept(self, q: np.ndarray, now: float) -> None:
+        self.q, self.t = np.array(q, dtype=float), float(now)
+
+
+# ------------------------------------------------------------------------------------------ running nodes
+def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] | None = None,
+               threads: int = 1) -> None:
+    """rclpy.init, build the nodes, spin them on one executor (SingleThreaded, or MultiThreaded with
+    `threads` > 1) until SIGINT/SIGTERM, then clean up. A configuration error exits with status 2."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+
+    rclpy.init(args=args)
+    nodes: list[Node] = []
+    executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
+    code = 0
+    try:
+        for make in makers:
+            nodes.append(make())
+            executor.add_node(nodes[-1])
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Lwl2Error as err:  # a bad configuration: say why and exit (bad input never gets here)
+        rclpy.logging.get_logger(name).fatal(str(err))
+        code = 2
+    except Exception:  # a callback that ran into the shutdown a signal started (publish on a dead context)
+        if rclpy.ok():
+            raise
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        for node in reversed(nodes):
+            try:
+                node.destroy_node()
+            except Exception as err:  # noqa: BLE001 - shutting down: report, go on with the others
+                rclpy.logging.get_logger(name).warning(f"destroying {node.get_name()}: {err}")
+        rclpy.try_shutdown()
+    if code:
+        raise SystemExit(code)

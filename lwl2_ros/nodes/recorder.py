@@ -1,0 +1,130 @@
+"""recorder: writes topics to a rosbag2 bag (the `rosbags` writer; the PyPI ROS wheels have no rosbag2).
+
+Parameters `topics` and `types` (same length, `pkg/msg/Type`) name what to record; `output` is the bag
+folder to create (it must not exist). Messages are taken as CDR bytes (raw subscriptions, no
+deserialisation) and stamped with their receive time. Latched topics (`/robot_description`,
+`/lwl2/estop`, `*_info`) are subscribed transient local, so their last message is recorded too.
+The bag is closed on shutdown (SIGINT), which writes its metadata.yaml.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from lwl2_ros.core.errors import Lwl2Error
+
+from .common import (
+    COMMANDS,
+    DESCRIPTION,
+    ESTOP,
+    LATCHED_QOS,
+    SKELETON,
+    SKELETON_INFO,
+    STATES,
+    TARGET,
+    NodeConfigError,
+    Param,
+    Params,
+)
+from .relay import message_class
+
+DEFAULT_TOPICS = [SKELETON, SKELETON_INFO, TARGET, COMMANDS, STATES]
+DEFAULT_TYPES = ["geometry_msgs/msg/PoseArray", "std_msgs/msg/String", "sensor_msgs/msg/JointState",
+                 "sensor_msgs/msg/JointState", "sensor_msgs/msg/JointState"]
+LATCHED = (DESCRIPTION, ESTOP)
+DEEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+"""Streams: reliable like the publishers, with a deep reader queue so a busy recorder loses nothing."""
+
+
+def _latched(topic: str) -> bool:
+    return topic in LATCHED or topic.endswith("_info")
+
+
+class Recorder(Node):
+    """Raw messages of `topics` → a new bag at `output`."""
+
+    def __init__(self, **kwargs):
+        super().__init__("recorder", **kwargs)
+        self.params = Params(self, [
+            Param("output", "", "bag folder to create (required; must not exist)", read_only=True),
+            Param("topics", DEFAULT_TOPICS, "topics to record", read_only=True),
+            Param("types", DEFAULT_TYPES, "message type of each topic (pkg/msg/Type)", read_only=True),
+            Param("storage", "mcap", "storage plugin", choices=("mcap", "sqlite3"), read_only=True),
+        ], cross_check=_same_length)
+        p = self.params
+        if not p["output"]:
+            raise NodeConfigError("recorder: parameter output (the bag folder) is required")
+        from lwl2_ros.io.bags import BagError, BagRecorder
+
+        try:
+            self.bag = BagRecorder(p["output"], p["storage"]).open()
+            for topic, msgtype in zip(p["topics"], p["types"]):
+                self.bag.add_topic(topic, msgtype, latched=_latched(topic))
+        except BagError as err:
+            raise NodeConfigError(f"recorder: {err}") from None
+        self.counts = {t: 0 for t in p["topics"]}
+        for topic, msgtype in zip(p["topics"], p["types"]):
+            self.create_subscription(message_class(msgtype), topic, self._writer(topic),
+                                     LATCHED_QOS if _latched(topic) else DEEP_QOS, raw=True)
+        self.get_logger().info(f"recording {', '.join(p['topics'])} to {p['output']}")
+
+    def _writer(self, topic: str):
+        def write(raw: bytes) -> None:
+            if self.bag is not None:
+                self.bag.write(topic, time.time_ns(), raw)
+                self.counts[topic] += 1
+        return write
+
+    def close(self) -> None:
+        if self.bag is not None:
+            bag, self.bag = self.bag, None
+            bag.close()
+            print(f"[recorder] closed {self.params['output']}: {self.counts}", file=sys.stderr, flush=True)
+
+    def destroy_node(self):
+        self.close()
+        return super().destroy_node()
+
+
+def _same_length(values: dict) -> str | None:
+    topics, types = values.get("topics") or [], values.get("types") or []
+    if len(topics) != len(types):
+        return f"topics ({len(topics)}) and types ({len(types)}) must have the same length"
+    bad = [t for t in types if message_class_error(t)]
+    return f"unknown message types {bad}" if bad else None
+
+
+def message_class_error(msgtype: str) -> str | None:
+    try:
+        message_class(msgtype)
+    except NodeConfigError as err:
+        return str(err)
+    return None
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = Recorder()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Lwl2Error as err:
+        rclpy.logging.get_logger("recorder").fatal(str(err))
+        raise SystemExit(2) from None
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

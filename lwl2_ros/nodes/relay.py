@@ -1,0 +1,84 @@
+"""relay: subscribes `input`, publishes each message unchanged on `output` (the baseline of `lwl2 bench pipeline`).
+
+No processing: with `raw` (default false) the CDR bytes are forwarded without deserialisation; otherwise the
+message is deserialised and published again, as every real node does with its input. `type` is the ROS 2
+message type (`pkg/msg/Type`). QoS: the stream profile of the real nodes (reliable, the 10 latest).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from lwl2_ros.core.errors import Lwl2Error
+
+from .common import STREAM_QOS, NodeConfigError, Param, Params
+
+
+def message_class(msgtype: str) -> type:
+    """`pkg/msg/Type` (or `pkg/Type`) → the rclpy message class."""
+    parts = msgtype.split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    if len(parts) != 3 or not all(parts):
+        raise NodeConfigError(f"message type must be pkg/msg/Type (e.g. sensor_msgs/msg/JointState), got {msgtype!r}")
+    try:
+        return getattr(importlib.import_module(f"{parts[0]}.{parts[1]}"), parts[2])
+    except (ImportError, AttributeError):
+        raise NodeConfigError(f"unknown message type {msgtype!r}") from None
+
+
+def _type_check(value: str) -> str | None:
+    try:
+        message_class(value)
+    except NodeConfigError as err:
+        return str(err)
+    return None
+
+
+class Relay(Node):
+    """`input` → `output`, message by message."""
+
+    def __init__(self, **kwargs):
+        super().__init__("relay", **kwargs)
+        self.params = Params(self, [
+            Param("input", "/relay/in", "topic to subscribe", read_only=True),
+            Param("output", "/relay/out", "topic to publish", read_only=True),
+            Param("type", "sensor_msgs/msg/JointState", "message type (pkg/msg/Type)", check=_type_check,
+                  read_only=True),
+            Param("raw", False, "forward the CDR bytes without deserialising them", read_only=True),
+        ])
+        p = self.params
+        cls = message_class(p["type"])
+        self.count = 0
+        self.pub = self.create_publisher(cls, p["output"], STREAM_QOS)
+        self.create_subscription(cls, p["input"], self._forward, STREAM_QOS, raw=p["raw"])
+        self.get_logger().info(f"relaying {p['input']} -> {p['output']} ({p['type']}{', raw' if p['raw'] else ''})")
+
+    def _forward(self, msg) -> None:
+        self.pub.publish(msg)
+        self.count += 1
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = Relay()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Lwl2Error as err:
+        rclpy.logging.get_logger("relay").fatal(str(err))
+        raise SystemExit(2) from None
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

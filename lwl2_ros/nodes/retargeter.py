@@ -1,0 +1,302 @@
+"""retargeter: `/mocap/skeleton` (PoseArray) → `/lwl2/target` (sensor_msgs/JointState).
+
+The header stamp of each target is the skeleton's stamp; the names are the robot's controlled joints.
+Methods (parameter `method`):
+- `lwl2`: 15-D features → the exported mocap encoder (onnxruntime) → LWL² look-up in the pose bank
+  (largest feasible k ≤ `k_max`). The model folder is `model_dir` (default `models/<robot>/lwl2`,
+  relative paths resolved against the package's models folders). With `fallback_to_ik` a missing model
+  falls back to `ik` (and says so).
+- `ik`: the IK retargeter on the targets of DESIGN §4 (no model needed; the evaluation baseline),
+  warm-started from the previous target, pushed out of collision by `resolve` when needed.
+
+Joint names: parameter `skeleton.joints` when set, else the latched `/mocap/skeleton_info` JSON;
+`skeleton.keypoints` (7 names, KEYPOINTS order) maps them, default: the info's keypoints or the KEYPOINTS
+names themselves. A bad frame (NaN, missing joints, wrong array length, a stamp not after the last one,
+no joint names) is logged, reported on `/diagnostics` and produces no target: the planner keeps the last.
+A stamp that jumps back by more than `stamp_reset_s` starts a new stream (a restarted source).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from geometry_msgs.msg import PoseArray
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from lwl2_ros.core.errors import Lwl2Error
+from lwl2_ros.core.skeleton import KEYPOINTS
+
+from .common import (
+    ERROR,
+    LATCHED_QOS,
+    OK,
+    SKELETON,
+    SKELETON_INFO,
+    STREAM_QOS,
+    TARGET,
+    WARN,
+    JointMap,
+    NodeConfigError,
+    NodeInputError,
+    Param,
+    Params,
+    Reporter,
+    RobotModels,
+    SkeletonMap,
+    robot_param,
+    spin_nodes,
+    stamp_ns,
+    steady_clock,
+)
+
+METHODS = ("lwl2", "ik")
+
+
+class RetargetError(Lwl2Error):
+    """A frame that gives no safe target (degenerate skeleton, unresolvable collision, bad latent code)."""
+
+
+class IkMethod:
+    """Per-frame IK on the DESIGN §4 targets, warm-started, made collision-free with `resolve`."""
+
+    name = "ik"
+
+    def __init__(self, models: RobotModels):
+        from lwl2_ros.core.ik import IkRetargeter
+        from lwl2_ros.core.targets import TargetBuilder
+
+        self.models = models
+        self.builder = TargetBuilder(models.kin)
+        self.ik = IkRetargeter(models.kin, models.caps, models.exact)
+        self.q_prev = models.kin.neutral()
+
+    def __call__(self, kp: np.ndarray, hips: np.ndarray | None) -> tuple[np.ndarray, int, float]:
+        """(q (n,), k (0: not a look-up), capsule clearance [m]) of (7, 3) keypoints and (2, 3) hips."""
+        from lwl2_ros.core.resolve import resolve
+
+        m = self.models
+        targets = self.builder.targets(kp[None], None if hips is None else hips[None])[0]  # (6, 3)
+        if not np.all(np.isfinite(targets)):
+            raise RetargetError("degenerate skeleton (coincident joints): no IK targets")
+        q = self.ik.solve(targets, self.q_prev)
+        if not m.checker.is_feasible(q):
+            q = resolve(m.caps, q, m.exact).q  # raises ResolveError (an Lwl2Error) when it cannot
+            if not m.checker.is_feasible(q):
+                raise RetargetError("IK pose collides and resolve did not make it feasible")
+        self.q_prev = q
+        return q, 0, float(m.caps.min_distance(q)[0])
+
+
+class Lwl2Method:
+    """Encoder + LWL² look-up in the pose bank of a trained model folder."""
+
+    name = "lwl2"
+
+    def __init__(self, models: RobotModels, folder: Path, k_max: int, kernel: str):
+        from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
+        from lwl2_ros.io.model_artifacts import load_model_folder
+
+        self.art = load_model_folder(folder, robot=models.kin)
+        self.bank = PoseBank(self.art.bank_q, self.art.bank_z, models.checker)
+        self.lookup = Lwl2Lookup(self.bank, models.checker, k_max=min(k_max, self.bank.size), kernel=kernel)
+
+    def __call__(self, kp: np.ndarray, hips: np.ndarray | None) -> tuple[np.ndarray, int, float]:
+        from lwl2_ros.core.features import pose_features
+
+        feats = pose_features(kp[None], None if hips is None else hips[None])  # (1, 15)
+        z = np.asarray(self.art.encode_human(feats), dtype=float).reshape(-1)  # (z,)
+        if not np.all(np.isfinite(z)):
+            raise RetargetError("encoder returned non-finite values")
+        found = self.lookup.query(z)
+        return found.q, found.k, float(found.min_distance)
+
+
+def model_folder(value: str, robot_folder: Path) -> Path:
+    """Parameter `model_dir`: "" = `<robot folder>/lwl2`; relative paths are tried against the models folders."""
+    if not value:
+        return robot_folder / "lwl2"
+    p = Path(value)
+    if p.is_absolute() or p.exists():
+        return p
+    from lwl2_ros.core.robot_spec import models_dirs
+
+    for d in models_dirs():
+        if (d / p).exists():
+            return d / p
+    return p
+
+
+class Retargeter(Node):
+    """Skeleton frames in, feasible joint targets out."""
+
+    def __init__(self, **kwargs):
+        super().__init__("retargeter", **kwargs)
+        self.params = Params(self, [
+            robot_param(),
+            Param("method", "lwl2", "retargeting method", choices=METHODS, read_only=True),
+            Param("model_dir", "", "trained model folder ('' = models/<robot>/lwl2)", read_only=True),
+            Param("fallback_to_ik", True, "use the ik method when the lwl2 model cannot be loaded", read_only=True),
+            Param("k_max", 3, "K: largest number of blended neighbours tried", low=1, high=16, read_only=True),
+            Param("kernel", "inverse_distance", "neighbour weights", choices=("inverse_distance", "gaussian",
+                                                                               "uniform"), read_only=True),
+            Param("skeleton.joints", [], "joint names of the PoseArray, in order ([] = from /mocap/skeleton_info)",
+                  kind="string_array", check=_unique),
+            Param("skeleton.keypoints", [], f"joint names of the keypoints {list(KEYPOINTS)} ([] = from the info, "
+                  "or the keypoint names themselves)", kind="string_array", check=_seven),
+            Param("skeleton.hip_joints", ["r_hip", "l_hip"], "right and left hip joints (facing direction), used "
+                  "when present", check=_two),
+            Param("stamp_reset_s", 1.0, "a stamp this much older than the last starts a new stream (0 = never)",
+                  low=0.0, high=3600.0),
+            Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
+        ], cross_check=_names_agree, on_change=self._on_params)
+        p = self.params
+        self.models = RobotModels.load(p["robot"])
+        self.joints = JointMap(self.models.kin.joint_names)
+        self.report = Reporter(self, hardware_id=self.models.kin.spec.name)
+        self.method = self._make_method()
+        self.info: dict | None = None
+        self.map: SkeletonMap | None = None
+        self.map_error = ""
+        self._remap()
+        self.last_ns: int | None = None
+        self.frames = self.targets = 0
+        self._window: list[tuple[float, int, float]] = []  # (latency s, k, clearance m) since the last status
+        self.pub = self.create_publisher(JointState, TARGET, STREAM_QOS)
+        self.create_subscription(String, SKELETON_INFO, self._on_info, LATCHED_QOS)
+        self.create_subscription(PoseArray, SKELETON, self._on_frame, STREAM_QOS)
+        self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
+        self.get_logger().info(f"method {self.method.name} for robot {self.models.kin.spec.name}")
+
+    def _make_method(self):
+        p = self.params
+        if p["method"] == "ik":
+            return IkMethod(self.models)
+        folder = model_folder(p["model_dir"], self.models.kin.spec.folder)
+        try:
+            return Lwl2Method(self.models, folder, p["k_max"], p["kernel"])
+        except Lwl2Error as err:
+            if not p["fallback_to_ik"]:
+                raise NodeConfigError(f"retargeter: cannot load the lwl2 model: {err}") from None
+            self.report.problem("model", f"cannot load the lwl2 model ({err}); using the ik method "
+                                "(fallback_to_ik)", level=WARN)
+            return IkMethod(self.models)
+
+    # ------------------------------------------------------------------ joint-name mapping
+    def _on_params(self, changed: set[str]) -> None:
+        if changed & {"skeleton.joints", "skeleton.keypoints", "skeleton.hip_joints"}:
+            self._remap()
+
+    def _on_info(self, msg: String) -> None:
+        try:
+            info = json.loads(msg.data)
+            if not isinstance(info, dict) or not isinstance(info.get("joints"), list):
+                raise ValueError("no 'joints' list")
+        except (ValueError, TypeError) as err:
+            self.report.problem("skeleton_info", f"ignored a {SKELETON_INFO} message that is not skeleton info "
+                                f"JSON: {err}")
+            return
+        self.info = info
+        self._remap()
+
+    def _remap(self) -> None:
+        p = self.params
+        joints, keypoints = p["skeleton.joints"], p["skeleton.keypoints"] or None
+        hips = p["skeleton.hip_joints"]
+        if not joints and self.info is not None:
+            joints = [str(j) for j in self.info["joints"]]
+            keypoints = keypoints or self.info.get("keypoints") or None
+            meta_hips = (self.info.get("meta") or {}).get("hip_keypoints") or {}
+            if "r_hip" in meta_hips and "l_hip" in meta_hips:
+                hips = [meta_hips["r_hip"], meta_hips["l_hip"]]
+        try:
+            self.map, self.map_error = SkeletonMap(joints, keypoints, hips), ""
+            self.get_logger().info(f"skeleton joints: {list(self.map.joints)}")
+        except NodeInputError as err:
+            self.map, self.map_error = None, str(err)
+            if joints:
+                self.report.problem("joint_names", str(err))
+
+    # ------------------------------------------------------------------ frames
+    def _on_frame(self, msg: PoseArray) -> None:
+        t0 = time.perf_counter()
+        self.frames += 1
+        ns = stamp_ns(msg.header.stamp)
+        if self.map is None:
+            self.report.problem("joint_names", self.map_error or "no skeleton joint names yet")
+            return
+        if self.last_ns is not None and ns <= self.last_ns:
+            reset = self.params["stamp_reset_s"]
+            if reset > 0 and self.last_ns - ns > reset * 1e9:
+                self.get_logger().info("skeleton stamps jumped back: a new stream")
+            else:
+                self.report.problem("out_of_order", f"stamp {ns / 1e9:.6f} s is not after the last accepted "
+                                    f"{self.last_ns / 1e9:.6f} s: frame dropped")
+                return
+        try:
+            kp, hips = self.map.read(msg)
+            q, k, clearance = self.method(kp, hips)
+        except (NodeInputError, Lwl2Error) as err:
+            self.report.problem("bad_frame", f"{err}: no target (the last one is kept)")
+            return
+        except Exception as err:  # never die on input: report and keep the last target
+            self.report.problem("internal", f"{type(err).__name__}: {err}", level=ERROR)
+            return
+        if q.shape != (self.joints.n,) or not np.all(np.isfinite(q)):
+            self.report.problem("bad_target", "method returned a non-finite pose: no target", level=ERROR)
+            return
+        self.last_ns = ns
+        self.pub.publish(self.joints.msg(q, stamp=msg.header.stamp, frame_id=msg.header.frame_id))
+        self.targets += 1
+        self._window.append((time.perf_counter() - t0, k, clearance))
+
+    def _diagnose(self) -> None:
+        w, self._window = self._window, []
+        values = {"method": self.method.name, "frames": self.frames, "targets": self.targets,
+                  "rejected": sum(self.report.counts.values())}
+        values.update({f"rejected_{k}": v for k, v in self.report.counts.items()})
+        if w:
+            lat = np.array([x[0] for x in w]) * 1e3
+            values.update({"latency_p50_ms": float(np.median(lat)), "latency_max_ms": float(lat.max()),
+                           "k": w[-1][1], "k_mean": float(np.mean([x[1] for x in w])),
+                           "min_clearance_mm": float(min(x[2] for x in w) * 1e3),
+                           "clearance_mm": float(w[-1][2] * 1e3)})
+        message = "retargeting" if w else ("waiting for skeleton frames" if self.map else
+                                           (self.map_error or "no joint names"))
+        self.report.status(OK if self.map else WARN, message, values)
+
+
+def _unique(value: list[str]) -> str | None:
+    return f"skeleton.joints has duplicates: {value}" if len(set(value)) != len(value) else None
+
+
+def _seven(value: list[str]) -> str | None:
+    if value and len(value) != len(KEYPOINTS):
+        return f"skeleton.keypoints needs {len(KEYPOINTS)} names ({', '.join(KEYPOINTS)}), got {len(value)}"
+    return None
+
+
+def _two(value: list[str]) -> str | None:
+    return None if len(value) in (0, 2) else f"skeleton.hip_joints needs 2 names (right, left), got {value}"
+
+
+def _names_agree(values: dict) -> str | None:
+    joints, keypoints = values.get("skeleton.joints") or [], values.get("skeleton.keypoints") or []
+    if joints:
+        unknown = sorted(set(keypoints or KEYPOINTS) - set(joints))
+        if unknown:
+            return (f"skeleton.keypoints names unknown joint names {unknown}; skeleton.joints: {joints}"
+                    if keypoints else f"skeleton.joints lacks the keypoints {unknown}; set skeleton.keypoints")
+    return None
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_nodes([Retargeter], "retargeter", args)
+
+
+if __name__ == "__main__":
+    main()

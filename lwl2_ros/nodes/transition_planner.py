@@ -1,0 +1,308 @@
+"""transition_planner: `/lwl2/target` (JointState) → `/lwl2/planned` (JointState: position, velocity).
+
+It starts from `/joint_states` (until the first target it keeps following them, so the first command is
+one step from where the robot is then: a ramp, never a jump). For each new target it plans the transition
+with `StreamingRetargeter.set_target`: the straight line when its capsules stay clear, else a path through
+the pose graph (`pose_graph`, default `<model_dir>/pose_graph.npz` when present), else it holds. Commands
+come from the velocity/acceleration limiter (`CommandLimiter`), which checks every one of them (joint
+limits, velocity over one period, capsules, exact URDF geometry) and holds the last safe command when a
+step is not safe. From the first target on, a command goes out immediately on each new target and then
+every control period (the timer is restarted, so commands stay a period apart); every command carries the
+header stamp of the latest target.
+
+Refused input (NaN or missing joints, wrong array lengths, unknown joint names, infeasible targets, stamps
+not after the last target's) is logged and reported on `/diagnostics`; the planner keeps going towards the
+last accepted target. `/lwl2/estop` (std_msgs/Bool, latched) true: the next command, sent at once, repeats
+the last one with zero velocity, targets are ignored until it is released, then motion resumes with the
+next target. With `follow_guard`, when the collision guard holds (it republishes an older command on
+`/joint_commands`), the planner re-plans from that command, so the stream can go on.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import OrderedDict
+from pathlib import Path
+
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+
+from lwl2_ros.core.command_stream import Command
+from lwl2_ros.core.errors import Lwl2Error
+from lwl2_ros.core.pose_graph import PoseGraph
+from lwl2_ros.core.streaming import StreamingRetargeter
+
+from .common import (
+    COMMANDS,
+    ERROR,
+    ESTOP,
+    LATCHED_QOS,
+    OK,
+    PLANNED,
+    STATES,
+    STREAM_QOS,
+    TARGET,
+    WARN,
+    JointMap,
+    NodeConfigError,
+    NodeInputError,
+    Param,
+    Params,
+    Reporter,
+    RobotModels,
+    period_param,
+    robot_param,
+    spin_nodes,
+    stamp_ns,
+    steady_clock,
+)
+
+
+def load_graph(value: str, model_dir: str, models: RobotModels) -> PoseGraph | None:
+    """Parameter `pose_graph`: "none" = no graph; "" = `<model folder>/pose_graph.npz` when it exists;
+    else a file that must load and fit the robot."""
+    from .retargeter import model_folder
+
+    if value.lower() == "none":
+        return None
+    path = Path(value) if value else model_folder(model_dir, models.kin.spec.folder) / "pose_graph.npz"
+    if not value and not path.is_file():
+        return None
+    try:
+        graph = PoseGraph.load(path)
+    except Lwl2Error as err:
+        raise NodeConfigError(f"transition_planner: pose_graph {str(path)!r}: {err}") from None
+    if graph.nodes.ndim != 2 or graph.nodes.shape[1] != models.kin.n:
+        raise NodeConfigError(f"transition_planner: pose graph {path} has poses of {graph.nodes.shape[1:]} joints, "
+                              f"robot {models.kin.spec.name!r} has {models.kin.n}")
+    return graph
+
+
+class TransitionPlanner(Node):
+    """Targets in, limited and checked commands out at the control rate."""
+
+    def __init__(self, **kwargs):
+        super().__init__("transition_planner", **kwargs)
+        self.params = Params(self, [
+            robot_param(),
+            period_param(),
+            Param("velocity_scale", 1.0, "fraction of the URDF velocity limits the commands may use", low=0.01,
+                  high=1.0, read_only=True),
+            Param("acceleration", 40.0, "acceleration limit of every joint [rad/s²]", low=0.1, high=10000.0,
+                  read_only=True),
+            Param("model_dir", "", "trained model folder ('' = models/<robot>/lwl2), where the pose graph is looked "
+                  "for", read_only=True),
+            Param("pose_graph", "", "pose graph file ('' = <model_dir>/pose_graph.npz when present, 'none' = "
+                  "straight lines only)", read_only=True),
+            Param("start_tolerance_rad", 0.02, "/joint_states this far outside the joint limits are clipped into "
+                  "them for the start (further out: refused)", low=0.0, high=0.5),
+            Param("stamp_reset_s", 1.0, "a target stamp this much older than the last starts a new stream "
+                  "(0 = never)", low=0.0, high=3600.0),
+            Param("follow_guard", True, "re-plan from the collision guard's command when it holds one (listens "
+                  "to /joint_commands)", read_only=True),
+            Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
+        ])
+        p = self.params
+        self.models = RobotModels.load(p["robot"])
+        kin = self.models.kin
+        self.period = self.models.period(p["control_period_s"])
+        self.joints = JointMap(kin.joint_names)
+        self.report = Reporter(self, hardware_id=kin.spec.name)
+        self.graph = load_graph(p["pose_graph"], p["model_dir"], self.models)
+        self.step_limit = kin.velocity_limit * p["velocity_scale"] * self.period + 1e-12  # (n,)
+        self.stream: StreamingRetargeter | None = None
+        self.measured: np.ndarray | None = None  # (n,) latest /joint_states
+        self.last_sent: np.ndarray | None = None  # (n,) the last command published
+        self.estop = False
+        self.last_target_ns: int | None = None
+        self.stamp = None  # header stamp of the commands: the last target's
+        self.targets = self.commands = self.held = self.resyncs = self._seq = 0
+        self._sent: OrderedDict[bytes, int] = OrderedDict()  # recent commands → sequence number
+        self._last_echo = -1  # sequence number of the newest command the guard forwarded
+        self._resync_key: bytes | None = None
+        self._times: list[float] = []  # planning + tick seconds since the last status
+        self.pub = self.create_publisher(JointState, PLANNED, STREAM_QOS)
+        self.create_subscription(JointState, TARGET, self._on_target, STREAM_QOS)
+        self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
+        self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)
+        if p["follow_guard"]:
+            self.create_subscription(JointState, COMMANDS, self._on_forwarded, STREAM_QOS)
+        self.timer = self.create_timer(self.period, self._tick, clock=steady_clock())
+        self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
+        self.get_logger().info(f"robot {kin.spec.name}, period {self.period * 1e3:.1f} ms, "
+                               + (f"pose graph of {self.graph.n_nodes} nodes" if self.graph else "no pose graph")
+                               + "; waiting for /joint_states")
+
+    # ------------------------------------------------------------------ inputs
+    def _on_state(self, msg: JointState) -> None:
+        try:
+            q, _ = self.joints.read(msg, allow_extra=True)
+        except NodeInputError as err:
+            self.report.problem("bad_state", f"{STATES}: {err}: ignored")
+            return
+        self.measured = q
+        if self.stream is None or self.commands == 0:  # before the first command: follow the robot
+            self._start(q)
+
+    def _start(self, q: np.ndarray) -> None:
+        kin, tol = self.models.kin, self.params["start_tolerance_rad"]
+        out = np.flatnonzero((q < kin.lower - tol) | (q > kin.upper + tol))
+        if out.size:
+            self.report.problem("start_pose", "the robot is outside its joint limits ("
+                                + ", ".join(f"{kin.joint_names[i]}={q[i]:.3f}" for i in out)
+                                + "): not starting", level=ERROR)
+            return
+        q = kin.clip(q)
+        report = self.models.checker.check(q)
+        if not report.ok:
+            self.report.problem("start_pose", f"the robot's pose is not safe ({'; '.join(report.reasons[:3])}): "
+                                "not starting; move it to a collision-free pose", level=ERROR)
+            return
+        if self.stream is not None:  # not moved yet: start from the robot's latest pose
+            self.stream.limiter.q, self.last_sent = q.copy(), q.copy()
+            return
+        p = self.params
+        # the planner uses only set_target/tick: no look-up and no encoder
+        self.stream = StreamingRetargeter(self.models.checker, None, None, graph=self.graph, q0=q,  # type: ignore[arg-type]
+                                          period_s=self.period, velocity_scale=p["velocity_scale"],
+                                          acceleration=p["acceleration"])
+        self.last_sent = q.copy()
+        self.get_logger().info("started from /joint_states: " + ", ".join(f"{x:.3f}" for x in q))
+
+    def _on_target(self, msg: JointState) -> None:
+        t0 = time.perf_counter()
+        if self.stream is None:
+            self.report.problem("not_started", f"no usable {STATES} yet: target ignored")
+            return
+        if self.estop:
+            self.report.problem("estop", "e-stop is active: target ignored", level=OK)
+            return
+        ns = stamp_ns(msg.header.stamp)
+        if self.last_target_ns is not None and ns <= self.last_target_ns:
+            reset = self.params["stamp_reset_s"]
+            if not (reset > 0 and self.last_target_ns - ns > reset * 1e9):
+                self.report.problem("out_of_order", f"target stamp {ns / 1e9:.6f} s is not after the last "
+                                    f"{self.last_target_ns / 1e9:.6f} s: ignored")
+                return
+            self.get_logger().info("target stamps jumped back: a new stream")
+        try:
+            q, _ = self.joints.read(msg)
+        except NodeInputError as err:
+            self.report.problem("bad_target", f"{err}: ignored (going on to the last target)")
+            return
+        checker = self.models.checker
+        if not checker.is_feasible(q):
+            reasons = checker.check(q).reasons
+            self.report.problem("infeasible_target", f"{'; '.join(reasons[:3])}: ignored")
+            return
+        reason = self.stream.set_target(q)
+        if reason:
+            self.report.problem("no_transition", reason)
+        self.last_target_ns, self.stamp = ns, msg.header.stamp
+        self.targets += 1
+        self._emit(t0)
+        self.timer.reset()  # the next periodic command one full period from now
+
+    def _on_estop(self, msg: Bool) -> None:
+        active = bool(msg.data)
+        if active == self.estop:
+            return
+        self.estop = active
+        if active:
+            self.get_logger().warning("e-stop: holding")
+            if self.stream is not None:
+                self.stream.waypoints, self.stream.target, self.stream.mode = [], None, "hold"
+                self.stream.limiter.v = np.zeros_like(self.stream.limiter.v)
+                if self.stamp is not None:
+                    self._emit(time.perf_counter())
+                    self.timer.reset()
+        else:
+            self.get_logger().info("e-stop released: waiting for the next target")
+        self.report.status(WARN if active else OK, "e-stop active" if active else "e-stop released")
+
+    def _on_forwarded(self, msg: JointState) -> None:
+        """The guard's output: a repeated older command of ours means it held; re-plan from there."""
+        if self.stream is None or self.estop or not self._sent:
+            return
+        try:
+            q, _ = self.joints.read(msg)
+        except NodeInputError:
+            return  # not ours: the guard forwards only commands it could read
+        key = q.tobytes()
+        seq = self._sent.get(key)
+        if seq is None or key == self._resync_key or key == self.last_sent.tobytes():
+            return
+        if seq > self._last_echo:  # forwarded, in order (it may lag behind the newest)
+            self._last_echo, self._resync_key = seq, None  # past any stale repeats of an earlier hold
+            return
+        self.resyncs += 1
+        self._resync_key, self._last_echo = key, self._seq
+        self.stream.limiter.q, self.stream.limiter.v = q.copy(), np.zeros(self.joints.n)
+        self.last_sent = q.copy()
+        reason = self.stream.set_target(self.stream.target) if self.stream.target is not None else ""
+        self.report.problem("guard_hold", "the collision guard held an earlier command: re-planning from it"
+                            + (f" ({reason})" if reason else ""))
+
+    # ------------------------------------------------------------------ output
+    def _tick(self) -> None:
+        if self.stream is not None and self.stamp is not None:  # from the first target on
+            self._emit(time.perf_counter())
+
+    def _emit(self, t0: float) -> None:
+        stream = self.stream
+        if self.estop:
+            cmd = Command(stream.q.copy(), np.zeros(self.joints.n), True, "")
+        else:
+            cmd = stream.tick()
+        if cmd.held:
+            self.held += 1
+            if cmd.reason:
+                self.report.problem("held", f"unsafe step refused, holding: {cmd.reason}")
+        q, v = cmd.q, cmd.v
+        kin = self.models.kin
+        if (q.shape != (self.joints.n,) or not np.all(np.isfinite(q)) or not kin.within_limits(q)
+                or np.any(np.abs(q - self.last_sent) > self.step_limit)):  # the limiter never does this
+            self.report.problem("unsafe_command", "the limiter produced an unsafe command: holding", level=ERROR)
+            q, v = self.last_sent, np.zeros(self.joints.n)
+        self.pub.publish(self.joints.msg(q, v, stamp=self.stamp))
+        self.last_sent = q.copy()
+        self.commands += 1
+        self._seq = self.commands
+        key = q.tobytes()
+        self._sent[key] = self._seq
+        self._sent.move_to_end(key)
+        if len(self._sent) > 256:
+            self._sent.popitem(last=False)
+        self._times.append(time.perf_counter() - t0)
+
+    def _diagnose(self) -> None:
+        times, self._times = self._times, []
+        values: dict = {"period_ms": self.period * 1e3, "commands": self.commands, "targets": self.targets,
+                        "held": self.held, "guard_holds": self.resyncs, "rejected": sum(self.report.counts.values()),
+                        "pose_graph_nodes": self.graph.n_nodes if self.graph else 0}
+        values.update({f"rejected_{k}": n for k, n in self.report.counts.items()})
+        if times:
+            ms = np.array(times) * 1e3
+            values.update({"step_p50_ms": float(np.median(ms)), "step_max_ms": float(ms.max())})
+        if self.stream is None:
+            self.report.status(WARN, f"waiting for a safe pose on {STATES}", values)
+            return
+        values["mode"] = self.stream.mode
+        values["clearance_mm"] = float(self.models.caps.min_distance(self.last_sent)[0] * 1e3)
+        if self.stream.target is not None:
+            values["to_target_rad"] = float(np.max(np.abs(self.stream.target - self.last_sent)))
+        if self.measured is not None:
+            values["tracking_error_rad"] = float(np.max(np.abs(self.measured - self.last_sent)))
+        message = ("e-stop: holding" if self.estop else f"planning ({self.stream.mode})" if self.stamp is not None
+                   else "waiting for the first target")
+        self.report.status(WARN if self.estop else OK, message, values)
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_nodes([TransitionPlanner], "transition_planner", args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,166 @@
+"""collision_guard in rclpy: forwards a good command with its stamp; refuses colliding, out-of-limit,
+too-fast and malformed commands (holding the last safe one, saying why); e-stop; capsule markers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from node_harness import ARMS_CROSSED, crossing, diagnostics_text, last_values
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from visualization_msgs.msg import MarkerArray
+
+from lwl2_ros.core.exact_collision import FclExactChecker
+from lwl2_ros.nodes.collision_guard import CollisionGuard
+from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS, to_stamp
+
+NAME = "lwl2_ros/collision_guard"
+
+
+class Rig:
+    """A guard, a probe publishing /joint_states and /lwl2/planned, and the collected outputs."""
+
+    def __init__(self, ros, q_state: np.ndarray, **params):
+        self.ros = ros
+        self.guard = ros.make(CollisionGuard, robot="theo", diagnostics_period_s=0.2, **params)
+        self.kin = self.guard.models.kin
+        self.step = self.kin.velocity_limit * self.guard.period
+        self.out = ros.collect(JointState, "/joint_commands")
+        self.diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+        self.planned = ros.publisher(JointState, "/lwl2/planned")
+        self.states = ros.publisher(JointState, "/joint_states")
+        assert ros.wait_matched(self.planned) and ros.wait_matched(self.states)
+        self.states.publish(self.guard.joints.msg(q_state))
+        assert ros.spin_until(lambda: self.guard.measured is not None)
+        self.sec = 100
+
+    def send(self, q: np.ndarray | None, wait_out: bool = True, msg: JointState | None = None) -> JointState:
+        """Publish one planned command (stamped sec, 7 ns) and spin until the guard handled it."""
+        self.sec += 1
+        if msg is None:
+            msg = self.guard.joints.msg(q, np.zeros(len(q)), stamp=to_stamp(self.sec * 10**9 + 7))
+        before, n_out = self.guard.received, len(self.out)
+        self.planned.publish(msg)
+        assert self.ros.spin_until(lambda: self.guard.received > before)
+        if wait_out:
+            self.ros.spin_until(lambda: len(self.out) > n_out, timeout=1.0)
+        self.ros.spin_for(0.21)  # one published report per kind of problem every 0.2 s
+        return msg
+
+
+def test_forwards_a_good_command_with_its_stamp(ros):
+    rig = Rig(ros, np.zeros(13))
+    q = rig.kin.neutral() + 0.5 * rig.step * np.sign(np.arange(13) % 2 - 0.5)
+    sent = rig.send(q)
+    assert len(rig.out) == 1
+    got = rig.out[0]
+    assert got.header.stamp == sent.header.stamp and list(got.name) == list(rig.kin.joint_names)
+    np.testing.assert_array_equal(got.position, q)
+    assert isinstance(rig.guard.models.checker.fcl, FclExactChecker)  # python-fcl, the second opinion
+
+
+def test_refuses_colliding_and_too_fast_commands(ros):
+    kin_q0 = np.zeros(13)
+    rig = Rig(ros, kin_q0)
+    kin, checker = rig.kin, rig.guard.models.checker
+    crossed = np.clip(np.array(ARMS_CROSSED["theo"]), kin.lower, kin.upper)
+    free, colliding = crossing(checker, kin.neutral(), crossed, 0.5 * rig.step)
+    assert np.all(np.abs(colliding - free) <= rig.step)  # a step the velocity check allows
+    rig.states.publish(rig.guard.joints.msg(free))
+    assert ros.spin_until(lambda: np.allclose(rig.guard.measured, free))
+    good = rig.send(free)
+    assert len(rig.out) == 1 and rig.out[-1].header.stamp == good.header.stamp
+
+    rig.send(colliding)  # collides: the last good command is republished
+    assert len(rig.out) == 2 and rig.out[-1].header.stamp == good.header.stamp
+    np.testing.assert_array_equal(rig.out[-1].position, free)
+    assert "collision:" in diagnostics_text(rig.diags)
+
+    fast = free.copy()
+    fast[0] += 3.0 * rig.step[0]
+    assert checker.is_feasible(fast)
+    rig.send(fast)
+    assert "velocity:" in diagnostics_text(rig.diags) and "velocity limit: torso_y" in diagnostics_text(rig.diags)
+    np.testing.assert_array_equal(rig.out[-1].position, free)
+    assert ros.spin_until(lambda: last_values(rig.diags, NAME).get("rejected") == "2")
+    assert rig.guard.rejected == 2 and "unsafe_refused" in last_values(rig.diags, NAME)
+    for msg in rig.out:  # nothing unsafe ever left
+        assert checker.is_feasible(np.array(msg.position))
+
+
+def test_refuses_an_out_of_limit_command(ros):
+    i = 1
+    near = np.zeros(13)
+    rig = Rig(ros, near)
+    kin = rig.kin
+    near[i] = kin.upper[i] - 0.3 * rig.step[i]  # just within the limit ...
+    beyond = near.copy()
+    beyond[i] = kin.upper[i] + 0.3 * rig.step[i]  # ... and just beyond it, one small step on
+    assert rig.guard.models.checker.is_feasible(near)
+    rig.states.publish(rig.guard.joints.msg(near))
+    assert ros.spin_until(lambda: np.allclose(rig.guard.measured, near))
+    rig.send(near)
+    rig.send(beyond)
+    assert "joint_limit:" in diagnostics_text(rig.diags) and "joint limit: r_arm_sh_p1" in diagnostics_text(rig.diags)
+    assert len(rig.out) == 2 and all(np.array_equal(m.position, near) for m in rig.out)
+
+
+def test_malformed_and_estop(ros):
+    rig = Rig(ros, np.zeros(13))
+    kin, checker = rig.kin, rig.guard.models.checker
+    good = rig.send(kin.neutral())
+    n = len(rig.out)
+    nan = rig.guard.joints.msg(kin.neutral(), stamp=to_stamp(200 * 10**9))
+    nan.position[4] = float("nan")
+    short = rig.guard.joints.msg(kin.neutral(), stamp=to_stamp(201 * 10**9))
+    short.position = short.position[:-2]
+    unknown = rig.guard.joints.msg(kin.neutral(), stamp=to_stamp(202 * 10**9))
+    unknown.name[0] = "waist"
+    for msg in (nan, short, unknown):
+        rig.send(None, msg=msg)
+    older = rig.guard.joints.msg(kin.neutral(), stamp=to_stamp(100_600_000_000))  # 0.4 s before the good one
+    rig.send(None, msg=older)
+    assert rig.guard.report.counts["malformed"] == 3 and rig.guard.report.counts["out_of_order"] == 1
+    text = diagnostics_text(rig.diags)
+    for words in ("NaN", "wrong array length", "unknown joint names", "older than the last forwarded"):
+        assert words in text, words
+    assert len(rig.out) == n + 4 and all(m.header.stamp == good.header.stamp for m in rig.out[n:])
+
+    estop = ros.publisher(Bool, "/lwl2/estop", LATCHED_QOS)
+    assert ros.wait_matched(estop)
+    estop.publish(Bool(data=True))
+    assert ros.spin_until(lambda: rig.guard.estop)
+    q = kin.neutral() + 0.5 * rig.step
+    rig.send(q)
+    assert all(np.array_equal(m.position, kin.neutral()) for m in rig.out)  # held under e-stop
+    estop.publish(Bool(data=False))
+    assert ros.spin_until(lambda: not rig.guard.estop)
+    rig.send(q)
+    np.testing.assert_array_equal(rig.out[-1].position, q)
+    for msg in rig.out:
+        assert checker.is_feasible(np.array(msg.position))
+
+
+def test_first_command_must_start_at_the_joint_states(ros):
+    rig = Rig(ros, np.zeros(13))
+    far = rig.kin.neutral()
+    far[1] = 0.5
+    rig.send(far, wait_out=False)
+    assert not rig.out and "start jump" in diagnostics_text(rig.diags)
+
+
+@pytest.mark.parametrize("colliding", [False, True])
+def test_capsule_markers(ros, colliding):
+    rig = Rig(ros, np.zeros(13), markers_period_s=0.05)
+    markers = ros.collect(MarkerArray, "/lwl2/capsules")
+    kin = rig.kin
+    q = np.clip(np.array(ARMS_CROSSED["theo"]), kin.lower, kin.upper) if colliding else kin.neutral()
+    rig.send(q, wait_out=False)
+    assert ros.spin_until(lambda: len(markers) > 0)
+    arr = markers[-1]
+    n_caps = len(rig.guard.models.caps.capsules)
+    assert len(arr.markers) == 2 * n_caps
+    red = [m for m in arr.markers if m.color.r > 0.9 and m.color.g < 0.5]
+    assert bool(red) == colliding
+    assert arr.markers[0].header.frame_id == kin.spec.base_link

@@ -1,0 +1,70 @@
+"""pybullet_sim in rclpy: /joint_states follow /joint_commands, /robot_description latched, self-contacts
+counted, malformed commands reported and ignored, e-stop holds."""
+
+from __future__ import annotations
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from node_harness import ARMS_CROSSED, diagnostics_text
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, String
+
+from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS
+from lwl2_ros.nodes.pybullet_sim import PyBulletSim
+
+
+def controlled(msg: JointState, names) -> np.ndarray:
+    where = {n: i for i, n in enumerate(msg.name)}
+    return np.array([msg.position[where[n]] for n in names])
+
+
+def test_joint_states_follow_commands(ros):
+    sim = ros.make(PyBulletSim, robot="theo", diagnostics_period_s=0.2)
+    names = sim.joints.names
+    states = ros.collect(JointState, "/joint_states")
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    description = ros.collect(String, "/robot_description", LATCHED_QOS)
+    assert ros.spin_until(lambda: len(states) >= 3 and description)
+    assert "<robot" in description[0].data and list(states[-1].name[: len(names)]) == list(names)
+    assert len(states[-1].name) > len(names)  # the other movable joints too
+    np.testing.assert_allclose(controlled(states[-1], names), sim.models.kin.neutral(), atol=0.02)
+
+    cmd = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(cmd)
+    target = sim.models.kin.neutral()
+    target[[1, 3, 8]] = [-0.5, 0.4, 0.5]
+    cmd.publish(sim.joints.msg(target))
+    assert ros.spin_until(lambda: np.max(np.abs(controlled(states[-1], names) - target)) < 0.02, timeout=5.0)
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in states]
+    assert np.all(np.diff(stamps) > 0)
+
+    bad = sim.joints.msg(np.zeros(len(names)))
+    bad.position[2] = float("nan")
+    cmd.publish(bad)
+    out = sim.joints.msg(target)
+    out.position[1] = 5.0  # beyond the limit
+    cmd.publish(out)
+    assert ros.spin_until(lambda: "malformed" in diagnostics_text(diags) and "joint_limit" in diagnostics_text(diags))
+    ros.spin_for(0.3)
+    assert np.max(np.abs(controlled(states[-1], names) - target)) < 0.02  # still at the last good command
+
+    estop = ros.publisher(Bool, "/lwl2/estop", LATCHED_QOS)
+    assert ros.wait_matched(estop)
+    estop.publish(Bool(data=True))
+    assert ros.spin_until(lambda: sim.estop)
+    cmd.publish(sim.joints.msg(sim.models.kin.neutral()))
+    ros.spin_for(0.3)
+    assert np.max(np.abs(controlled(states[-1], names) - target)) < 0.02  # held under e-stop
+
+
+def test_counts_self_contacts(ros):
+    sim = ros.make(PyBulletSim, robot="theo", mode="kinematic", contact_check_period_s=0.02,
+                   diagnostics_period_s=0.2)
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    cmd = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(cmd)
+    kin = sim.models.kin
+    cmd.publish(sim.joints.msg(np.clip(np.array(ARMS_CROSSED["theo"]), kin.lower, kin.upper)))
+    assert ros.spin_until(lambda: "self_contact" in diagnostics_text(diags) and sim.contact_hits > 0)
+    assert ros.spin_until(lambda: any(st.message == "self-contact" for arr in diags for st in arr.status))
+    assert "contacts_now=" in diagnostics_text(diags)

@@ -1,0 +1,104 @@
+"""retargeter in rclpy: targets carry the skeleton's stamps, are feasible, NaN/short/out-of-order frames give
+no target and a /diagnostics report; joint names from /mocap/skeleton_info; the lwl2 method on a tiny model
+reports k, clearance and latency."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray
+from node_harness import diagnostics_text, last_values
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from lwl2_ros.core.skeleton import KEYPOINTS
+from lwl2_ros.io.bags import skeleton_info
+from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS, pose_array, to_stamp
+from lwl2_ros.nodes.mocap_player import clip_skeleton
+from lwl2_ros.nodes.retargeter import Retargeter
+
+NAME = "lwl2_ros/retargeter"
+
+
+@pytest.fixture(scope="module")
+def walk():
+    return clip_skeleton("walk", list(KEYPOINTS), True)
+
+
+def frame(walk, i: int, sec: int) -> PoseArray:
+    return pose_array(walk.positions[i], to_stamp(sec * 10**9 + 5))
+
+
+def test_ik_targets_carry_stamps_and_bad_frames_are_reported(ros, walk):
+    node = ros.make(Retargeter, robot="theo", method="ik", skeleton__joints=list(walk.names),
+                    diagnostics_period_s=0.2)
+    targets = ros.collect(JointState, "/lwl2/target")
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    pub = ros.publisher(PoseArray, "/mocap/skeleton")
+    assert ros.wait_matched(pub)
+    for i in range(5):
+        pub.publish(frame(walk, i, 10 + i))
+        assert ros.spin_until(lambda n=i + 1: len(targets) == n)
+    assert [t.header.stamp.sec for t in targets] == [10, 11, 12, 13, 14]
+    assert all(t.header.stamp.nanosec == 5 and list(t.name) == list(node.joints.names) for t in targets)
+    for t in targets:
+        assert node.models.checker.is_feasible(np.array(t.position))
+
+    nan = frame(walk, 5, 20)
+    nan.poses[3].position.x = float("nan")  # a keypoint lost by the tracker
+    short = frame(walk, 6, 21)
+    short.poses = short.poses[:4]
+    older = frame(walk, 7, 14)  # not after the last one
+    for msg in (nan, short, older):
+        ros.publish_refused(pub, msg, node)
+    assert len(targets) == 5
+    pub.publish(frame(walk, 8, 22))
+    assert ros.spin_until(lambda: len(targets) == 6) and targets[-1].header.stamp.sec == 22
+    assert ros.spin_until(lambda: last_values(diags, NAME).get("rejected") == "3")
+    values = last_values(diags, NAME)
+    assert values["rejected_bad_frame"] == "2" and values["rejected_out_of_order"] == "1"
+    text = diagnostics_text(diags)
+    assert "NaN/missing joints" in text and "wrong array length" in text and "is not after" in text
+    assert ros.spin_until(lambda: "latency_p50_ms" in diagnostics_text(diags))
+    assert "clearance_mm" in diagnostics_text(diags) and " k=0" in diagnostics_text(diags)
+
+
+def test_joint_names_from_skeleton_info(ros, walk):
+    node = ros.make(Retargeter, robot="theo", method="ik")
+    targets = ros.collect(JointState, "/lwl2/target")
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    info = ros.publisher(String, "/mocap/skeleton_info", LATCHED_QOS)
+    pub = ros.publisher(PoseArray, "/mocap/skeleton")
+    assert ros.wait_matched(pub) and ros.wait_matched(info)
+    pub.publish(frame(walk, 0, 1))  # no joint names yet
+    assert ros.spin_until(lambda: "joint_names" in diagnostics_text(diags))
+    info.publish(String(data="{not json"))
+    assert ros.spin_until(lambda: "skeleton_info" in diagnostics_text(diags))
+    assert node.map is None
+    info.publish(String(data=json.dumps(skeleton_info(walk))))
+    assert ros.spin_until(lambda: node.map is not None)
+    pub.publish(frame(walk, 1, 2))
+    assert ros.spin_until(lambda: len(targets) == 1) and targets[0].header.stamp.sec == 2
+
+
+def test_lwl2_method_reports_k(ros, walk, tiny_model):
+    node = ros.make(Retargeter, robot="theo", method="lwl2", model_dir=str(tiny_model("theo")),
+                    fallback_to_ik=False, skeleton__joints=list(walk.names), diagnostics_period_s=0.2)
+    assert node.method.name == "lwl2"
+    targets = ros.collect(JointState, "/lwl2/target")
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    pub = ros.publisher(PoseArray, "/mocap/skeleton")
+    assert ros.wait_matched(pub)
+    for i in range(10):
+        pub.publish(frame(walk, i, 30 + i))
+    assert ros.spin_until(lambda: len(targets) == 10)
+    assert [t.header.stamp.sec for t in targets] == list(range(30, 40))
+    for t in targets:
+        assert node.models.checker.is_feasible(np.array(t.position))
+    assert ros.spin_until(lambda: "k" in last_values(diags, NAME))
+    values = last_values(diags, NAME)
+    assert values["method"] == "lwl2" and 1 <= int(values["k"]) <= 3
+    assert float(values["min_clearance_mm"]) >= 0 and float(values["latency_p50_ms"]) > 0

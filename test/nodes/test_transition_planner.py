@@ -1,0 +1,267 @@
+"""transition_planner in rclpy: ramps from /joint_states, limited and collision-free commands, the target's
+stamp carried at once, e-stop within one period, malformed input reported and never followed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from node_harness import ARMS_CROSSED, PublishLog, diagnostics_text, last_values
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+
+from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS, RobotModels, to_stamp
+from lwl2_ros.nodes.transition_planner import TransitionPlanner
+
+NAME = "lwl2_ros/transition_planner"
+
+
+@pytest.fixture(scope="module")
+def judge():
+    """An independent full check (limits, capsules, coal, python-fcl) to score the planner's output."""
+    return RobotModels.load("theo", second_opinion=True)
+
+
+def pose(kin, **joints) -> np.ndarray:
+    q = kin.neutral().copy()
+    for name, value in joints.items():
+        q[kin.joint_names.index(name)] = value
+    return q
+
+
+def start(ros, q0: np.ndarray, **params) -> TransitionPlanner:
+    planner = ros.make(TransitionPlanner, robot="theo", pose_graph="none", diagnostics_period_s=0.2, **params)
+    states = ros.publisher(JointState, "/joint_states")
+    assert ros.wait_matched(states)
+    msg = planner.joints.msg(q0)
+    msg.name.append("head_y")  # a real robot reports more joints than the controlled ones
+    msg.position.append(0.0)
+    states.publish(msg)
+    assert ros.spin_until(lambda: planner.stream is not None)
+    return planner
+
+
+def target_msg(planner: TransitionPlanner, q: np.ndarray, sec: int) -> JointState:
+    msg = planner.joints.msg(q, stamp=to_stamp(sec * 10**9 + 123))
+    return msg
+
+
+def assert_safe_stream(positions: np.ndarray, velocities: np.ndarray, judge, period: float) -> None:
+    kin = judge.kin
+    steps = np.abs(np.diff(positions, axis=0))
+    assert np.all(steps <= kin.velocity_limit * period + 1e-9), steps.max(axis=0)
+    assert np.all(np.abs(velocities) <= kin.velocity_limit + 1e-9)
+    for q in positions:
+        assert judge.checker.is_feasible(q), judge.checker.check(q).reasons
+
+
+def test_ramps_from_joint_states_to_the_target(ros, judge):
+    kin = judge.kin
+    q0 = pose(kin, r_arm_sh_p1=0.3, l_arm_sh_p1=-0.3)
+    target = pose(kin, r_arm_sh_p1=-0.4, r_arm_sh_p2=0.5, l_arm_sh_p1=0.4, torso_y=0.3)
+    assert judge.checker.is_feasible(q0) and judge.checker.is_feasible(target)
+    planner = start(ros, q0)
+    log = PublishLog(planner.pub)
+    planner.pub = log
+    planned = ros.collect(JointState, "/lwl2/planned")
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    assert ros.spin_until(lambda: "waiting for the first target" in diagnostics_text(diags))
+    assert not planned  # nothing before the first target
+    pub = ros.publisher(JointState, "/lwl2/target")
+    assert ros.wait_matched(pub)
+    pub.publish(target_msg(planner, target, 100))
+    assert ros.spin_until(lambda: planned and np.allclose(planned[-1].position, target, atol=1e-9), timeout=5.0)
+    ros.spin_until(lambda: "mode=direct" in diagnostics_text(diags), timeout=1.0)
+
+    q = np.array([m.position for m in planned])  # (T, n)
+    v = np.array([m.velocity for m in planned])
+    assert np.max(np.abs(q[0] - q0)) > 0  # a ramp from /joint_states: one (limited) step from the robot's pose
+    assert_safe_stream(np.vstack([q0, q]), np.vstack([np.zeros(13), v]), judge, planner.period)
+    assert all(m.header.stamp.sec == 100 and m.header.stamp.nanosec == 123 for m in planned)  # carried
+    # the first command with the target's stamp was published inside the target callback, not by the timer
+    first = next(entry for entry in log.log if entry[1].header.stamp.sec == 100)
+    assert "_on_target" in first[2]
+    assert np.any(np.abs(np.array(first[1].position) - q0) > 1e-6)
+    assert "mode=direct" in diagnostics_text(diags)
+
+
+def test_estop_holds_within_one_period(ros, judge):
+    kin = judge.kin
+    planner = start(ros, kin.neutral())
+    log = PublishLog(planner.pub)
+    planner.pub = log
+    target = pose(kin, r_arm_sh_p1=-1.2, l_arm_sh_p1=1.2)
+    pub = ros.publisher(JointState, "/lwl2/target")
+    estop = ros.publisher(Bool, "/lwl2/estop", LATCHED_QOS)
+    assert ros.wait_matched(pub) and ros.wait_matched(estop)
+    pub.publish(target_msg(planner, target, 10))
+    assert ros.spin_until(lambda: len([e for e in log.log if np.any(np.abs(e[1].velocity) > 0.5)]) >= 5)
+    estop.publish(Bool(data=True))
+    assert ros.spin_until(lambda: planner.estop)
+    ros.spin_for(0.15)
+    stopped = next(i for i, e in enumerate(log.log) if "_on_estop" in e[2])
+    hold = np.array(log.log[stopped][1].position)
+    assert np.allclose(hold, log.log[stopped - 1][1].position)  # the command at the e-stop repeats the last
+    after = log.log[stopped:]
+    assert len(after) >= 10
+    assert all(np.array_equal(e[1].position, hold) and not np.any(e[1].velocity) for e in after)
+    assert np.max(np.abs(hold - target)) > 0.3  # it really stopped on the way
+    pub.publish(target_msg(planner, kin.neutral(), 11))  # ignored under e-stop
+    ros.spin_for(0.1)
+    assert np.array_equal(log.log[-1][1].position, hold)
+    estop.publish(Bool(data=False))
+    assert ros.spin_until(lambda: not planner.estop)
+    pub.publish(target_msg(planner, kin.neutral(), 12))
+    assert ros.spin_until(lambda: np.allclose(log.log[-1][1].position, kin.neutral(), atol=1e-9), timeout=5.0)
+    q = np.array([e[1].position for e in log.log])
+    assert_safe_stream(q, np.array([e[1].velocity for e in log.log]), judge, planner.period)
+
+
+def test_malformed_input_is_reported_and_never_followed(ros, judge):
+    kin = judge.kin
+    planner = start(ros, kin.neutral())
+    planned = ros.collect(JointState, "/lwl2/planned")
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    pub = ros.publisher(JointState, "/lwl2/target")
+    states = ros.publisher(JointState, "/joint_states")
+    assert ros.wait_matched(pub) and ros.wait_matched(states)
+    good = pose(kin, r_arm_sh_p1=0.4)
+    pub.publish(target_msg(planner, good, 50))
+    nan = target_msg(planner, pose(kin, r_arm_sh_p1=-0.5), 51)
+    nan.position[3] = float("nan")
+    short = target_msg(planner, pose(kin, r_arm_sh_p1=-0.5), 52)
+    short.position = short.position[:5]
+    unknown = target_msg(planner, pose(kin, r_arm_sh_p1=-0.5), 53)
+    unknown.name[2] = "no_such_joint"
+    missing = target_msg(planner, pose(kin, r_arm_sh_p1=-0.5), 54)
+    missing.name, missing.position = missing.name[:-1], missing.position[:-1]
+    older = target_msg(planner, pose(kin, r_arm_sh_p1=-0.5), 49)  # out of order
+    crossed = target_msg(planner, np.array(ARMS_CROSSED["theo"]), 55)  # collides
+    out = target_msg(planner, pose(kin, r_arm_sh_p1=3.0), 56)  # beyond the joint limit
+    for msg in (nan, short, unknown, missing, older, crossed, out):
+        ros.publish_refused(pub, msg, planner)
+    bad_state = planner.joints.msg(kin.neutral())
+    bad_state.position[0] = float("nan")
+    states.publish(bad_state)
+    assert ros.spin_until(lambda: last_values(diags, NAME).get("rejected_bad_target") == "4"
+                          and "rejected_infeasible_target" in last_values(diags, NAME)
+                          and "rejected_bad_state" in last_values(diags, NAME), timeout=4.0)
+    assert ros.spin_until(lambda: planned and np.allclose(planned[-1].position, good, atol=1e-9), timeout=3.0)
+    values = last_values(diags, NAME)
+    assert values["rejected_out_of_order"] == "1" and values["rejected_infeasible_target"] == "2"
+    text = diagnostics_text(diags)
+    for words in ("NaN", "wrong array length", "unknown joint names", "missing joints", "not after", "capsules",
+                  "joint limit"):
+        assert words in text, words
+    q = np.array([m.position for m in planned])
+    assert_safe_stream(q, np.array([m.velocity for m in planned]), judge, planner.period)
+    assert {m.header.stamp.sec for m in planned} == {50}  # the refused targets are never followed
+
+
+def test_refuses_to_start_from_an_unsafe_pose(ros):
+    planner = ros.make(TransitionPlanner, robot="theo", pose_graph="none", diagnostics_period_s=0.2)
+    planned = ros.collect(JointState, "/lwl2/planned")
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    states = ros.publisher(JointState, "/joint_states")
+    assert ros.wait_matched(states)
+    states.publish(planner.joints.msg(np.array(ARMS_CROSSED["theo"])))
+    assert ros.spin_until(lambda: "start_pose" in diagnostics_text(diags))
+    pub = ros.publisher(JointState, "/lwl2/target")
+    assert ros.wait_matched(pub)
+    pub.publish(target_msg(planner, planner.models.kin.neutral(), 3))
+    assert ros.spin_until(lambda: "not_started" in diagnostics_text(diags))
+    ros.spin_for(0.3)
+    assert planner.stream is None and not planned
+    assert "waiting for a safe pose" in diagnostics_text(diags)
+
+
+def blocked_pair(judge) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Feasible poses a, b whose straight line collides, and a pose m with free lines a → m → b (seeded)."""
+    from lwl2_ros.core.segment_check import LineChecker, line_is_free
+
+    kin, checker = judge.kin, judge.checker
+    step = kin.velocity_limit * kin.spec.control_period_s
+    lines = LineChecker(checker, step)
+    rng = np.random.default_rng(7)
+
+    def feasible() -> np.ndarray:
+        while True:
+            q = rng.uniform(kin.lower, kin.upper)
+            if checker.is_feasible(q):
+                return q
+
+    for _ in range(500):
+        a, b = feasible(), feasible()
+        if lines.is_free(a, b):
+            continue
+        for _ in range(200):
+            m = feasible()
+            if line_is_free(checker, a, m, step) and line_is_free(checker, m, b, step):
+                return a, b, m
+    raise AssertionError("no blocked pair found")
+
+
+def test_blocked_line_holds_without_a_graph_and_goes_around_with_one(ros, judge, tmp_path):
+    from lwl2_ros.core.pose_graph import PoseGraph
+    from lwl2_ros.core.segment_check import steps_needed
+
+    a, b, m = blocked_pair(judge)
+    kin = judge.kin
+    step = kin.velocity_limit * kin.spec.control_period_s
+    graph = PoseGraph(np.array([a, m, b]), np.array([[0, 1], [1, 2]]),
+                      np.array([steps_needed(a, m, step), steps_needed(m, b, step)], float), step)
+    path = graph.save(tmp_path / "pose_graph.npz")
+
+    straight = start(ros, a)
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    planned = ros.collect(JointState, "/lwl2/planned")
+    pub = ros.publisher(JointState, "/lwl2/target")
+    assert ros.wait_matched(pub)
+    pub.publish(target_msg(straight, b, 7))
+    assert ros.spin_until(lambda: "no_transition" in diagnostics_text(diags))
+    ros.spin_for(0.2)
+    assert planned and all(np.allclose(msg.position, a) for msg in planned)  # held where it was
+    ros.executor.remove_node(straight)
+
+    around = ros.make(TransitionPlanner, robot="theo", pose_graph=str(path), diagnostics_period_s=0.2)
+    log = PublishLog(around.pub)
+    around.pub = log
+    states = ros.publisher(JointState, "/joint_states")
+    assert ros.wait_matched(states)
+    states.publish(around.joints.msg(a))
+    assert ros.spin_until(lambda: around.stream is not None)
+    pub.publish(target_msg(around, b, 8))
+    assert ros.spin_until(lambda: log.log and np.allclose(log.log[-1][1].position, b, atol=1e-9), timeout=8.0)
+    assert ros.spin_until(lambda: "planning (graph)" in diagnostics_text(diags) or around.stream.mode == "graph")
+    q = np.array([e[1].position for e in log.log])
+    assert np.min(np.max(np.abs(q - m), axis=1)) < 1e-9  # through the graph node
+    assert_safe_stream(q, np.array([e[1].velocity for e in log.log]), judge, around.period)
+
+
+def test_replans_from_the_command_the_guard_held(ros, judge):
+    kin = judge.kin
+    planner = start(ros, kin.neutral())
+    log = PublishLog(planner.pub)
+    planner.pub = log
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    pub = ros.publisher(JointState, "/lwl2/target")
+    guard_out = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(pub) and ros.wait_matched(guard_out)
+    target = pose(kin, r_arm_sh_p1=-1.2)
+    pub.publish(target_msg(planner, target, 5))
+    assert ros.spin_until(lambda: len(log.log) >= 12)
+    held = log.log[5][1]
+    for entry in log.log[:6]:  # the guard forwarded commands 0..5 ...
+        guard_out.publish(entry[1])
+    guard_out.publish(held)  # ... then held command 5 (it refused a later one)
+    assert ros.spin_until(lambda: planner.resyncs == 1)
+    n = len(log.log)
+    ros.spin_for(0.05)
+    after = np.array([e[1].position for e in log.log[n:]])
+    step = np.abs(after[0] - np.array(held.position))
+    assert np.all(step <= kin.velocity_limit * planner.period + 1e-9)  # continues from the held command
+    assert ros.spin_until(lambda: np.allclose(log.log[-1][1].position, target, atol=1e-9), timeout=4.0)
+    assert ros.spin_until(lambda: "guard_hold" in diagnostics_text(diags))
+    guard_out.publish(held)  # a stale repeat of the same hold changes nothing
+    ros.spin_for(0.05)
+    assert planner.resyncs == 1
