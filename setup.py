@@ -19,7 +19,7 @@ def tree(folder: str) -> list[tuple[str, list[str]]]:
 
 
 NODE_MODULES = ("mocap_player", "retargeter", "transition_planner", "collision_guard", "pybullet_sim", "robot_driver",
-                "suite")
+                "suite", "relay", "bench_probe", "recorder")
 NODES = [(n, f"lwl2_ros.nodes.{n}:main") for n in NODE_MODULES]  # `ros2 run lwl2_ros <name>`
 
 setup(
@@ -30,7 +30,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
-        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml") + glob("config/*.xml")),
         *tree("models"),
     ],
     install_requires=["setuptools"],

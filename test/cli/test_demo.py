@@ -1,24 +1,49 @@
-"""`lwl2 demo` end to end on its defaults (short): report, pictures, bag, and 0 collision frames."""
+"""`lwl2 demo` end to end (short): the node suite as processes with a tiny trained model, and the offline path.
+Report, pictures, the recorded bag, and 0 collision frames."""
 
 from __future__ import annotations
 
 import json
 
 from lwl2_ros.cli.main import main
-from lwl2_ros.io.bags import read_joint_state_bag
+from lwl2_ros.io.bags import bag_info, read_joint_state_bag
 
 
-def test_demo_runs_and_reports(tmp_path, capsys):
+def _last_json(capsys) -> dict:
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+
+
+def test_demo_through_the_nodes(tmp_path, capsys, tiny_model):
     out = tmp_path / "demo"
-    assert main(["demo", "--out", str(out), "--loops", "1", "--gif-fps", "4", "--json"]) == 0
-    data = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert main(["demo", "--out", str(out), "--loops", "1", "--gif-fps", "4", "--model", str(tiny_model("theo")),
+                 "--json"]) == 0
+    data = _last_json(capsys)
     for key in ("frames", "collision_frames", "tracking_mm", "report"):
         assert key in data
-    assert data["frames"] > 100 and data["collision_frames"] == 0 and data["limit_violations"] == 0
-    assert 0 < data["tracking_mm"] < 200
+    assert data["method"] == "lwl2" and not data["offline"]
+    assert data["frames"] > 100 and data["collision_frames"] == 0 and data["joint_limit_violations"] == 0
+    # each command within one period's step of the one before; the guard lets a stream resume after a hold
+    # with at most `max_step_periods` (2) periods of motion, so a loaded machine may show up to 2
+    assert data["max_speed_ratio"] <= 2.0 + 1e-6
+    assert 0 < data["tracking_mm"] < 400  # a tiny model (20 training steps): far from the shipped one
     report = (out / "report.md").read_text()
-    assert "flagged by any check: **0**" in report
+    assert "flagged by any check: **0**" in report and "node processes" in report
     for name in ("tracking_and_clearance.png", "robot_and_human.png", "robot_and_human.gif"):
         assert (out / name).stat().st_size > 1000
+    counts = {t.topic: t.count for t in bag_info(out / "recording").topics}
+    assert counts["/mocap/skeleton"] == 65 and counts["/joint_states"] > 50 and counts["/lwl2/target"] > 0
+    names, times, positions, _ = read_joint_state_bag(out / "recording", "/joint_commands")
+    assert len(names) == 13 and len(times) == data["frames"] + data["pre_roll_commands"]
+    assert (out / "logs" / "retargeter.log").is_file()
+
+
+def test_demo_offline(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--offline", "--out", str(out), "--loops", "1", "--no-gif", "--json"]) == 0
+    data = _last_json(capsys)
+    assert data["frames"] > 100 and data["collision_frames"] == 0 and data["limit_violations"] == 0
+    assert data["method"] == "ik" and data["offline"]
+    assert 0 < data["tracking_mm"] < 200
+    assert "flagged by any check: **0**" in (out / "report.md").read_text()
     names, times, positions, _ = read_joint_state_bag(out / "joint_commands")
     assert len(times) == data["frames"] and len(names) == 13

@@ -1,0 +1,197 @@
+"""`lwl2 bench pipeline`: skeleton publish → first `/joint_commands` carrying that stamp, through the real node
+processes, next to a bare relay chain of as many processes and hops, and the in-process composition.
+
+A probe process (`lwl2_ros.nodes.bench_probe`) publishes PoseArray skeletons of a clip at `--rate` with unique
+stamps and is also the ideal driver on `/joint_states`. Three phases run one after the other, each in a fresh
+process group on the same ROS domain (loopback Fast DDS profile):
+
+1. `nodes`: retargeter → transition_planner → collision_guard, one process each (4 hops with the probe);
+2. `relay`: three bare relay processes (`lwl2_ros.nodes.relay`), the same 4 hops;
+3. `inprocess`: the same three nodes in one `suite` process.
+
+With `--hops` the probe also time-stamps the first arrival on `/lwl2/target` and `/lwl2/planned` (where
+the time goes, per stage; the extra subscriptions cost the publishers a little).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+from .common import add_robot_argument, console
+
+CHAIN = ("retargeter", "transition_planner", "collision_guard")
+PHASES = ("nodes", "relay", "inprocess")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_robot_argument(parser)
+    parser.add_argument("--rate", type=float, default=240.0, help="skeleton rate [Hz] (default 240)")
+    parser.add_argument("--seconds", type=float, default=10.0, help="measurement length per phase [s] (default 10)")
+    parser.add_argument("--model", type=Path, default=None, help="LWL² model folder (default models/<robot>/lwl2)")
+    parser.add_argument("--method", choices=("lwl2", "ik"), default="lwl2", help="retargeting method (default lwl2)")
+    parser.add_argument("--clip", default="humanoid3d_punch", help="clip of the skeletons (default humanoid3d_punch)")
+    parser.add_argument("--phases", default=",".join(PHASES),
+                        help=f"comma-separated phases to run (default {','.join(PHASES)})")
+    parser.add_argument("--hops", action="store_true", help="also time the intermediate topics")
+    parser.add_argument("--raw-relay", action="store_true", help="relays forward CDR bytes (no deserialisation)")
+    parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: random)")
+    parser.add_argument("--log-dir", type=Path, default=None, help="folder for the process logs (default: temporary)")
+    parser.add_argument("--warmup-timeout", type=float, default=90.0,
+                        help="give up on a phase when nothing came back after this long [s] (default 90)")
+    parser.add_argument("--latencies", action="store_true", help="include every latency [ms] in the JSON")
+
+
+def _probe_params(args: argparse.Namespace, result: Path, output: str, input_: str, input_type: str,
+                  driver: bool, taps: list[str]) -> dict:
+    params = {"rate": float(args.rate), "seconds": float(args.seconds), "clip": args.clip, "output": output,
+              "input": input_, "input_type": input_type, "result_file": str(result),
+              "warmup_timeout_s": float(args.warmup_timeout), "settle_s": min(1.0, args.seconds / 4),
+              "drain_s": min(1.0, max(0.3, args.seconds / 4)),
+              "robot": args.robot if driver else ""}
+    if taps:
+        params["taps"] = taps
+    return params
+
+
+def _run_phase(phase: str, args: argparse.Namespace, log_root: Path, domain_id: int) -> dict:
+    """Start one phase's processes and the probe, wait for the probe's result, stop everything."""
+    from .processes import ProcessGroup, write_params_file
+    from .puppeteer import chain_parameters, node_params_files
+
+    log_dir = log_root / phase
+    result = log_dir / "probe_result.json"
+    started = time.monotonic()
+    with ProcessGroup(log_dir, domain_id=domain_id) as group:
+        if phase == "relay":
+            hops = [f"/bench/hop{i}" for i in range(len(CHAIN) + 1)]
+            msgtype = "geometry_msgs/msg/PoseArray"
+            for i in range(len(CHAIN)):
+                group.start_node("relay", {"input": hops[i], "output": hops[i + 1], "type": msgtype,
+                                           "raw": bool(args.raw_relay)}, name=f"relay{i}", node_name=f"relay{i}")
+            probe = _probe_params(args, result, hops[0], hops[-1], msgtype, False,
+                                  hops[1:-1] if args.hops else [])
+            if args.hops:
+                probe["taps_type"] = msgtype
+        else:
+            per_node = chain_parameters(list(CHAIN), args.robot, model=args.model, method=args.method)
+            overrides = write_params_file(log_dir / "params.yaml", per_node)
+            files = node_params_files(args.robot, overrides)
+            if phase == "nodes":
+                for node in CHAIN:
+                    group.start_node(node, params_file=files)
+            else:
+                group.start_node("suite", params_file=files, args=["--nodes", ",".join(CHAIN)])
+            probe = _probe_params(args, result, "/mocap/skeleton", "/joint_commands", "sensor_msgs/msg/JointState",
+                                  True, ["/lwl2/target", "/lwl2/planned"] if args.hops else [])
+        group.start_node("bench_probe", probe)
+        limit = args.warmup_timeout + args.seconds + 30.0
+        deadline = time.monotonic() + limit
+        while time.monotonic() < deadline and group.alive("bench_probe"):
+            dead = [c for c in group.dead() if c.name != "bench_probe"]
+            if dead:
+                break
+            time.sleep(0.1)
+        dead = [c for c in group.dead() if c.name != "bench_probe"]
+        if group.alive("bench_probe"):
+            group.stop("bench_probe")
+    out: dict = {"phase": phase, "wall_s": time.monotonic() - started, "log_dir": str(log_dir)}
+    try:
+        out.update(json.loads(result.read_text()))
+    except (OSError, ValueError):
+        out["error"] = f"the probe wrote no result (log {log_dir / 'bench_probe.log'})"
+    if dead:
+        out["error"] = "; ".join(f"{c.name} exited with code {c.returncode} (log {c.log_path})" for c in dead)
+    if "error" in out:
+        tails = {c.name: c.tail(8) for c in group.children.values()}
+        out["log_tails"] = tails
+    return out
+
+
+def _ratio(a: float | None, b: float | None) -> float | None:
+    return a / b if a is not None and b else None
+
+
+def run(args: argparse.Namespace) -> int:
+    import tempfile
+
+    from lwl2_ros.core.errors import ConfigError
+
+    from .main import print_json
+    from .processes import random_domain_id
+
+    if not args.rate > 0 or not args.seconds > 0:
+        raise ConfigError(f"--rate and --seconds must be > 0, got {args.rate} and {args.seconds}")
+    phases = [p.strip() for p in args.phases.split(",") if p.strip()]
+    bad = [p for p in phases if p not in PHASES]
+    if bad or not phases:
+        raise ConfigError(f"--phases: unknown {bad or 'empty'}; choose from {list(PHASES)}")
+    out = console()
+    log_root = args.log_dir or Path(tempfile.mkdtemp(prefix="lwl2_bench_pipeline_"))
+    log_root.mkdir(parents=True, exist_ok=True)
+    domain_id = args.domain_id if args.domain_id is not None else random_domain_id()
+    results: dict[str, dict] = {}
+    load_before = os.getloadavg()[0]
+    for phase in phases:
+        out.print(f"phase {phase}: {args.rate:g} Hz for {args.seconds:g} s ...")
+        r = _run_phase(phase, args, log_root, domain_id)
+        results[phase] = r
+        if "error" in r:
+            out.print(f"  [red]failed[/red]: {r['error']}")
+            for name, tail in r.get("log_tails", {}).items():
+                out.print(f"  --- {name} ---\n{tail}", markup=False)
+        else:
+            out.print(f"  sent {r['sent']}, received {r['received']}, lost {r['lost']}; "
+                      f"p50 {r['p50_ms']:.2f} ms, p99 {r['p99_ms']:.2f} ms, max {r['max_ms']:.2f} ms"
+                      + _hop_text(r))
+
+    def field(phase: str, key: str):
+        return results.get(phase, {}).get(key)
+
+    payload = {"robot": args.robot, "rate_hz": args.rate, "seconds": args.seconds, "method": args.method,
+               "domain_id": domain_id, "log_dir": str(log_root),
+               "sent": field("nodes", "sent"), "received": field("nodes", "received"), "lost": field("nodes", "lost"),
+               "p50_ms": field("nodes", "p50_ms"), "p99_ms": field("nodes", "p99_ms"),
+               "max_ms": field("nodes", "max_ms"),
+               "relay_sent": field("relay", "sent"), "relay_received": field("relay", "received"),
+               "relay_lost": field("relay", "lost"),
+               "relay_p50_ms": field("relay", "p50_ms"), "relay_p99_ms": field("relay", "p99_ms"),
+               "inprocess_sent": field("inprocess", "sent"), "inprocess_received": field("inprocess", "received"),
+               "inprocess_lost": field("inprocess", "lost"),
+               "inprocess_p50_ms": field("inprocess", "p50_ms"), "inprocess_p99_ms": field("inprocess", "p99_ms")}
+    payload["p50_ratio"] = _ratio(payload["p50_ms"], payload["relay_p50_ms"])
+    payload["p99_ratio"] = _ratio(payload["p99_ms"], payload["relay_p99_ms"])
+    payload["inprocess_p50_ratio"] = _ratio(payload["inprocess_p50_ms"], payload["relay_p50_ms"])
+    payload["inprocess_p99_ratio"] = _ratio(payload["inprocess_p99_ms"], payload["relay_p99_ms"])
+    payload["target_met"] = (payload["lost"] == 0 and payload["p50_ratio"] is not None and payload["p50_ratio"] <= 1.5
+                             and payload["p99_ratio"] is not None and payload["p99_ratio"] <= 2.0)
+    payload["errors"] = {p: r["error"] for p, r in results.items() if "error" in r}
+    # how trustworthy the figures are: the machine's load, and how late the probe itself sent (its schedule)
+    payload["load_avg_1min"] = [load_before, os.getloadavg()[0]]
+    payload["cpus"] = os.cpu_count()
+    payload["send_late_p99_ms"] = {p: r.get("send_late_p99_ms") for p, r in results.items()}
+    payload["phases"] = {p: {k: v for k, v in r.items() if k not in ("latencies_ms", "log_tails")
+                             and not k.startswith("hop_latencies")} for p, r in results.items()}
+    if args.latencies:
+        payload["latencies_ms"] = {p: r.get("latencies_ms", []) for p, r in results.items()}
+    if payload["p50_ratio"] is not None:
+        out.print(f"nodes vs relay: p50 ×{payload['p50_ratio']:.2f} (target ≤ 1.5), p99 ×{payload['p99_ratio']:.2f} "
+                  f"(target ≤ 2); lost {payload['lost']}; target {'met' if payload['target_met'] else 'missed'}")
+    if payload["load_avg_1min"][0] > (payload["cpus"] or 1):
+        out.print(f"[yellow]note[/yellow]: load average {payload['load_avg_1min'][0]:.1f} on {payload['cpus']} CPUs: "
+                  "other processes compete, the figures are not the pipeline's own")
+    out.print(f"logs: {log_root}")
+    if args.json:
+        print_json(payload)
+    return 0 if not payload["errors"] else 1
+
+
+def _hop_text(r: dict) -> str:
+    hops = r.get("hops") or {}
+    if not hops:
+        return ""
+    return "; first arrival p50 " + ", ".join(f"{t} {h['p50_ms']:.2f} ms" for t, h in hops.items()
+                                              if h.get("p50_ms") is not None)

@@ -1,0 +1,303 @@
+"""`lwl2 puppeteer`: the node suite as separate processes (or in one process with `--in-process`), from a
+mocap clip or bag to the simulated robot (`pybullet_sim`) or a real one (`robot_driver`).
+
+Parameters come from `config/<robot>.yaml` (when present), then from a generated params file with this
+command's choices (`<log dir>/params.yaml`), then from `--param node.name=value`. Downstream nodes start
+first; the mocap player waits for the retargeter before it plays. It runs until the clip ends (or for
+`--seconds`, looping the clip), or Ctrl-C / SIGTERM, then stops every process: SIGINT, SIGTERM, SIGKILL.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from .common import add_robot_argument, console
+
+SIM_CHAIN = ("mocap_player", "retargeter", "transition_planner", "collision_guard", "pybullet_sim")
+KNOWN_NODES = (*SIM_CHAIN, "robot_driver", "recorder")
+START_ORDER = ("recorder", "pybullet_sim", "robot_driver", "collision_guard", "transition_planner", "retargeter",
+               "mocap_player")
+ROBOT_NODES = ("retargeter", "transition_planner", "collision_guard", "pybullet_sim", "robot_driver")
+DEFAULT_SOURCE = "humanoid3d_punch"
+READY = {  # the log line each node writes once it is built (the planner's: once it has /joint_states)
+    "recorder": r"\[recorder\]: recording",
+    "pybullet_sim": r"\[pybullet_sim\]: .* in PyBullet",
+    "robot_driver": r"\[robot_driver\]: .* → ",
+    "collision_guard": r"\[collision_guard\]: guarding",
+    "transition_planner": r"\[transition_planner\]: started from",
+    "retargeter": r"\[retargeter\]: method",
+}
+# a planner without a simulated robot may wait for /joint_states from real hardware: its first line counts
+PLANNER_BUILT = r"\[transition_planner\]: robot "
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_robot_argument(parser)
+    parser.add_argument("--source", default=DEFAULT_SOURCE,
+                        help=f"mocap clip (DeepMimic name, BVH file) or skeleton bag (default {DEFAULT_SOURCE})")
+    parser.add_argument("--nodes", default=",".join(SIM_CHAIN),
+                        help="comma-separated nodes to start (default the sim chain: " + ",".join(SIM_CHAIN)
+                        + "; use robot_driver instead of pybullet_sim for a real robot)")
+    parser.add_argument("--model", type=Path, default=None, help="LWL² model folder (default models/<robot>/lwl2)")
+    parser.add_argument("--method", choices=("lwl2", "ik"), default=None, help="retargeting method (default lwl2)")
+    parser.add_argument("--seconds", type=float, default=None,
+                        help="run this long once every node is ready, looping the clip (default: until the clip "
+                        "ends, or Ctrl-C)")
+    parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
+    parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: random, printed)")
+    parser.add_argument("--in-process", action="store_true", help="run all nodes in one `suite` process")
+    parser.add_argument("--log-dir", type=Path, default=None, help="folder of the process logs (default: temporary)")
+    parser.add_argument("--record", type=Path, default=None,
+                        help="record skeletons, targets, /joint_commands and /joint_states to this new bag folder")
+    parser.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
+                        help="set a node parameter (YAML value), e.g. transition_planner.velocity_scale=0.5")
+    parser.add_argument("--no-loopback", action="store_true",
+                        help="do not load the loopback Fast DDS profile (to reach other machines)")
+    parser.add_argument("--tail-s", type=float, default=1.5,
+                        help="keep running this long after the clip ended, for the robot to settle (default 1.5)")
+    parser.add_argument("--startup-timeout", type=float, default=90.0,
+                        help="give up when a node is not ready after this long [s] (default 90)")
+
+
+def parse_nodes(text: str | Sequence[str]) -> list[str]:
+    """The `--nodes` list, checked against the known nodes."""
+    from lwl2_ros.core.errors import ConfigError
+
+    names = [n.strip() for n in (text.split(",") if isinstance(text, str) else text) if n.strip()]
+    bad = [n for n in names if n not in KNOWN_NODES]
+    if bad or not names:
+        raise ConfigError(f"--nodes: unknown {bad or 'empty list'}; known nodes: {list(KNOWN_NODES)}")
+    if len(set(names)) != len(names):
+        raise ConfigError(f"--nodes lists a node twice: {names}")
+    return names
+
+
+def parse_param_overrides(items: Sequence[str]) -> dict[str, dict[str, object]]:
+    """`node.name=value` items → {node: {name: value}} (values parsed as YAML)."""
+    import yaml
+
+    from lwl2_ros.core.errors import ConfigError
+
+    out: dict[str, dict[str, object]] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        node, dot, name = key.partition(".")
+        if not sep or not dot or not node or not name:
+            raise ConfigError(f"--param {item!r}: expected NODE.NAME=VALUE, e.g. transition_planner.velocity_scale=0.5")
+        try:
+            out.setdefault(node, {})[name] = yaml.safe_load(value) if value else ""
+        except yaml.YAMLError as err:
+            raise ConfigError(f"--param {item!r}: the value is not YAML: {err}") from None
+    return out
+
+
+def chain_parameters(nodes: Sequence[str], robot: str, *, model: Path | str | None = None,
+                     method: str | None = None, source: str | None = None, loop: bool = False,
+                     rate: float = 1.0, record: Path | str | None = None,
+                     extra: Mapping[str, Mapping[str, object]] | None = None) -> dict[str, dict[str, object]]:
+    """Per-node parameters of a run: the robot for the robot nodes, the model, the source, the recording."""
+    per: dict[str, dict[str, object]] = {n: {} for n in nodes}
+    for n in nodes:
+        if n in ROBOT_NODES:
+            per[n]["robot"] = str(robot)
+    if "retargeter" in per:
+        if model is not None:
+            per["retargeter"]["model_dir"] = str(Path(model).resolve())
+            per["retargeter"]["fallback_to_ik"] = False  # an explicit model must load
+        if method:
+            per["retargeter"]["method"] = method
+    if "transition_planner" in per and model is not None:
+        per["transition_planner"]["model_dir"] = str(Path(model).resolve())
+    if "mocap_player" in per:
+        src = str(source or DEFAULT_SOURCE)
+        if Path(src).exists():
+            src = str(Path(src).resolve())
+        per["mocap_player"].update({"source": src, "loop": bool(loop), "rate": float(rate),
+                                    "wait_for_subscribers": 1 if "retargeter" in per else 0,
+                                    "wait_timeout_s": 120.0})
+    if "recorder" in per:
+        if record is None:
+            from lwl2_ros.core.errors import ConfigError
+
+            raise ConfigError("the recorder node needs a bag folder (--record)")
+        per["recorder"]["output"] = str(Path(record).resolve())
+    for node, values in (extra or {}).items():
+        per.setdefault(node, {}).update(values)
+    return per
+
+
+def node_params_files(robot: str, overrides: Path | None) -> list[Path]:
+    """`config/<robot>.yaml` when present, then the run's own params file."""
+    from .processes import robot_params_file
+
+    base = robot_params_file(robot)
+    return [p for p in (base, overrides) if p is not None]
+
+
+def start_chain(group, nodes: Sequence[str], per_node: Mapping[str, Mapping[str, object]], robot: str,
+                in_process: bool = False, ready_timeout_s: float = 90.0) -> list[str]:
+    """Start `nodes` in `group`: downstream first, wait until each is ready (its log line), the player last;
+    or one `suite` process (plus the recorder). The process names started. ProcessError when a node dies or
+    is not ready within `ready_timeout_s`."""
+    from .processes import write_params_file
+
+    per_node = {n: dict(v) for n, v in per_node.items()}
+    if "mocap_player" in per_node and "wait_for_subscribers" not in per_node["mocap_player"]:
+        per_node["mocap_player"]["wait_for_subscribers"] = sum(n in nodes for n in ("retargeter", "recorder"))
+    if in_process and "mocap_player" in per_node:
+        per_node["mocap_player"].setdefault("start_delay_s", 1.0)  # the planner starts at the first joint states
+    overrides = write_params_file(group.log_dir / "params.yaml", per_node)
+    files = node_params_files(robot, overrides)
+    ordered = sorted(nodes, key=lambda n: START_ORDER.index(n) if n in START_ORDER else -1)
+    names = []
+    if in_process:  # the recorder is not one of the suite's nodes: its own process
+        if "recorder" in nodes:
+            group.start_node("recorder", params_file=files)
+            names.append("recorder")
+        suite = [n for n in ordered if n != "recorder"]
+        group.start_node("suite", params_file=files, args=["--nodes", ",".join(suite)])
+        names.append("suite")
+        waits = [(("suite" if n != "recorder" else n), n) for n in ordered if n != "mocap_player"]
+    else:
+        waits = []
+        for node in ordered:
+            if node == "mocap_player":
+                _wait_ready(group, waits, nodes, ready_timeout_s)
+                waits = []
+            group.start_node(node, params_file=files)
+            names.append(node)
+            if node != "mocap_player":
+                waits.append((node, node))
+    _wait_ready(group, waits, nodes, ready_timeout_s)
+    return names
+
+
+def _wait_ready(group, waits: Sequence[tuple[str, str]], nodes: Sequence[str], timeout_s: float) -> None:
+    """Wait for each (process, node) readiness line; raise ProcessError naming the ones that never came."""
+    from .processes import ProcessError
+
+    deadline = time.monotonic() + timeout_s
+    for process, node in waits:
+        pattern = READY.get(node)
+        if node == "transition_planner" and "pybullet_sim" not in nodes:
+            pattern = PLANNER_BUILT
+        if pattern is None:
+            continue
+        if not group.wait_for_log(process, pattern, max(0.0, deadline - time.monotonic())):
+            child = group.get(process)
+            state = f"exited with code {child.returncode}" if not child.alive() else "not ready"
+            raise ProcessError(f"{node} {state} after {timeout_s:g} s (log {child.log_path}):\n{child.tail(15)}")
+
+
+def player_log(group, in_process: bool) -> str:
+    """The name of the process whose log carries the mocap player's lines."""
+    return "suite" if in_process else "mocap_player"
+
+
+class _Terminated(Exception):
+    """SIGTERM to the puppeteer: stop the children cleanly."""
+
+
+def run(args: argparse.Namespace) -> int:
+    from lwl2_ros.core.errors import ConfigError
+
+    from .main import print_json
+    from .processes import ProcessGroup
+
+    nodes = parse_nodes(args.nodes)
+    if args.seconds is not None and not args.seconds > 0:
+        raise ConfigError(f"--seconds must be > 0, got {args.seconds}")
+    if args.record is not None and "recorder" not in nodes:
+        nodes.append("recorder")
+    if "pybullet_sim" in nodes and "robot_driver" in nodes:
+        raise ConfigError("--nodes: start pybullet_sim or robot_driver, not both (both would publish /joint_states)")
+    out = console()
+    per_node = chain_parameters(nodes, args.robot, model=args.model, method=args.method, source=args.source,
+                                loop=args.seconds is not None, rate=args.rate, record=args.record,
+                                extra=parse_param_overrides(args.param))
+    group = ProcessGroup(args.log_dir, domain_id=args.domain_id, loopback=not args.no_loopback)
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    started = time.monotonic()
+    reason = "?"
+    try:
+        with group:
+            names = start_chain(group, nodes, per_node, args.robot, args.in_process, args.startup_timeout)
+            out.print(f"ROS_DOMAIN_ID={group.domain_id}; started {', '.join(names)}"
+                      + (f" ({', '.join(nodes)} in one process)" if args.in_process else "")
+                      + f"; logs in {group.log_dir}")
+            reason = _supervise(group, nodes, args)
+            out.print(f"stopping: {reason}")
+    except (KeyboardInterrupt, _Terminated):
+        reason = "interrupted"
+        out.print("interrupted: stopping")
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        group.stop_all()
+    codes = {c.name: c.returncode for c in group.children.values()}
+    how = {c.name: c.stopped_by or "exited" for c in group.children.values()}
+    failed = reason.startswith("exited")
+    out.print("exit codes: " + ", ".join(f"{n} {c} ({how[n]})" for n, c in codes.items()))
+    if args.json:
+        print_json({"nodes": nodes, "in_process": bool(args.in_process), "domain_id": group.domain_id,
+                    "log_dir": str(group.log_dir), "seconds": time.monotonic() - started, "reason": reason,
+                    "exit_codes": codes, "stopped_by": how,
+                    "record": str(args.record) if args.record is not None else None})
+    return 1 if failed else 0
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise _Terminated()
+
+
+def _supervise(group, nodes: Sequence[str], args: argparse.Namespace) -> str:
+    """Wait until the run is over; why it ended."""
+    start = time.monotonic()
+    log_name = player_log(group, args.in_process)
+    has_player = "mocap_player" in nodes
+    finished_at: float | None = None
+    while True:
+        time.sleep(0.1)
+        dead = group.dead()
+        if dead:
+            return "exited: " + "; ".join(f"{c.name} exited with code {c.returncode} (log {c.log_path}):\n"
+                                          f"{c.tail(15)}" for c in dead)
+        now = time.monotonic()
+        if args.seconds is not None:
+            if now - start >= args.seconds:
+                return f"ran {args.seconds:g} s"
+            continue
+        if not has_player:
+            continue  # until Ctrl-C
+        if finished_at is None and _log_has(group, log_name, r"\[mocap_player\]: finished"):
+            finished_at = now
+        if finished_at is not None and now - finished_at >= args.tail_s:
+            return "the clip ended"
+        if finished_at is None and now - start > args.startup_timeout + _clip_seconds(args):
+            return "exited: the clip did not finish in time"
+
+
+def _log_has(group, name: str, pattern: str) -> bool:
+    import re
+
+    return bool(re.search(pattern, group.get(name).log()))
+
+
+def _clip_seconds(args: argparse.Namespace) -> float:
+    """An upper bound of one pass of the source [s] (for the time-out only)."""
+    cached = getattr(args, "_clip_s", None)
+    if cached is not None:
+        return cached
+    seconds = 600.0
+    try:
+        from lwl2_ros.io.mocap import load_clip
+
+        skel = load_clip(args.source)
+        seconds = skel.n_frames / skel.fps / max(args.rate, 1e-3)
+    except Exception:  # noqa: BLE001 - a bag or an odd source: keep the generous bound
+        pass
+    args._clip_s = seconds
+    return seconds

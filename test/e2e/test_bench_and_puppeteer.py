@@ -1,0 +1,89 @@
+"""`lwl2 bench pipeline` (the JSON contract, not the timings) and `lwl2 puppeteer` stopped like Ctrl-C."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from e2e_harness import wait_until
+
+from lwl2_ros.cli.main import main
+from lwl2_ros.io.bags import bag_info, read_joint_state_bag
+
+
+def test_bench_pipeline_fields(tmp_path, capsys, tiny_model):
+    rc = main(["bench", "pipeline", "--robot", "theo", "--rate", "50", "--seconds", "2", "--json",
+               "--model", str(tiny_model("theo")), "--log-dir", str(tmp_path / "logs"), "--warmup-timeout", "60"])
+    data = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rc == 0, data.get("errors")
+    for key in ("sent", "received", "p50_ms", "p99_ms", "relay_p50_ms", "relay_p99_ms", "inprocess_p50_ms",
+                "inprocess_p99_ms", "lost", "p50_ratio", "p99_ratio"):
+        assert key in data, key
+    assert data["sent"] == 100 and 0 < data["received"] <= data["sent"]
+    assert data["lost"] == data["sent"] - data["received"]
+    assert data["relay_sent"] == 100 and data["inprocess_sent"] == 100
+    for key in ("p50_ms", "p99_ms", "relay_p50_ms", "relay_p99_ms", "inprocess_p50_ms", "inprocess_p99_ms"):
+        assert data[key] is not None and data[key] > 0, key
+    assert data["p50_ms"] <= data["p99_ms"] and data["relay_p50_ms"] <= data["relay_p99_ms"]
+
+
+def _children_of(pid: int) -> list[int]:
+    """Processes whose parent is `pid` (from /proc)."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid and fields[0] != "Z":
+                out.append(int(entry))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_puppeteer_in_process_records_and_stops_on_ctrl_c(tmp_path, tiny_model):
+    logs, bag = tmp_path / "logs", tmp_path / "bag"
+    proc = subprocess.Popen([sys.executable, "-m", "lwl2_ros.cli.main", "puppeteer", "--in-process", "--model",
+                             str(tiny_model("theo")), "--log-dir", str(logs), "--record", str(bag), "--json",
+                             "--seconds", "120"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        started = wait_until(lambda: (logs / "suite.log").is_file()
+                             and "[collision_guard]" in (logs / "suite.log").read_text(errors="replace")
+                             and "started from" in (logs / "suite.log").read_text(errors="replace"), 60.0, 0.1)
+        assert started, (logs / "suite.log").read_text() if (logs / "suite.log").exists() else "no suite log"
+        time.sleep(4.0)  # the player starts (after 1 s and its subscribers) and commands flow
+        children = _children_of(proc.pid)
+        assert len(children) == 2 and proc.poll() is None, "the puppeteer should run its suite and recorder"
+        proc.send_signal(signal.SIGINT)  # Ctrl-C
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(5)
+    assert proc.returncode == 0, out
+    data = json.loads(out.strip().splitlines()[-1])
+    assert data["in_process"] and set(data["exit_codes"]) == {"recorder", "suite"} and data["reason"] == "interrupted"
+    assert all(code is not None for code in data["exit_codes"].values())
+    deadline = time.monotonic() + 5
+    while any(_alive(p) for p in children) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(p) for p in children), "children outlived the puppeteer"
+    assert (bag / "metadata.yaml").is_file()  # closed cleanly
+    counts = {t.topic: t.count for t in bag_info(bag).topics}
+    assert counts["/joint_commands"] > 0 and counts["/mocap/skeleton"] > 0
+    names, times, positions, _ = read_joint_state_bag(bag, "/joint_commands")
+    assert len(names) == 13 and positions.shape == (len(times), 13)
