@@ -106,9 +106,12 @@ class Lwl2Method:
         self.lookup = Lwl2Lookup(self.bank, models.checker, k_max=min(k_max, self.bank.size), kernel=kernel)
 
     def __call__(self, kp: np.ndarray, hips: np.ndarray | None) -> tuple[np.ndarray, int, float]:
-        from lwl2_ros.core.features import pose_features
+        from lwl2_ros.core.features import frame_features, pose_features
 
-        feats = pose_features(kp[None], None if hips is None else hips[None])  # (1, 15)
+        feats = frame_features(kp, hips)  # (15,) fast single-frame path; None for a degenerate heading
+        if feats is None:
+            feats = pose_features(kp[None], None if hips is None else hips[None])[0]
+        feats = feats[None]  # (1, 15)
         z = np.asarray(self.art.encode_human(feats), dtype=float).reshape(-1)  # (z,)
         if not np.all(np.isfinite(z)):
             raise RetargetError("encoder returned non-finite values")
