@@ -16,11 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .command_stream import Command, CommandLimiter
+from .errors import ConfigError
 from .feasibility import FeasibilityChecker
 from .features import frame_features, pose_features
 from .lwl2_lookup import Lwl2Lookup
 from .pose_graph import PoseGraph
-from .segment_check import LineChecker
+from .segment_check import LineChecker, steps_needed
 
 Encoder = Callable[[np.ndarray], np.ndarray]  # (B, 15) raw features → (B, z) latent codes
 
@@ -43,8 +44,13 @@ class StreamingRetargeter:
 
     def __init__(self, checker: FeasibilityChecker, lookup: Lwl2Lookup, encode: Encoder,
                  graph: PoseGraph | None = None, q0: np.ndarray | None = None, period_s: float | None = None,
-                 velocity_scale: float = 1.0, acceleration: float = 40.0):
+                 velocity_scale: float = 1.0, acceleration: float = 40.0, lookahead_steps: int | None = 8):
+        if lookahead_steps is not None and lookahead_steps < 1:
+            raise ConfigError(f"lookahead_steps must be >= 1 or None (the whole line), got {lookahead_steps}")
         self.checker, self.lookup, self.encode, self.graph = checker, lookup, encode, graph
+        self.lookahead = lookahead_steps
+        self._since_check = 0  # control ticks since the straight line ahead was last checked
+        self._target_clearance: float | None = None
         kin = checker.kin
         self.limiter = CommandLimiter(checker, kin.neutral() if q0 is None else q0, period_s, velocity_scale,
                                       acceleration)
@@ -87,7 +93,8 @@ class StreamingRetargeter:
         above the margin when known); returns why if held."""
         q = self.limiter.q
         self.target = np.asarray(target, dtype=float)
-        if self.lines.is_free(q, self.target, d1=clearance):
+        self._target_clearance = clearance
+        if self._line_ahead_is_free(q):
             self.waypoints, self.mode = [self.target], "direct"
             return ""
         if self.graph is None:
@@ -104,8 +111,21 @@ class StreamingRetargeter:
         self.mode = "graph"
         return ""
 
+    def _line_ahead_is_free(self, q: np.ndarray) -> bool:
+        """Is the straight line from q to the target free for the next `lookahead` control steps (the
+        whole line when it is shorter)? `tick` checks again before the robot passes the checked part."""
+        self._since_check = 0
+        n = steps_needed(q, self.target, self.max_step)
+        if self.lookahead is None or n <= self.lookahead:
+            return self.lines.is_free(q, self.target, d1=self._target_clearance)
+        return self.lines.is_free(q, q + self.lookahead / n * (self.target - q))
+
     def tick(self) -> Command:
         """One control period: step towards the next waypoint (or hold)."""
+        if self.mode == "direct" and self.lookahead is not None:
+            self._since_check += 1
+            if self._since_check >= max(1, self.lookahead // 2) and not self._line_ahead_is_free(self.limiter.q):
+                self.set_target(self.target, self._target_clearance)  # blocked further on: re-plan from here
         while len(self.waypoints) > 1 and np.all(np.abs(self.waypoints[0] - self.limiter.q) < 1e-9):
             self.waypoints.pop(0)  # reached: continue with the next one
         if not self.waypoints:

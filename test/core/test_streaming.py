@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from lwl2_ros.core.errors import ConfigError
 from lwl2_ros.core.feasibility import FeasibilityChecker
 from lwl2_ros.core.features import robot_features
 from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
@@ -61,7 +62,11 @@ def test_bad_frames_hold(setup):
                                    lambda f: f * np.nan).on_frame(kp[0]).accepted
 
 
-def test_graph_transition_around_a_collision(setup):
+@pytest.mark.parametrize("lookahead", [None, 8])
+def test_graph_transition_around_a_collision(setup, lookahead):
+    """With the whole line checked the graph is chosen at once; with a look-ahead the robot starts on the
+    straight line and switches to the graph before the blocked part. Either way every command is feasible
+    and the target is reached."""
     kin, checker, bank = setup
     step = kin.velocity_limit * kin.spec.control_period_s
     graph = build_pose_graph(checker, bank.poses[:600], neighbours=8)
@@ -77,17 +82,21 @@ def test_graph_transition_around_a_collision(setup):
             break
     assert pair is not None
     stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f, graph=graph,
-                                 q0=graph.nodes[pair[0]])
-    assert stream.set_target(graph.nodes[pair[1]]) == "" and stream.mode == "graph"
+                                 q0=graph.nodes[pair[0]], lookahead_steps=lookahead)
+    assert stream.set_target(graph.nodes[pair[1]]) == ""
+    assert stream.mode == "graph" or lookahead is not None
+    modes = set()
     prev = stream.q.copy()
     for _ in range(5000):
         cmd = stream.tick()
+        modes.add(stream.mode)
         assert checker.is_feasible(cmd.q)
         assert np.all(np.abs(cmd.q - prev) <= step + 1e-12)
         prev = cmd.q
         if np.allclose(cmd.q, graph.nodes[pair[1]], atol=1e-9):
             break
     np.testing.assert_allclose(stream.q, graph.nodes[pair[1]], atol=1e-9)
+    assert "graph" in modes
 
 
 def test_without_graph_a_colliding_transition_holds(setup):
@@ -95,7 +104,22 @@ def test_without_graph_a_colliding_transition_holds(setup):
     step = kin.velocity_limit * kin.spec.control_period_s
     a = bank.poses[0]
     b = next(q for q in bank.poses[1:] if not line_is_free(checker, a, q, step))
-    stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f, q0=a)
+    stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f, q0=a, lookahead_steps=None)
     assert "no pose graph" in stream.set_target(b)
     np.testing.assert_array_equal(stream.tick().q, a)
+    # with a look-ahead the robot may start along the line, but stops (holds) before the blocked part
+    stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f, q0=a, lookahead_steps=8)
+    stream.set_target(b)
+    prev = stream.q.copy()
+    for _ in range(3000):
+        cmd = stream.tick()
+        assert checker.is_feasible(cmd.q) and np.all(np.abs(cmd.q - prev) <= step + 1e-12)
+        prev = cmd.q
+    assert stream.mode == "hold" and not np.allclose(stream.q, b)
+
+
+def test_lookahead_must_be_positive(setup):
+    kin, checker, bank = setup
+    with pytest.raises(ConfigError, match="lookahead_steps"):
+        StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f, lookahead_steps=0)
 
