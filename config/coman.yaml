@@ -51,7 +51,7 @@ collision_guard:
     robot: coman
     control_period_s: 0.008
     velocity_scale: 1.0
-    max_step_periods: 2.0
+    max_step_periods: 1.0
     require_joint_states: true
     start_tolerance_rad: 0.05
     republish_on_reject: true
@@ -90,7 +90,7 @@ robot_driver:
     catch_up_velocity_scale: 0.5
     acceleration: 10.0
     velocity_scale: 1.0
-    max_step_periods: 2.0
+    max_step_periods: 1.0
     trajectory_time_s: 0.0          # joint_trajectory: 0 = one control period
     check_collisions: true
     publish_description: true

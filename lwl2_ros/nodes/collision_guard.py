@@ -80,7 +80,7 @@ class CollisionGuard(Node):
             period_param(),
             Param("velocity_scale", 1.0, "fraction of the URDF velocity limits a command may use", low=0.01,
                   high=1.0, read_only=True),
-            Param("max_step_periods", 2.0, "after a pause a step may cover at most this many periods at the "
+            Param("max_step_periods", 1.0, "after a pause a step may cover at most this many periods at the "
                   "velocity limit", low=1.0, high=100.0, read_only=True),
             Param("require_joint_states", True, "forward nothing before /joint_states arrived (the first "
                   "command is checked against them)"),

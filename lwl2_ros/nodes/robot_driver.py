@@ -88,7 +88,7 @@ class RobotDriver(Node):
                   high=10000.0),
             Param("velocity_scale", 1.0, "fraction of the URDF velocity limits a relayed command may use",
                   low=0.01, high=1.0, read_only=True),
-            Param("max_step_periods", 2.0, "after a pause a relayed step may cover at most this many periods at "
+            Param("max_step_periods", 1.0, "after a pause a relayed step may cover at most this many periods at "
                   "the velocity limit", low=1.0, high=100.0, read_only=True),
             Param("trajectory_time_s", 0.0, "joint_trajectory: time_from_start of the point (0 = one period)",
                   low=0.0, high=10.0),

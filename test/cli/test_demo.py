@@ -22,9 +22,8 @@ def test_demo_through_the_nodes(tmp_path, capsys, tiny_model):
         assert key in data
     assert data["method"] == "lwl2" and not data["offline"]
     assert data["frames"] > 100 and data["collision_frames"] == 0 and data["joint_limit_violations"] == 0
-    # each command within one period's step of the one before; the guard lets a stream resume after a hold
-    # with at most `max_step_periods` (2) periods of motion, so a loaded machine may show up to 2
-    assert data["max_speed_ratio"] <= 2.0 + 1e-6
+    # each forwarded command within one period's step of the one before (the guard's max_step_periods = 1)
+    assert data["velocity_violations"] == 0 and data["max_speed_ratio"] <= 1.0 + 1e-6
     assert 0 < data["tracking_mm"] < 400  # a tiny model (20 training steps): far from the shipped one
     report = (out / "report.md").read_text()
     assert "flagged by any check: **0**" in report and "node processes" in report

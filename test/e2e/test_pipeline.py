@@ -95,10 +95,10 @@ def test_bag_in_safe_commands_out(chain, models_theo):
     vel = np.array([list(m.velocity) for _, m in msgs])
     assert vel.shape == q.shape and np.all(np.abs(vel) <= kin.velocity_limit * (1 + 1e-6) + 1e-9)
     # steps over the real spacing of publication (at least one period: the planner emits at once on a new
-    # target; the guard lets a stream resume after a hold with up to `max_step_periods` = 2 periods of motion)
+    # target); the guard forwards at most one period's motion per command (max_step_periods = 1)
     period = kin.spec.control_period_s
     step = np.abs(np.diff(q, axis=0))
-    allowed = kin.velocity_limit * 2 * np.maximum(np.diff(times), period)[:, None] + 1e-9
+    allowed = kin.velocity_limit * np.maximum(np.diff(times), period)[:, None] + 1e-9
     assert np.all(step <= allowed)
     targets = obs.get("/lwl2/target", t0)
     assert len(targets) > 20  # the retargeter follows the bag (30 fps)
