@@ -92,6 +92,8 @@ class TransitionPlanner(Node):
                   high=1.0, read_only=True),
             Param("acceleration", 40.0, "acceleration limit of every joint [rad/s²]", low=0.1, high=10000.0,
                   read_only=True),
+            Param("lookahead_steps", 8, "control steps of the straight line checked ahead of the robot, checked "
+                  "again before it gets there (0 = the whole line at once)", low=0, high=100000, read_only=True),
             Param("model_dir", "", "trained model folder ('' = models/<robot>/lwl2), where the pose graph is looked "
                   "for", read_only=True),
             Param("pose_graph", "", "pose graph file ('' = <model_dir>/pose_graph.npz when present, 'none' = "
@@ -116,6 +118,7 @@ class TransitionPlanner(Node):
         self.measured: np.ndarray | None = None  # (n,) latest /joint_states
         self.last_sent: np.ndarray | None = None  # (n,) the last command published
         self.estop = False
+        self._guard_q: np.ndarray | None = None  # (n,) the last command the guard sent on
         self.last_target_ns: int | None = None
         self.stamp = None  # header stamp of the commands: the last target's
         self.targets = self.commands = self.held = self.resyncs = self._seq = 0
@@ -167,7 +170,8 @@ class TransitionPlanner(Node):
         # the planner uses only set_target/tick: no look-up and no encoder
         self.stream = StreamingRetargeter(self.models.checker, None, None, graph=self.graph, q0=q,  # type: ignore[arg-type]
                                           period_s=self.period, velocity_scale=p["velocity_scale"],
-                                          acceleration=p["acceleration"])
+                                          acceleration=p["acceleration"],
+                                          lookahead_steps=p["lookahead_steps"] or None)
         self.last_sent = q.copy()
         self.get_logger().info("started from /joint_states: " + ", ".join(f"{x:.3f}" for x in q))
 
@@ -220,16 +224,21 @@ class TransitionPlanner(Node):
                     self.timer.reset()
         else:
             self.get_logger().info("e-stop released: waiting for the next target")
+            if self.stream is not None and self._guard_q is not None:  # go on from where the guard stands
+                self.stream.limiter.q, self.stream.limiter.v = self._guard_q.copy(), np.zeros(self.joints.n)
+                self.last_sent = self._guard_q.copy()
+                self._resync_key, self._last_echo = None, self._seq
         self.report.status(WARN if active else OK, "e-stop active" if active else "e-stop released")
 
     def _on_forwarded(self, msg: JointState) -> None:
         """The guard's output: a repeated older command of ours means it held; re-plan from there."""
-        if self.stream is None or self.estop or not self._sent:
-            return
         try:
             q, _ = self.joints.read(msg)
         except NodeInputError:
             return  # not ours: the guard forwards only commands it could read
+        self._guard_q = q
+        if self.stream is None or self.estop or not self._sent:
+            return
         key = q.tobytes()
         seq = self._sent.get(key)
         if seq is None or key == self._resync_key or key == self.last_sent.tobytes():

@@ -6,7 +6,7 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import ARMS_CROSSED
+from known_poses import ARMS_CROSSED
 
 from lwl2_ros.core.capsules import CapsuleModel
 from lwl2_ros.core.errors import CapsuleFileError

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import ARMS_CROSSED
+from known_poses import ARMS_CROSSED
 
 from lwl2_ros.core.command_stream import CommandLimiter
 from lwl2_ros.core.errors import ConfigError

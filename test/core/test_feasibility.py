@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from conftest import ARMS_CROSSED
+from known_poses import ARMS_CROSSED
 
 from lwl2_ros.core.feasibility import FeasibilityChecker
 

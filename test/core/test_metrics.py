@@ -20,7 +20,7 @@ def test_tracking_and_bone_errors_by_hand():
 
 
 def test_collision_flags(models):
-    from conftest import ARMS_CROSSED
+    from known_poses import ARMS_CROSSED
 
     kin, caps, exact = models("theo")
     flags = collision_flags(np.array([kin.neutral(), ARMS_CROSSED["theo"]]), caps, exact)

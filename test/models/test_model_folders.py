@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import ARMS_CROSSED
+from known_poses import ARMS_CROSSED
 
 from lwl2_ros.core.exact_collision import FclExactChecker
 from lwl2_ros.core.robot_spec import available_robots, load_robot

@@ -212,7 +212,7 @@ def test_blocked_line_holds_without_a_graph_and_goes_around_with_one(ros, judge,
                       np.array([steps_needed(a, m, step), steps_needed(m, b, step)], float), step)
     path = graph.save(tmp_path / "pose_graph.npz")
 
-    straight = start(ros, a)
+    straight = start(ros, a, lookahead_steps=0)  # the whole line at once: held before moving at all
     diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
     planned = ros.collect(JointState, "/lwl2/planned")
     pub = ros.publisher(JointState, "/lwl2/target")
@@ -223,7 +223,8 @@ def test_blocked_line_holds_without_a_graph_and_goes_around_with_one(ros, judge,
     assert planned and all(np.allclose(msg.position, a) for msg in planned)  # held where it was
     ros.executor.remove_node(straight)
 
-    around = ros.make(TransitionPlanner, robot="theo", pose_graph=str(path), diagnostics_period_s=0.2)
+    around = ros.make(TransitionPlanner, robot="theo", pose_graph=str(path), diagnostics_period_s=0.2,
+                      lookahead_steps=0)
     log = PublishLog(around.pub)
     around.pub = log
     states = ros.publisher(JointState, "/joint_states")
