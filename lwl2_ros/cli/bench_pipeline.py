@@ -105,7 +105,7 @@ def _run_phase(phase: str, args: argparse.Namespace, log_root: Path, domain_id: 
         out["error"] = f"the probe wrote no result (log {log_dir / 'bench_probe.log'})"
     if dead:
         out["error"] = "; ".join(f"{c.name} exited with code {c.returncode} (log {c.log_path})" for c in dead)
-    if "error" in out:
+    if "error" in out or not out.get("received"):
         tails = {c.name: c.tail(8) for c in group.children.values()}
         out["log_tails"] = tails
     return out
@@ -145,8 +145,11 @@ def run(args: argparse.Namespace) -> int:
                 out.print(f"  --- {name} ---\n{tail}", markup=False)
         else:
             out.print(f"  sent {r['sent']}, received {r['received']}, lost {r['lost']}; "
-                      f"p50 {r['p50_ms']:.2f} ms, p99 {r['p99_ms']:.2f} ms, max {r['max_ms']:.2f} ms"
+                      f"p50 {_ms(r.get('p50_ms'))}, p99 {_ms(r.get('p99_ms'))}, max {_ms(r.get('max_ms'))}"
                       + _hop_text(r))
+            if not r.get("received"):
+                for name, tail in r.get("log_tails", {}).items():
+                    out.print(f"  --- {name} ---\n{tail}", markup=False)
 
     def field(phase: str, key: str):
         return results.get(phase, {}).get(key)
@@ -187,6 +190,11 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(payload)
     return 0 if not payload["errors"] else 1
+
+
+def _ms(value: float | None) -> str:
+    """A latency for the console: 'n/a' when nothing arrived."""
+    return "n/a" if value is None else f"{value:.2f} ms"
 
 
 def _hop_text(r: dict) -> str:
