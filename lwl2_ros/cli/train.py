@@ -8,6 +8,8 @@ from pathlib import Path
 
 from .common import add_robot_argument, console
 
+DEFAULT_MINUTES_CAP = 18.0  # wall-time cap of a default run (training only; loading and export add ~1 min)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_robot_argument(parser)
@@ -18,7 +20,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="lwl2: per-domain WAEs (default); ale: the ALE baseline (two associated VAEs)")
     parser.add_argument("--latent-dim", type=int, default=None, help="latent dimension (default 4)")
     budget = parser.add_mutually_exclusive_group()
-    budget.add_argument("--steps", type=int, default=None, help="training steps (default 12000)")
+    budget.add_argument("--steps", type=int, default=None,
+                        help=f"training steps (default 12000, capped at {DEFAULT_MINUTES_CAP:g} minutes)")
     budget.add_argument("--minutes", type=float, default=None, help="wall-time budget instead of a step count")
     parser.add_argument("--no-ladpp", action="store_true", help="uniform domain mini-batches instead of LA-DPP")
     parser.add_argument("--seed", type=int, default=0)
@@ -46,12 +49,17 @@ def run(args: argparse.Namespace) -> int:
         train_overrides["steps"] = args.steps
     if args.minutes is not None:
         train_overrides |= {"minutes": args.minutes, "steps": 100_000_000}
+    if args.steps is None and args.minutes is None:
+        # the default: the step budget, capped in wall time so a default run ends within 20 minutes even on
+        # a busy 2-core machine (pass --steps for a run that is reproducible step for step)
+        train_overrides["minutes"] = DEFAULT_MINUTES_CAP
     if args.threads is not None:
         train_overrides["threads"] = args.threads
     train_cfg = TrainConfig(**train_overrides)
     out_dir = args.out or Path("lwl2_out") / "models" / args.robot / args.method
-    out.print(f"train {args.method} on {store.folder}: latent_dim {model_cfg.latent_dim}, "
-              + (f"{args.minutes:g} min budget" if args.minutes is not None else f"{train_cfg.steps} steps")
+    budget_text = (f"{args.minutes:g} min budget" if args.minutes is not None else f"{train_cfg.steps} steps"
+                   + (f" (at most {train_cfg.minutes:g} min)" if train_cfg.minutes is not None else ""))
+    out.print(f"train {args.method} on {store.folder}: latent_dim {model_cfg.latent_dim}, " + budget_text
               + f", LA-DPP {'on' if train_cfg.ladpp else 'off'}, seed {train_cfg.seed} → {out_dir}")
     started = time.perf_counter()
     trained = train_and_export(store, model_cfg, train_cfg, out_dir, show_progress=True, console=out)
