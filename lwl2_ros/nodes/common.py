@@ -476,9 +476,15 @@ def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] 
                threads: int = 1) -> None:
     """rclpy.init, build the nodes, spin them on one executor (SingleThreaded, or MultiThreaded with
     `threads` > 1) until SIGINT/SIGTERM, then clean up. A configuration error exits with status 2."""
+    import signal
+
     import rclpy
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 
+    # rclpy's SIGINT handler shuts the context down (spin then ends with ExternalShutdownException) and
+    # then calls the Python handler it replaced; a no-op there keeps KeyboardInterrupt from landing at a
+    # random place (e.g. inside a finaliser) while shutting down
+    signal.signal(signal.SIGINT, lambda signum, frame: None)
     rclpy.init(args=args)
     nodes: list[Node] = []
     executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
