@@ -12,12 +12,8 @@ from __future__ import annotations
 import sys
 import time
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-from lwl2_ros.core.errors import Lwl2Error
 
 from .common import (
     COMMANDS,
@@ -31,6 +27,7 @@ from .common import (
     NodeConfigError,
     Param,
     Params,
+    spin_nodes,
 )
 from .relay import message_class
 
@@ -110,20 +107,7 @@ def message_class_error(msgtype: str) -> str | None:
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = Recorder()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Lwl2Error as err:
-        rclpy.logging.get_logger("recorder").fatal(str(err))
-        raise SystemExit(2) from None
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_nodes([Recorder], "recorder", args)
 
 
 if __name__ == "__main__":

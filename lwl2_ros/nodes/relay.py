@@ -9,13 +9,9 @@ from __future__ import annotations
 
 import importlib
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from lwl2_ros.core.errors import Lwl2Error
-
-from .common import STREAM_QOS, NodeConfigError, Param, Params
+from .common import STREAM_QOS, NodeConfigError, Param, Params, spin_nodes
 
 
 def message_class(msgtype: str) -> type:
@@ -64,20 +60,7 @@ class Relay(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = Relay()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Lwl2Error as err:
-        rclpy.logging.get_logger("relay").fatal(str(err))
-        raise SystemExit(2) from None
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_nodes([Relay], "relay", args)
 
 
 if __name__ == "__main__":
