@@ -29,6 +29,11 @@ FEATURE_NAMES = tuple(f"{v}_{a}" for v in ("hip_neck", "r_upper_arm", "r_forearm
 ROBOT_HEADINGS = ("base", "shoulders")
 
 _HIPS, _RS, _RE, _RH, _LS, _LE, _LH = range(7)  # KEYPOINTS order
+# (5, 7) bone vectors as rows of a keypoint combination: neck (shoulder midpoint) − hips, then the arm bones
+_BONE_MATRIX = np.zeros((5, 7))
+_BONE_MATRIX[0, [_RS, _LS, _HIPS]] = 0.5, 0.5, -1.0
+for _row, (_child, _parent) in enumerate(((_RE, _RS), (_RH, _RE), (_LE, _LS), (_LH, _LE)), start=1):
+    _BONE_MATRIX[_row, [_child, _parent]] = 1.0, -1.0
 _Z = np.array([0.0, 0.0, 1.0])
 
 
@@ -235,20 +240,14 @@ def frame_features(kp: np.ndarray, hip_line: np.ndarray | None = None) -> np.nda
     if not np.isfinite(kp).all() or (hip_line is not None and not np.isfinite(hip_line).all()):
         return None
     lr = (hip_line[1] - hip_line[0]) if hip_line is not None else (kp[_LS] - kp[_RS])
-    fx, fy = lr[1], -lr[0]  # (lr × z) horizontal
-    norm = (fx * fx + fy * fy) ** 0.5
-    if not norm >= 0.1 * float(np.sqrt(lr @ lr)) or norm == 0.0:
+    fx, fy, fz = float(lr[0]), float(lr[1]), float(lr[2])
+    norm = (fx * fx + fy * fy) ** 0.5  # |(lr × z)|, horizontal
+    if not norm >= 0.1 * (fx * fx + fy * fy + fz * fz) ** 0.5 or norm == 0.0:
         return None
-    cx, cy = fx / norm, fy / norm  # heading x axis; y axis = z × x = (-cy, cx, 0)
-    neck = 0.5 * (kp[_RS] + kp[_LS])
-    bones = np.stack([neck - kp[_HIPS], kp[_RE] - kp[_RS], kp[_RH] - kp[_RE], kp[_LE] - kp[_LS],
-                      kp[_LH] - kp[_LE]])  # (5, 3)
-    lengths = np.sqrt(np.einsum("ij,ij->i", bones, bones))
-    if not np.all(lengths >= 1e-9):
+    cx, cy = fy / norm, -fx / norm  # heading x axis; y axis = z × x = (-cy, cx, 0)
+    bones = _BONE_MATRIX @ kp  # (5, 3): neck − hips, then the four arm bones
+    lengths = np.sqrt(np.einsum("ij,ij->i", bones, bones))  # (5,)
+    if not lengths.min() >= 1e-9:
         return None
-    bones = bones / lengths[:, None]
-    out = np.empty((5, 3))
-    out[:, 0] = bones[:, 0] * cx + bones[:, 1] * cy
-    out[:, 1] = -bones[:, 0] * cy + bones[:, 1] * cx
-    out[:, 2] = bones[:, 2]
-    return out.reshape(15)
+    rot = np.array([[cx, -cy, 0.0], [cy, cx, 0.0], [0.0, 0.0, 1.0]])  # base → heading frame, applied on the right
+    return ((bones / lengths[:, None]) @ rot).reshape(15)

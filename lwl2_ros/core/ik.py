@@ -106,6 +106,32 @@ class IkRetargeter:
             q = np.clip(q + dq / scale, lower, upper)
         return q
 
+    def retarget_poses(self, targets: np.ndarray, progress=None) -> tuple[np.ndarray, np.ndarray]:
+        """IK for unrelated poses (no clip order): each from the neutral pose, then `resolve` on collision.
+
+        targets: (N, 6, 3). Returns q (N, n) collision-free and within limits, or NaN rows where the
+        collision could not be resolved, and their errors (N,) [m] (NaN there too).
+        """
+        targets = np.asarray(targets, dtype=float)
+        if targets.ndim != 3 or targets.shape[1:] != (6, 3):
+            raise ConfigError(f"IK targets have shape {targets.shape}, expected (N, 6, 3)")
+        neutral = self.kin.neutral()
+        out = np.full((len(targets), self.kin.n), np.nan)
+        errors = np.full(len(targets), np.nan)
+        for i, target in enumerate(targets):
+            if np.all(np.isfinite(target)):
+                q = self.solve(target, neutral)
+                if not self._free(q):
+                    try:
+                        q = resolve(self.caps, q, self.exact).q
+                    except ResolveError:
+                        q = None
+                if q is not None:
+                    out[i], errors[i] = q, self.error(q, target)
+            if progress is not None:
+                progress(i + 1, len(targets))
+        return out, errors
+
     def _free(self, q: np.ndarray) -> bool:
         return self.caps.min_distance(q)[0] >= self.caps.margin and not self.exact.in_collision(q)
 

@@ -38,6 +38,7 @@ class BuildSettings:
     seed: int = 0
     sigma: float = 0.35
     max_pair_error_m: float = 0.15  # paired frames whose IK error is larger are not used as glue
+    n_model_pairs: int = 0  # human arm model samples also retargeted by IK into glue pairs (0: none)
 
     def sources(self) -> list[str]:
         return [str(c) for c in self.clips] or [str(p) for p in deepmimic_clips()]
@@ -70,19 +71,29 @@ def build_dataset(settings: BuildSettings, root: Path, force: bool = False,
         _build_paired(store, paired_key, kin, caps, exact, sources, settings.max_pair_error_m, progress, log)
     paired = store.load_stage("paired")
 
-    robot_key = settings_key({"stage": "robot_domain", "paired": paired_key, "n": settings.n_robot,
-                              "seed": settings.seed, "sigma": settings.sigma})
+    model_key = settings_key({"stage": "model_pairs", "robot": kin.spec.name, "joints": kin.joint_names,
+                              "n": settings.n_model_pairs, "seed": settings.seed,
+                              "max_error": settings.max_pair_error_m})
+    if store.has_stage("model_pairs", model_key):
+        log("model_pairs: up to date, skipped")
+    else:
+        _build_model_pairs(store, model_key, kin, caps, exact, settings, progress, log)
+    model_pairs = store.load_stage("model_pairs")
+
+    robot_settings = {"stage": "robot_domain", "paired": paired_key, "n": settings.n_robot, "seed": settings.seed,
+                      "sigma": settings.sigma} | ({"model_pairs": model_key} if settings.n_model_pairs else {})
+    robot_key = settings_key(robot_settings)
     if store.has_stage("robot_domain", robot_key):
         log("robot_domain: up to date, skipped")
     else:
         rng = np.random.default_rng(settings.seed)
-        seeds = np.vstack([paired["robot_q"], kin.neutral()[None]])
+        seeds = np.vstack([paired["robot_q"], model_pairs["robot_q"], kin.neutral()[None]])
         advance = progress("robot domain poses", settings.n_robot)
         qs = augment_poses(checker, seeds, settings.n_robot, rng, sigma=settings.sigma, progress=advance)
         feats = robot_features(kin.joi_positions_many(qs))
         store.write_stage("robot_domain", {"robot_q": qs, "robot_features": feats}, robot_key,
                           {"seed": settings.seed, "sigma": settings.sigma, "seeds": len(seeds),
-                           "source": "augment: perturbed paired poses, kept if capsule- and exact-free"})
+                           "source": "augment: perturbed clip and model pair poses, kept if capsule- and exact-free"})
         log(f"robot_domain: {len(qs)} feasible poses")
 
     mocap_key = settings_key({"stage": "mocap_domain", "paired": paired_key, "n": settings.n_human_model,
@@ -90,9 +101,8 @@ def build_dataset(settings: BuildSettings, root: Path, force: bool = False,
     if store.has_stage("mocap_domain", mocap_key):
         log("mocap_domain: up to date, skipped")
     else:
-        rng = np.random.default_rng(settings.seed + 1)
         advance = progress("human model poses", settings.n_human_model)
-        model_kp = HumanArmModel().sample(settings.n_human_model, rng)
+        model_kp = _model_keypoints(settings, settings.n_human_model)
         advance(settings.n_human_model)
         clip_feats = paired["all_human_features"]  # every clip frame, glue or not
         feats = np.vstack([clip_feats, pose_features(model_kp, HumanArmModel().hip_line(len(model_kp)))])
@@ -155,3 +165,36 @@ def _build_paired(store: DatasetStore, key: str, kin: RobotKinematics, caps: Cap
                                               "licenses": sorted({c["license"] for c in clip_info})})
     log(f"paired: {int(keep.sum())} pairs from {len(clip_info)} clips "
         f"({int((~keep).sum())} frames with IK error > {max_error * 1e3:.0f} mm kept out of the glue)")
+
+
+def _model_keypoints(settings: BuildSettings, n: int) -> np.ndarray:
+    """(n, 7, 3) the first n human arm model samples of the build's seed (the same in both stages)."""
+    return HumanArmModel().sample(max(n, settings.n_human_model), np.random.default_rng(settings.seed + 1))[:n]
+
+
+def _build_model_pairs(store: DatasetStore, key: str, kin: RobotKinematics, caps: CapsuleModel,
+                       exact: CoalExactChecker, settings: BuildSettings, progress: ProgressFactory,
+                       log: Callable[[str], None]) -> None:
+    """Glue pairs from generated human poses: the IK retargeter (the same one as for the clips) on human arm
+    model samples, kept when the IK error is within `max_pair_error_m`. Generated, so free to redistribute."""
+    n = settings.n_model_pairs
+    n_robot = len(kin.joint_names)
+    if n <= 0:
+        store.write_stage("model_pairs", {"human_features": np.zeros((0, 15)), "robot_q": np.zeros((0, n_robot)),
+                                          "ik_error": np.zeros(0), "sample": np.zeros(0, int)}, key, {"samples": 0})
+        log("model_pairs: none asked for")
+        return
+    kp = _model_keypoints(settings, n)  # (n, 7, 3)
+    hips = HumanArmModel().hip_line(n)  # (n, 2, 3)
+    advance = progress("model pairs (IK + resolve)", n)
+    ik = IkRetargeter(kin, caps, exact)
+    targets = TargetBuilder(kin).targets(kp, hips)  # (n, 6, 3)
+    q, error = ik.retarget_poses(targets, progress=lambda i, total: advance(1))  # (n, n_robot), (n,)
+    keep = np.isfinite(error) & (error <= settings.max_pair_error_m)
+    store.write_stage("model_pairs", {"human_features": pose_features(kp, hips)[keep], "robot_q": q[keep],
+                                      "ik_error": error[keep], "sample": np.flatnonzero(keep)}, key,
+                      {"samples": n, "seed": settings.seed + 1, "max_ik_error_m": settings.max_pair_error_m,
+                       "source": "IK retargeting of human arm model samples", "license": "generated"})
+    log(f"model_pairs: {int(keep.sum())} pairs from {n} human arm model samples "
+        f"(IK error {np.nanmean(error) * 1e3:.1f} mm mean; {int((~keep).sum())} above "
+        f"{settings.max_pair_error_m * 1e3:.0f} mm)")

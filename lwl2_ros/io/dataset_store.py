@@ -19,7 +19,7 @@ import numpy as np
 from lwl2_ros.core.errors import Lwl2Error
 
 SCHEMA_VERSION = 1
-STAGES = ("paired", "robot_domain", "mocap_domain")
+STAGES = ("paired", "model_pairs", "robot_domain", "mocap_domain")
 
 
 class DatasetError(Lwl2Error):

@@ -128,6 +128,7 @@ class TrainConfig:
     minutes: float | None = None  # wall-time budget; None: steps only
     batch_size: int = 256  # per domain
     paired_batch_size: int = 64
+    generated_pair_fraction: float = 0.5  # share of each glue batch drawn from model pairs (when there are any)
     ladpp: bool = True
     ladpp_robot_features: str = "hands"  # "hands": eq. 14 hand positions + orientations; "q": z-scored q
     ladpp_oversample: float = 4.0  # LA-DPP picks each batch out of oversample × batch_size random candidates
@@ -148,6 +149,7 @@ class TrainConfig:
             _float(self, "minutes", 0.0, 1e6, lo_open=True)
         _int(self, "batch_size", 2, 1_000_000)
         _int(self, "paired_batch_size", 1, 1_000_000)
+        _float(self, "generated_pair_fraction", 0.0, 1.0)
         if not isinstance(self.ladpp, bool):
             raise ConfigError(f"TrainConfig.ladpp must be True or False, got {self.ladpp!r}")
         _choice(self, "ladpp_robot_features", LADPP_ROBOT_FEATURES)

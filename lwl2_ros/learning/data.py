@@ -1,8 +1,9 @@
 """Training data from the dataset store: z-scored arrays, held-out splits and mini-batch samplers (numpy only).
 
 Domains: "human" = 15-D pose features of the mocap domain set, "robot" = joint angles of the robot domain set;
-the glue set pairs human features with retargeted robot poses. Glue pairs are held out by blocks of
-consecutive frames of a clip (neighbouring frames are near duplicates), domain rows at random.
+the glue set pairs human features with retargeted robot poses: the clip frames (paired stage) and, when
+the store has them, IK-retargeted human arm model samples (model_pairs stage). Only clip pairs are held out,
+by blocks of consecutive frames of a clip (neighbouring frames are near duplicates); domain rows at random.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ class TrainData:
     paired_robot: np.ndarray  # (N, n)
     paired_clip: np.ndarray  # (N,) int
     paired_frame: np.ndarray  # (N,) int
+    paired_generated: np.ndarray  # (N,) bool: True for model pairs (generated poses), never held out
     robot_q: np.ndarray  # (M, n) robot domain poses (the pose bank)
     human: np.ndarray  # (K, 15) mocap domain features
     dataset_manifest: dict
@@ -47,10 +49,19 @@ class TrainData:
         robot = store.load_stage("robot_domain")
         mocap = store.load_stage("mocap_domain")
         stats = {k: FeatureStats.from_dict(manifest["statistics"][k]) for k in ("human_features", "robot_q")}
+        model = store.load_stage("model_pairs") if "model_pairs" in manifest["stages"] else None
+        n_model = 0 if model is None else len(model["robot_q"])
+        human, robot_q = paired["human_features"], paired["robot_q"]
+        clip, frame = paired["clip"], paired["frame"]
+        if n_model:
+            human, robot_q = np.vstack([human, model["human_features"]]), np.vstack([robot_q, model["robot_q"]])
+            clip = np.concatenate([clip, np.full(n_model, int(clip.max(initial=-1)) + 1)])
+            frame = np.concatenate([frame, np.arange(n_model)])
+        generated = np.arange(len(robot_q)) >= len(paired["robot_q"])
         return cls(robot=store.robot, joint_names=tuple(manifest["joints"]), stats=stats,
-                   paired_human=paired["human_features"], paired_robot=paired["robot_q"],
-                   paired_clip=paired["clip"], paired_frame=paired["frame"], robot_q=robot["robot_q"],
-                   human=mocap["human_features"], dataset_manifest=manifest)
+                   paired_human=human, paired_robot=robot_q, paired_clip=clip, paired_frame=frame,
+                   paired_generated=generated, robot_q=robot["robot_q"], human=mocap["human_features"],
+                   dataset_manifest=manifest)
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -96,8 +107,9 @@ class Splits:
 def make_splits(data: TrainData, cfg: TrainConfig) -> Splits:
     """Seeded held-out splits: glue pairs by (clip, frame // block) blocks, domain rows at random."""
     rng = np.random.default_rng([cfg.seed, 7])
-    frame_block = data.paired_frame.astype(np.int64) // cfg.holdout_block_frames
-    blocks = data.paired_clip.astype(np.int64) * 1_000_003 + frame_block  # (N,) one id per (clip, block)
+    clip_rows = np.flatnonzero(~data.paired_generated)  # only clip pairs are held out
+    frame_block = data.paired_frame[clip_rows].astype(np.int64) // cfg.holdout_block_frames
+    blocks = data.paired_clip[clip_rows].astype(np.int64) * 1_000_003 + frame_block  # one id per (clip, block)
     ids, inverse = np.unique(blocks, return_inverse=True)
     order = rng.permutation(len(ids))
     n_pairs = len(blocks)
@@ -109,7 +121,8 @@ def make_splits(data: TrainData, cfg: TrainConfig) -> Splits:
             break
         val_blocks.append(b)
         held += counts[b]
-    is_val = np.isin(inverse, val_blocks)
+    is_val = np.zeros(len(data.paired_generated), dtype=bool)
+    is_val[clip_rows] = np.isin(inverse, val_blocks)
 
     def domain(n: int) -> tuple[np.ndarray, np.ndarray]:
         k = min(cfg.domain_holdout, n // 10)
@@ -134,6 +147,21 @@ class RandomBatches:
         self.calls += 1
         replace = self.batch_size > len(self.rows)
         return self.rows[rng.choice(len(self.rows), self.batch_size, replace=replace)]
+
+
+class MixedBatches:
+    """Glue mini-batches with a fixed share from a second set of rows (generated model pairs)."""
+
+    def __init__(self, rows: np.ndarray, other_rows: np.ndarray, batch_size: int, other_fraction: float):
+        n_other = int(round(batch_size * other_fraction)) if len(other_rows) else 0
+        if len(rows) == 0:
+            n_other = batch_size
+        self.parts = [RandomBatches(r, n) for r, n in ((rows, batch_size - n_other), (other_rows, n_other)) if n > 0]
+        self.calls = 0
+
+    def batch(self, rng: np.random.Generator) -> np.ndarray:
+        self.calls += 1
+        return np.concatenate([p.batch(rng) for p in self.parts])
 
 
 class LadppBatches:

@@ -26,7 +26,7 @@ from torch import nn
 
 from .checkpoint import Checkpoint, save_checkpoint
 from .config import TrainConfig, WaeConfig
-from .data import LadppBatches, RandomBatches, Splits, TrainData, make_splits, robot_ladpp_features
+from .data import LadppBatches, MixedBatches, RandomBatches, Splits, TrainData, make_splits, robot_ladpp_features
 from .evaluate import Evaluator
 from .losses import Batch, discriminator_loss, generator_loss
 from .wae import build_model
@@ -73,7 +73,9 @@ class Trainer:
         else:
             self.samplers = {"robot": RandomBatches(s.robot_train, cfg.batch_size),
                              "human": RandomBatches(s.human_train, cfg.batch_size)}
-        self.samplers["paired"] = RandomBatches(s.paired_train, cfg.paired_batch_size)
+        generated = data.paired_generated[s.paired_train]
+        self.samplers["paired"] = MixedBatches(s.paired_train[~generated], s.paired_train[generated],
+                                               cfg.paired_batch_size, cfg.generated_pair_fraction)
         self.evaluator = Evaluator(data, s)
         self.rng = np.random.default_rng([cfg.seed, 1])
         self.step_count = 0

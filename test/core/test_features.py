@@ -204,3 +204,25 @@ def test_feature_stats_round_trip():
     with_nan = X.copy()
     with_nan[5] = np.nan
     np.testing.assert_allclose(FeatureStats.fit(with_nan).mean, FeatureStats.fit(np.delete(X, 5, 0)).mean)
+
+
+def test_frame_features_matches_pose_features():
+    """The streaming fast path gives the same 15-D features as the batch function, with and without hips."""
+    from lwl2_ros.core.features import frame_features
+    from lwl2_ros.core.human_arm_model import HumanArmModel
+
+    rng = np.random.default_rng(3)
+    model = HumanArmModel()
+    kp = model.sample(50, rng)  # (50, 7, 3)
+    kp = kp + rng.normal(0.0, 0.01, kp.shape)
+    hips = model.hip_line(50) + rng.normal(0.0, 0.01, (50, 2, 3))
+    for with_hips in (True, False):
+        batch = pose_features(kp, hips if with_hips else None)
+        for t in range(len(kp)):
+            one = frame_features(kp[t], hips[t] if with_hips else None)
+            assert one is not None
+            np.testing.assert_allclose(one, batch[t], atol=1e-12)
+    assert frame_features(np.full((7, 3), np.nan)) is None
+    degenerate = kp[0].copy()
+    degenerate[2] = degenerate[1]  # zero-length upper arm
+    assert frame_features(degenerate, hips[0]) is None
