@@ -48,6 +48,7 @@ class CommandLimiter:
             raise ConfigError(f"acceleration must be > 0 rad/s², got {acceleration}")
         self.vmax = kin.velocity_limit * velocity_scale  # (n,)
         self.amax = float(acceleration)
+        self._lower, self._upper = kin.lower, kin.upper
         self.q = kin.check_pose(q0, "start pose")
         self.v = np.zeros(kin.n)
         self.velocity_scale = velocity_scale
@@ -77,18 +78,31 @@ class CommandLimiter:
         step = v * dt
         overshoot = np.abs(step) > np.abs(error)  # never step past the target
         step = np.where(overshoot, error, step)
-        q_next = self.q + step
+        # braking from an earlier direction can carry a joint past the line to the target: stop it at its limit
+        q_next = np.clip(self.q + step, self._lower, self._upper)
+        step = q_next - self.q
         if not self.check:
             self.v, self.q = step / dt, q_next
             return Command(self.q.copy(), self.v.copy(), False)
         within = bool(np.all(np.abs(step) <= self.vmax * dt + 1e-12))
-        if within and self.checker.is_feasible(q_next):  # fast path; the full report only to say why
-            self.v, self.q = step / dt, q_next
+        clearance = self.checker.feasible_clearance(q_next) if within else None
+        if clearance is not None:  # fast path; the full report only to say why
+            self.v, self.q, self.clearance = step / dt, q_next, clearance
             return Command(self.q.copy(), self.v.copy(), False)
         report = self.checker.check(q_next, self.q, dt, self.velocity_scale)
         if not report.ok:
             self.v = np.zeros_like(self.v)
             return Command(self.q.copy(), self.v.copy(), True, "; ".join(report.reasons[:3]))
         self.v = step / dt
-        self.q = q_next
+        self.q, self.clearance = q_next, report.min_distance
         return Command(self.q.copy(), self.v.copy(), False)
+
+    @property
+    def q(self) -> np.ndarray:
+        """(n,) the last command (the pose the stream stands at)."""
+        return self._q
+
+    @q.setter
+    def q(self, value: np.ndarray) -> None:
+        self._q = value
+        self.clearance = None  # capsule clearance of `q` [m], when known (set by `step`)

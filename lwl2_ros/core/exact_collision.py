@@ -61,6 +61,17 @@ class CoalExactChecker:
         return [self.pair_names[k] for k, r in enumerate(self.geometry_data.collisionResults) if r.isCollision()]
 
 
+def _bounding_radius(prim: CollisionPrimitive) -> float:
+    """Radius [m] of a sphere about the primitive's origin that contains it (all shapes are centred there)."""
+    if prim.kind == "box":
+        return 0.5 * float(np.linalg.norm(prim.params))
+    if prim.kind == "cylinder":
+        return float(np.hypot(prim.params[0], 0.5 * prim.params[1]))
+    if prim.kind == "capsule":
+        return prim.params[0] + 0.5 * prim.params[1]
+    return prim.params[0]
+
+
 def _fcl_shape(prim: CollisionPrimitive):
     if prim.kind == "box":
         return fcl.Box(*prim.params)
@@ -100,25 +111,34 @@ class FclExactChecker:
         self.pairs = reference.pairs.copy()
         self.pair_names = list(reference.pair_names)
         self._request = fcl.CollisionRequest()
+        # broad phase: bounding spheres about each primitive's centre; pairs whose spheres are apart cannot touch
+        self._radii = np.array([_bounding_radius(prims[n]) for n in self.names])  # (n_objects,)
+        self._reach = self._radii[self.pairs[:, 0]] + self._radii[self.pairs[:, 1]]  # (n_pairs,)
 
-    def _update(self, q: np.ndarray) -> None:
+    def _candidates(self, q: np.ndarray) -> np.ndarray:
+        """(m,) indices of the pairs whose bounding spheres overlap at q; their objects get their transforms."""
         self.kin.forward(q)
         oMf = self.kin.data.oMf
-        for obj, fid, origin in zip(self._objects, self._frames, self._origins):
-            m = oMf[fid].homogeneous @ origin
-            obj.setTransform(fcl.Transform(m[:3, :3], m[:3, 3]))
+        world = [oMf[fid].homogeneous @ origin for fid, origin in zip(self._frames, self._origins)]  # (4, 4) each
+        centres = np.array([m[:3, 3] for m in world])  # (n_objects, 3)
+        gap = np.linalg.norm(centres[self.pairs[:, 0]] - centres[self.pairs[:, 1]], axis=1) - self._reach
+        near = np.flatnonzero(gap <= 0.0)
+        for k in np.unique(self.pairs[near]):
+            m = world[k]
+            self._objects[k].setTransform(fcl.Transform(m[:3, :3], m[:3, 3]))
+        return near
 
     def colliding_pairs(self, q: np.ndarray) -> list[str]:
-        self._update(q)
         out = []
-        for k, (i, j) in enumerate(self.pairs):
+        for k in self._candidates(q):
+            i, j = self.pairs[k]
             if fcl.collide(self._objects[i], self._objects[j], self._request, fcl.CollisionResult()) > 0:
                 out.append(self.pair_names[k])
         return out
 
     def in_collision(self, q: np.ndarray) -> bool:
-        self._update(q)
-        for i, j in self.pairs:
+        for k in self._candidates(q):
+            i, j = self.pairs[k]
             if fcl.collide(self._objects[i], self._objects[j], self._request, fcl.CollisionResult()) > 0:
                 return True
         return False

@@ -41,13 +41,17 @@ class FeasibilityChecker:
 
     def is_feasible(self, q: np.ndarray) -> bool:
         """Fast verdict: within limits, capsules at least `margin` apart, exact geometry free."""
-        if np.any(q < self._lower) or np.any(q > self._upper):
-            return False
-        if self.capsules.min_distance(q)[0] < self.capsules.margin:
-            return False
-        if self.exact.in_collision(q):
-            return False
-        return self.fcl is None or not self.fcl.in_collision(q)
+        return self.feasible_clearance(q) is not None
+
+    def feasible_clearance(self, q: np.ndarray) -> float | None:
+        """The smallest capsule signed distance [m] of a feasible pose (the `is_feasible` verdict with one
+        capsule evaluation), None when it is not feasible."""
+        if not ((q >= self._lower).all() and (q <= self._upper).all()):
+            return None
+        d = self.capsules.min_distance(q)[0]
+        if d < self.capsules.margin or self.exact.in_collision(q):
+            return None
+        return d if self.fcl is None or not self.fcl.in_collision(q) else None
 
     def check(self, q: np.ndarray, q_prev: np.ndarray | None = None, dt: float | None = None,
               velocity_scale: float = 1.0) -> FeasibilityReport:

@@ -119,10 +119,10 @@ class Lwl2Lookup:
         dist, idx = self.bank.tree.query(z, k=self.k_max)
         dist, idx = np.atleast_1d(dist), np.atleast_1d(idx)
         poses = self.bank.poses[idx]  # (K, n)
-        caps = self.checker.capsules
         for k in range(self.k_max, 1, -1):
             q = self.weights(dist[:k]) @ poses[:k]
-            if self.checker.is_feasible(q):
-                return LookupResult(q, k, caps.min_distance(q)[0], time.perf_counter() - t0, idx)
+            clearance = self.checker.feasible_clearance(q)
+            if clearance is not None:
+                return LookupResult(q, k, clearance, time.perf_counter() - t0, idx)
         q = poses[0].copy()  # k = 1: a bank pose
-        return LookupResult(q, 1, caps.min_distance(q)[0], time.perf_counter() - t0, idx)
+        return LookupResult(q, 1, self.checker.capsules.min_distance(q)[0], time.perf_counter() - t0, idx)

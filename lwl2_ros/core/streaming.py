@@ -116,9 +116,11 @@ class StreamingRetargeter:
         whole line when it is shorter)? `tick` checks again before the robot passes the checked part."""
         self._since_check = 0
         n = steps_needed(q, self.target, self.max_step)
+        known = self.limiter.clearance  # of the current command, from its own check
+        d0 = known - self.checker.capsules.margin if known is not None and q is self.limiter.q else None
         if self.lookahead is None or n <= self.lookahead:
-            return self.lines.is_free(q, self.target, d1=self._target_clearance)
-        return self.lines.is_free(q, q + self.lookahead / n * (self.target - q))
+            return self.lines.is_free(q, self.target, d0=d0, d1=self._target_clearance)
+        return self.lines.is_free(q, q + self.lookahead / n * (self.target - q), d0=d0)
 
     def tick(self) -> Command:
         """One control period: step towards the next waypoint (or hold)."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +46,7 @@ class ModelArtifacts:
     sessions: dict  # "encoder_human", "encoder_robot", "decoder_robot" → onnxruntime.InferenceSession
     bank_q: np.ndarray  # (M, n) float32 feasible robot poses [rad]
     bank_z: np.ndarray  # (M, z) float32 their codes Q_r(q)
+    _input_names: dict = field(default_factory=dict, repr=False)
 
     @property
     def robot(self) -> str:
@@ -70,7 +71,10 @@ class ModelArtifacts:
         if x.ndim != 2 or x.shape[1] != dim:
             raise ModelArtifactError(f"{what} must have shape (B, {dim}), got {np.shape(x)}")
         sess = self.sessions[key]
-        return sess.run(None, {sess.get_inputs()[0].name: np.ascontiguousarray(x)})[0]
+        name = self._input_names.get(key)
+        if name is None:  # get_inputs() builds Python objects on every call: look the name up once
+            name = self._input_names[key] = sess.get_inputs()[0].name
+        return sess.run(None, {name: np.ascontiguousarray(x)})[0]
 
     def encode_human(self, features: np.ndarray) -> np.ndarray:
         """(B, 15) raw human pose features (not z-scored) → (B, z) codes."""

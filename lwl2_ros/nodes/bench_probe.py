@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseArray
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -38,6 +38,7 @@ from .common import (
     NodeConfigError,
     Param,
     Params,
+    make_executor,
     pose_array,
     stamp_ns,
     steady_clock,
@@ -248,7 +249,7 @@ def main(args=None):
     code = 0
     try:
         node = BenchProbe()
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(node)
         while rclpy.ok() and not node.done.is_set():
             executor.spin_once(timeout_sec=0.1)

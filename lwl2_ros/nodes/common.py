@@ -6,6 +6,7 @@ Only `lwl2_ros/nodes/` imports rclpy and message packages (DESIGN §2); this mod
 
 from __future__ import annotations
 
+import array
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
@@ -325,13 +326,20 @@ class JointMap:
 
     def msg(self, q: np.ndarray, v: np.ndarray | None = None, stamp: Time | None = None,
             frame_id: str = "") -> JointState:
-        out = JointState(name=list(self.names), position=[float(x) for x in q])
+        out = JointState(name=list(self.names))
+        out.position = _doubles(q)  # array('d'): taken as is, where a list is checked value by value
         if v is not None:
-            out.velocity = [float(x) for x in v]
+            out.velocity = _doubles(v)
         if stamp is not None:
             out.header.stamp = stamp
         out.header.frame_id = frame_id
         return out
+
+
+def _doubles(values: np.ndarray) -> array.array:
+    out = array.array("d")
+    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    return out
 
 
 class SkeletonMap:
@@ -367,10 +375,14 @@ class SkeletonMap:
 
     def read(self, msg: PoseArray) -> tuple[np.ndarray, np.ndarray | None]:
         """((7, 3) keypoints, (2, 3) hip line or None); NodeInputError on a wrong pose count or NaN."""
-        if len(msg.poses) != len(self.joints):
-            raise NodeInputError(f"wrong array length: PoseArray has {len(msg.poses)} poses, the skeleton names "
+        return self.read_points(np.array([(p.position.x, p.position.y, p.position.z) for p in msg.poses],
+                                         dtype=float).reshape(-1, 3))
+
+    def read_points(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """`read` of the (J, 3) joint positions of a PoseArray."""
+        if len(pts) != len(self.joints):
+            raise NodeInputError(f"wrong array length: PoseArray has {len(pts)} poses, the skeleton names "
                                  f"{len(self.joints)} joints")
-        pts = np.array([(p.position.x, p.position.y, p.position.z) for p in msg.poses], dtype=float)  # (J, 3)
         kp = pts[self.kp_index]
         hips = pts[self.hip_index] if self.hip_index is not None else None
         bad = ~np.all(np.isfinite(kp), axis=1)
@@ -472,6 +484,37 @@ class StepGate:
 
 
 # ------------------------------------------------------------------------------------------ running nodes
+EXECUTORS = ("events", "single", "multi")
+
+
+def make_executor(threads: int = 1):
+    """The executor of a node process: $LWL2_EXECUTOR = events (default: rclpy's C++ EventsExecutor, the
+    least overhead per message), single (SingleThreadedExecutor) or multi; `threads` > 1 means multi."""
+    import os
+
+    from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+
+    kind = os.environ.get("LWL2_EXECUTOR", "events").strip().lower()
+    if kind not in EXECUTORS:
+        raise NodeConfigError(f"LWL2_EXECUTOR must be one of {list(EXECUTORS)}, got {kind!r}")
+    if threads > 1 or kind == "multi":
+        return MultiThreadedExecutor(num_threads=max(2, threads))
+    if kind == "single":
+        return SingleThreadedExecutor()
+    from rclpy.experimental.events_executor import EventsExecutor
+
+    return EventsExecutor()
+
+
+def spin_executor(executor, until: Callable[[], bool] | None = None) -> None:
+    """Spin until the context shuts down (or `until()` is true). spin_once in a loop: the EventsExecutor's
+    own spin() of these wheels does not dispatch, its spin_once does."""
+    import rclpy
+
+    while rclpy.ok() and not (until is not None and until()):
+        executor.spin_once(timeout_sec=0.1)
+
+
 def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] | None = None,
                threads: int = 1) -> None:
     """rclpy.init, build the nodes, spin them on one executor (SingleThreaded, or MultiThreaded with
@@ -479,7 +522,7 @@ def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] 
     import signal
 
     import rclpy
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
 
     # rclpy's SIGINT handler shuts the context down (spin then ends with ExternalShutdownException) and
     # then calls the Python handler it replaced; a no-op there keeps KeyboardInterrupt from landing at a
@@ -487,13 +530,13 @@ def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] 
     signal.signal(signal.SIGINT, lambda signum, frame: None)
     rclpy.init(args=args)
     nodes: list[Node] = []
-    executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
+    executor = make_executor(threads)
     code = 0
     try:
         for make in makers:
             nodes.append(make())
             executor.add_node(nodes[-1])
-        executor.spin()
+        spin_executor(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Lwl2Error as err:  # a bad configuration: say why and exit (bad input never gets here)

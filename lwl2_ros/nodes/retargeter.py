@@ -23,14 +23,17 @@ import time
 from pathlib import Path
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from lwl2_ros.core.errors import Lwl2Error
+from lwl2_ros.core.features import frame_features, pose_features
 from lwl2_ros.core.skeleton import KEYPOINTS
 
+from .cdr import read_pose_array
 from .common import (
     ERROR,
     LATCHED_QOS,
@@ -106,8 +109,6 @@ class Lwl2Method:
         self.lookup = Lwl2Lookup(self.bank, models.checker, k_max=min(k_max, self.bank.size), kernel=kernel)
 
     def __call__(self, kp: np.ndarray, hips: np.ndarray | None) -> tuple[np.ndarray, int, float]:
-        from lwl2_ros.core.features import frame_features, pose_features
-
         feats = frame_features(kp, hips)  # (15,) fast single-frame path; None for a degenerate heading
         if feats is None:
             feats = pose_features(kp[None], None if hips is None else hips[None])[0]
@@ -171,7 +172,8 @@ class Retargeter(Node):
         self._window: list[tuple[float, int, float]] = []  # (latency s, k, clearance m) since the last status
         self.pub = self.create_publisher(JointState, TARGET, STREAM_QOS)
         self.create_subscription(String, SKELETON_INFO, self._on_info, LATCHED_QOS)
-        self.create_subscription(PoseArray, SKELETON, self._on_frame, STREAM_QOS)
+        # raw: the CDR bytes are read straight into numpy (cdr.py), without building a Pose object per joint
+        self.create_subscription(PoseArray, SKELETON, self._on_frame, STREAM_QOS, raw=True)
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
         self.get_logger().info(f"method {self.method.name} for robot {self.models.kin.spec.name}")
 
@@ -225,10 +227,21 @@ class Retargeter(Node):
                 self.report.problem("joint_names", str(err))
 
     # ------------------------------------------------------------------ frames
-    def _on_frame(self, msg: PoseArray) -> None:
+    def _on_frame(self, msg: PoseArray | bytes) -> None:
+        """One skeleton frame: a PoseArray, or its serialized bytes (the subscription is raw)."""
         t0 = time.perf_counter()
         self.frames += 1
-        ns = stamp_ns(msg.header.stamp)
+        if isinstance(msg, bytes):
+            try:
+                frame = read_pose_array(msg)
+            except NodeInputError as err:
+                self.report.problem("bad_frame", f"{err}: no target (the last one is kept)")
+                return
+            stamp, frame_id, points = Time(sec=frame.sec, nanosec=frame.nanosec), frame.frame_id, frame.positions
+        else:
+            stamp, frame_id = msg.header.stamp, msg.header.frame_id
+            points = np.array([(p.position.x, p.position.y, p.position.z) for p in msg.poses]).reshape(-1, 3)
+        ns = stamp_ns(stamp)
         if self.map is None:
             self.report.problem("joint_names", self.map_error or "no skeleton joint names yet")
             return
@@ -241,7 +254,7 @@ class Retargeter(Node):
                                     f"{self.last_ns / 1e9:.6f} s: frame dropped")
                 return
         try:
-            kp, hips = self.map.read(msg)
+            kp, hips = self.map.read_points(points)
             q, k, clearance = self.method(kp, hips)
         except (NodeInputError, Lwl2Error) as err:
             self.report.problem("bad_frame", f"{err}: no target (the last one is kept)")
@@ -253,7 +266,7 @@ class Retargeter(Node):
             self.report.problem("bad_target", "method returned a non-finite pose: no target", level=ERROR)
             return
         self.last_ns = ns
-        self.pub.publish(self.joints.msg(q, stamp=msg.header.stamp, frame_id=msg.header.frame_id))
+        self.pub.publish(self.joints.msg(q, stamp=stamp, frame_id=frame_id))
         self.targets += 1
         self._window.append((time.perf_counter() - t0, k, clearance))
 

@@ -146,7 +146,9 @@ class TransitionPlanner(Node):
             self.report.problem("bad_state", f"{STATES}: {err}: ignored")
             return
         self.measured = q
-        if self.stream is None or self.commands == 0:  # before the first command: follow the robot
+        # before the first command, and (with follow_guard) until the guard has forwarded one: start from the
+        # robot's pose, so commands the guard refused (e.g. sent before it had /joint_states) never pile up
+        if self.stream is None or self.commands == 0 or (self.params["follow_guard"] and self._guard_q is None):
             self._start(q)
 
     def _start(self, q: np.ndarray) -> None:
@@ -164,7 +166,10 @@ class TransitionPlanner(Node):
                                 "not starting; move it to a collision-free pose", level=ERROR)
             return
         if self.stream is not None:  # not moved yet: start from the robot's latest pose
-            self.stream.limiter.q, self.last_sent = q.copy(), q.copy()
+            if np.any(self.stream.limiter.q != q):
+                self.stream.limiter.q, self.stream.limiter.v, self.last_sent = q.copy(), np.zeros(len(q)), q.copy()
+                if self.stream.target is not None:
+                    self.stream.set_target(self.stream.target)
             return
         p = self.params
         # the planner uses only set_target/tick: no look-up and no encoder

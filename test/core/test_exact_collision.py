@@ -22,6 +22,24 @@ def test_coal_and_python_fcl_verdicts_agree(robot_name, models, rng):
         assert exact.colliding_pairs(q) == fcl_check.colliding_pairs(q)
 
 
+def test_python_fcl_broad_phase_loses_no_pair(robot_name, models, rng):
+    """The bounding-sphere broad phase only skips pairs that cannot touch: same pairs as all-pairs narrow phase."""
+    import fcl
+
+    kin, caps, exact = models(robot_name)
+    checker = FclExactChecker(kin, exact)
+    poses = np.vstack([kin.random_poses(100, rng), [ARMS_CROSSED[robot_name]]])
+    for q in poses:
+        kin.forward(q)
+        for obj, fid, origin in zip(checker._objects, checker._frames, checker._origins):
+            m = kin.data.oMf[fid].homogeneous @ origin
+            obj.setTransform(fcl.Transform(m[:3, :3], m[:3, 3]))
+        every = [checker.pair_names[k] for k, (i, j) in enumerate(checker.pairs)
+                 if fcl.collide(checker._objects[i], checker._objects[j], fcl.CollisionRequest(),
+                                fcl.CollisionResult()) > 0]
+        assert checker.colliding_pairs(q) == every
+
+
 def test_capsules_enclose_the_collision_geometry(robot_name, models):
     kin, caps, exact = models(robot_name)
     report = check_enclosure(caps.capsules, caps.urdf.collisions)
