@@ -45,6 +45,7 @@ transition_planner:
     pose_graph: ""                  # "" = <model_dir>/pose_graph.npz when present, "none" = straight lines only
     start_tolerance_rad: 0.02
     stamp_reset_s: 1.0
+    resync_window_s: 0.05           # repeats of a held command within this time after re-planning: in flight
     diagnostics_period_s: 1.0
 
 collision_guard:

@@ -104,6 +104,8 @@ class TransitionPlanner(Node):
                   "(0 = never)", low=0.0, high=3600.0),
             Param("follow_guard", True, "re-plan from the collision guard's command when it holds one (listens "
                   "to /joint_commands)", read_only=True),
+            Param("resync_window_s", 0.05, "after re-planning from a held command, repeats of it within this time "
+                  "are taken for refusals of commands still in flight [s]", low=0.0, high=10.0),
             Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
         ])
         p = self.params
@@ -125,6 +127,7 @@ class TransitionPlanner(Node):
         self._sent: OrderedDict[bytes, int] = OrderedDict()  # recent commands → sequence number
         self._last_echo = -1  # sequence number of the newest command the guard forwarded
         self._resync_key: bytes | None = None
+        self._resync_t = 0.0  # when the planner last re-planned from a held command (steady clock)
         self._times: list[float] = []  # planning + tick seconds since the last status
         self.pub = self.create_publisher(JointState, PLANNED, STREAM_QOS)
         self.create_subscription(JointState, TARGET, self._on_target, STREAM_QOS)
@@ -246,13 +249,19 @@ class TransitionPlanner(Node):
             return
         key = q.tobytes()
         seq = self._sent.get(key)
-        if seq is None or key == self._resync_key or key == self.last_sent.tobytes():
+        if key == self.last_sent.tobytes():
             return
-        if seq > self._last_echo:  # forwarded, in order (it may lag behind the newest)
+        if seq is not None and seq > self._last_echo:  # forwarded, in order (it may lag behind the newest)
             self._last_echo, self._resync_key = seq, None  # past any stale repeats of an earlier hold
             return
+        # an older command again (or one too old to remember): the guard holds it. Repeats of the hold we
+        # already re-planned from are the guard refusing commands still in flight, for a short while; after
+        # that, the guard still holds (e.g. a command of ours was lost on the way): re-plan from it again
+        now = time.monotonic()
+        if key == self._resync_key and now - self._resync_t < self.params["resync_window_s"]:
+            return
         self.resyncs += 1
-        self._resync_key, self._last_echo = key, self._seq
+        self._resync_key, self._last_echo, self._resync_t = key, self._seq, now
         self.stream.limiter.q, self.stream.limiter.v = q.copy(), np.zeros(self.joints.n)
         self.last_sent = q.copy()
         reason = self.stream.set_target(self.stream.target) if self.stream.target is not None else ""

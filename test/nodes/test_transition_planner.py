@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from node_harness import ARMS_CROSSED, PublishLog, diagnostics_text, last_values
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 
@@ -263,6 +264,32 @@ def test_replans_from_the_command_the_guard_held(ros, judge):
     assert np.all(step <= kin.velocity_limit * planner.period + 1e-9)  # continues from the held command
     assert ros.spin_until(lambda: np.allclose(log.log[-1][1].position, target, atol=1e-9), timeout=4.0)
     assert ros.spin_until(lambda: "guard_hold" in diagnostics_text(diags))
-    guard_out.publish(held)  # a stale repeat of the same hold changes nothing
+    planner.set_parameters([Parameter("resync_window_s", value=10.0)])
+    guard_out.publish(held)  # a repeat of the same hold within the window: refusals in flight, nothing changes
     ros.spin_for(0.05)
     assert planner.resyncs == 1
+    planner.set_parameters([Parameter("resync_window_s", value=0.0)])
+    guard_out.publish(held)  # after it, with nothing newer forwarded: the guard still holds, re-plan again
+    assert ros.spin_until(lambda: planner.resyncs == 2)
+
+
+def test_starts_from_joint_states_until_the_guard_forwards(ros, judge):
+    """Commands nobody forwarded (e.g. sent before the guard had /joint_states) do not pile up: until the
+    guard forwards one, each /joint_states puts the planner back at the robot's pose."""
+    kin = judge.kin
+    q0 = kin.neutral()
+    planner = start(ros, q0)
+    log = PublishLog(planner.pub)
+    planner.pub = log
+    states = ros.publisher(JointState, "/joint_states")
+    target = ros.publisher(JointState, "/lwl2/target")
+    assert ros.wait_matched(states) and ros.wait_matched(target)
+    target.publish(target_msg(planner, pose(kin, r_arm_sh_p1=-1.2), 5))
+    assert ros.spin_until(lambda: len(log.log) >= 10)
+    assert np.max(np.abs(np.array(log.log[-1][1].position) - q0)) > 2 * kin.velocity_limit.min() * planner.period
+    states.publish(planner.joints.msg(q0))  # the robot has not moved: nothing was forwarded
+    assert ros.spin_until(lambda: np.allclose(planner.stream.q, q0) or len(log.log) > 200, timeout=2.0)
+    n = len(log.log)
+    assert ros.spin_until(lambda: len(log.log) > n)
+    step = np.abs(np.array(log.log[n][1].position) - q0)
+    assert np.all(step <= kin.velocity_limit * planner.period + 1e-9)  # one step from the robot's pose again
