@@ -12,7 +12,7 @@ from lwl2_ros.io.dataset_build import BuildSettings, build_dataset
 from lwl2_ros.io.dataset_store import DatasetStore
 from lwl2_ros.learning.checkpoint import load_checkpoint
 from lwl2_ros.learning.config import TrainConfig, WaeConfig
-from lwl2_ros.learning.data import LadppBatches, RandomBatches, TrainData, robot_ladpp_features
+from lwl2_ros.learning.data import LadppBatches, MixedBatches, RandomBatches, TrainData, robot_ladpp_features
 from lwl2_ros.learning.trainer import Trainer
 
 TINY = WaeConfig(latent_dim=4, width=32, blocks=1, discriminator_width=16, lr=3e-3)
@@ -58,7 +58,7 @@ def test_same_seed_same_weights_other_seed_other_weights(data):
 def test_ladpp_batches_are_used_and_spread_out(data):
     trainer = Trainer(data, TINY, tiny_train(steps=5, ladpp=True))
     assert isinstance(trainer.samplers["robot"], LadppBatches) and isinstance(trainer.samplers["human"], LadppBatches)
-    assert isinstance(trainer.samplers["paired"], RandomBatches)  # glue batches stay uniform
+    assert isinstance(trainer.samplers["paired"], MixedBatches)  # glue batches stay uniform (clip + model pairs)
     trainer.fit()
     assert trainer.samplers["robot"].calls == 5 and trainer.samplers["human"].calls == 5
     # an LA-DPP batch is more spread out (on the eq. 14 hand features) than a uniform one of the same size
