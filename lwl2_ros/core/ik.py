@@ -122,15 +122,19 @@ class IkRetargeter:
             if np.all(np.isfinite(target)):
                 q = self.solve(target, neutral)
                 if not self._free(q):
-                    try:
-                        q = resolve(self.caps, q, self.exact).q
-                    except ResolveError:
-                        q = None
+                    q = self._resolved(q)
                 if q is not None:
                     out[i], errors[i] = q, self.error(q, target)
             if progress is not None:
                 progress(i + 1, len(targets))
         return out, errors
+
+    def _resolved(self, q: np.ndarray) -> np.ndarray | None:
+        """The colliding pose q pushed out of collision by `resolve`, None when that fails."""
+        try:
+            return resolve(self.caps, q, self.exact).q
+        except ResolveError:
+            return None
 
     def _free(self, q: np.ndarray) -> bool:
         return self.caps.min_distance(q)[0] >= self.caps.margin and not self.exact.in_collision(q)
@@ -167,9 +171,8 @@ class IkRetargeter:
             candidate = q
             if not self._free(q):
                 resolved[t] = True
-                try:
-                    candidate = resolve(self.caps, q, self.exact).q
-                except ResolveError:
+                candidate = self._resolved(q)
+                if candidate is None:
                     candidate = safe
                 if bound is not None and np.any(np.abs(candidate - safe) > bound):
                     # the push-out moved too far for one frame: go as far as allowed, or hold

@@ -94,7 +94,7 @@ class StreamingRetargeter:
         q = self.limiter.q
         self.target = np.asarray(target, dtype=float)
         self._target_clearance = clearance
-        if self._line_ahead_is_free(q):
+        if self._line_ahead_is_free():
             self.waypoints, self.mode = [self.target], "direct"
             return ""
         if self.graph is None:
@@ -111,13 +111,14 @@ class StreamingRetargeter:
         self.mode = "graph"
         return ""
 
-    def _line_ahead_is_free(self, q: np.ndarray) -> bool:
-        """Is the straight line from q to the target free for the next `lookahead` control steps (the
-        whole line when it is shorter)? `tick` checks again before the robot passes the checked part."""
+    def _line_ahead_is_free(self) -> bool:
+        """Is the straight line from the current command to the target free for the next `lookahead` control
+        steps (the whole line when it is shorter)? `tick` checks again before the robot passes the checked part."""
         self._since_check = 0
+        q = self.limiter.q
         n = steps_needed(q, self.target, self.max_step)
         known = self.limiter.clearance  # of the current command, from its own check
-        d0 = known - self.checker.capsules.margin if known is not None and q is self.limiter.q else None
+        d0 = None if known is None else known - self.checker.capsules.margin
         if self.lookahead is None or n <= self.lookahead:
             return self.lines.is_free(q, self.target, d0=d0, d1=self._target_clearance)
         return self.lines.is_free(q, q + self.lookahead / n * (self.target - q), d0=d0)
@@ -126,7 +127,7 @@ class StreamingRetargeter:
         """One control period: step towards the next waypoint (or hold)."""
         if self.mode == "direct" and self.lookahead is not None:
             self._since_check += 1
-            if self._since_check >= max(1, self.lookahead // 2) and not self._line_ahead_is_free(self.limiter.q):
+            if self._since_check >= max(1, self.lookahead // 2) and not self._line_ahead_is_free():
                 self.set_target(self.target, self._target_clearance)  # blocked further on: re-plan from here
         while len(self.waypoints) > 1 and np.all(np.abs(self.waypoints[0] - self.limiter.q) < 1e-9):
             self.waypoints.pop(0)  # reached: continue with the next one

@@ -40,6 +40,7 @@ from .common import (
     Params,
     make_executor,
     pose_array,
+    spin_executor,
     stamp_ns,
     steady_clock,
     to_stamp,
@@ -251,8 +252,7 @@ def main(args=None):
         node = BenchProbe()
         executor = make_executor()
         executor.add_node(node)
-        while rclpy.ok() and not node.done.is_set():
-            executor.spin_once(timeout_sec=0.1)
+        spin_executor(executor, until=node.done.is_set)
         code = 0 if node.result and "error" not in node.result else 1
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 130

@@ -373,13 +373,9 @@ class SkeletonMap:
         self.hip_index = (np.array([self.joints.index(h) for h in hips], dtype=int)
                           if len(hips) == 2 and all(h in self.joints for h in hips) else None)  # (2,) or None
 
-    def read(self, msg: PoseArray) -> tuple[np.ndarray, np.ndarray | None]:
-        """((7, 3) keypoints, (2, 3) hip line or None); NodeInputError on a wrong pose count or NaN."""
-        return self.read_points(np.array([(p.position.x, p.position.y, p.position.z) for p in msg.poses],
-                                         dtype=float).reshape(-1, 3))
-
-    def read_points(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-        """`read` of the (J, 3) joint positions of a PoseArray."""
+    def read(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """(J, 3) joint positions of a PoseArray → ((7, 3) keypoints, (2, 3) hip line or None);
+        NodeInputError on a wrong pose count or NaN."""
         if len(pts) != len(self.joints):
             raise NodeInputError(f"wrong array length: PoseArray has {len(pts)} poses, the skeleton names "
                                  f"{len(self.joints)} joints")

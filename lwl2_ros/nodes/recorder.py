@@ -29,7 +29,7 @@ from .common import (
     Params,
     spin_nodes,
 )
-from .relay import message_class
+from .relay import message_class, message_class_error
 
 DEFAULT_TOPICS = [SKELETON, SKELETON_INFO, TARGET, COMMANDS, STATES]
 DEFAULT_TYPES = ["geometry_msgs/msg/PoseArray", "std_msgs/msg/String", "sensor_msgs/msg/JointState",
@@ -96,14 +96,6 @@ def _same_length(values: dict) -> str | None:
         return f"topics ({len(topics)}) and types ({len(types)}) must have the same length"
     bad = [t for t in types if message_class_error(t)]
     return f"unknown message types {bad}" if bad else None
-
-
-def message_class_error(msgtype: str) -> str | None:
-    try:
-        message_class(msgtype)
-    except NodeConfigError as err:
-        return str(err)
-    return None
 
 
 def main(args=None):

@@ -27,7 +27,8 @@ def message_class(msgtype: str) -> type:
         raise NodeConfigError(f"unknown message type {msgtype!r}") from None
 
 
-def _type_check(value: str) -> str | None:
+def message_class_error(value: str) -> str | None:
+    """Why `value` is not a known message type (None when it is): a `Param` check."""
     try:
         message_class(value)
     except NodeConfigError as err:
@@ -43,7 +44,7 @@ class Relay(Node):
         self.params = Params(self, [
             Param("input", "/relay/in", "topic to subscribe", read_only=True),
             Param("output", "/relay/out", "topic to publish", read_only=True),
-            Param("type", "sensor_msgs/msg/JointState", "message type (pkg/msg/Type)", check=_type_check,
+            Param("type", "sensor_msgs/msg/JointState", "message type (pkg/msg/Type)", check=message_class_error,
                   read_only=True),
             Param("raw", False, "forward the CDR bytes without deserialising them", read_only=True),
         ])

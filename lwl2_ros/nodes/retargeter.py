@@ -227,20 +227,16 @@ class Retargeter(Node):
                 self.report.problem("joint_names", str(err))
 
     # ------------------------------------------------------------------ frames
-    def _on_frame(self, msg: PoseArray | bytes) -> None:
-        """One skeleton frame: a PoseArray, or its serialized bytes (the subscription is raw)."""
+    def _on_frame(self, raw: bytes) -> None:
+        """One skeleton frame, as the serialized PoseArray of the raw subscription."""
         t0 = time.perf_counter()
         self.frames += 1
-        if isinstance(msg, bytes):
-            try:
-                frame = read_pose_array(msg)
-            except NodeInputError as err:
-                self.report.problem("bad_frame", f"{err}: no target (the last one is kept)")
-                return
-            stamp, frame_id, points = Time(sec=frame.sec, nanosec=frame.nanosec), frame.frame_id, frame.positions
-        else:
-            stamp, frame_id = msg.header.stamp, msg.header.frame_id
-            points = np.array([(p.position.x, p.position.y, p.position.z) for p in msg.poses]).reshape(-1, 3)
+        try:
+            frame = read_pose_array(raw)
+        except NodeInputError as err:
+            self.report.problem("bad_frame", f"{err}: no target (the last one is kept)")
+            return
+        stamp, frame_id = Time(sec=frame.sec, nanosec=frame.nanosec), frame.frame_id
         ns = stamp_ns(stamp)
         if self.map is None:
             self.report.problem("joint_names", self.map_error or "no skeleton joint names yet")
@@ -254,7 +250,7 @@ class Retargeter(Node):
                                     f"{self.last_ns / 1e9:.6f} s: frame dropped")
                 return
         try:
-            kp, hips = self.map.read_points(points)
+            kp, hips = self.map.read(frame.positions)
             q, k, clearance = self.method(kp, hips)
         except (NodeInputError, Lwl2Error) as err:
             self.report.problem("bad_frame", f"{err}: no target (the last one is kept)")
