@@ -114,18 +114,28 @@ class FclExactChecker:
         # broad phase: bounding spheres about each primitive's centre; pairs whose spheres are apart cannot touch
         self._radii = np.array([_bounding_radius(prims[n]) for n in self.names])  # (n_objects,)
         self._reach = self._radii[self.pairs[:, 0]] + self._radii[self.pairs[:, 1]]  # (n_pairs,)
+        # the frames carrying objects, once each; every object's centre in its frame (homogeneous); and the
+        # pair difference matrix (+1 first object, -1 second), so the broad phase is a few array operations
+        frame_ids, self._frame_of = np.unique(np.array(self._frames), return_inverse=True)  # (n_f,), (n_o,)
+        self._frame_ids = [int(f) for f in frame_ids]
+        self._centre_local = np.array([o[:, 3] for o in self._origins])  # (n_objects, 4)
+        self._pair_diff = np.zeros((len(self.pairs), len(self.names)))  # (n_pairs, n_objects)
+        self._pair_diff[np.arange(len(self.pairs)), self.pairs[:, 0]] = 1.0
+        self._pair_diff[np.arange(len(self.pairs)), self.pairs[:, 1]] -= 1.0
+        self._reach2 = self._reach ** 2  # (n_pairs,)
 
     def _candidates(self, q: np.ndarray) -> np.ndarray:
         """(m,) indices of the pairs whose bounding spheres overlap at q; their objects get their transforms."""
         self.kin.forward(q)
         oMf = self.kin.data.oMf
-        world = [oMf[fid].homogeneous @ origin for fid, origin in zip(self._frames, self._origins)]  # (4, 4) each
-        centres = np.array([m[:3, 3] for m in world])  # (n_objects, 3)
-        gap = np.linalg.norm(centres[self.pairs[:, 0]] - centres[self.pairs[:, 1]], axis=1) - self._reach
-        near = np.flatnonzero(gap <= 0.0)
-        for k in np.unique(self.pairs[near]):
-            m = world[k]
-            self._objects[k].setTransform(fcl.Transform(m[:3, :3], m[:3, 3]))
+        frames = np.array([oMf[fid].homogeneous for fid in self._frame_ids])[self._frame_of]  # (n_objects, 4, 4)
+        centres = np.einsum("oij,oj->oi", frames, self._centre_local)  # (n_objects, 4) in the base frame
+        d = self._pair_diff @ centres  # (n_pairs, 4) centre to centre (last column 0)
+        near = np.flatnonzero(np.einsum("ij,ij->i", d, d) <= self._reach2)
+        if near.size:
+            for k in np.unique(self.pairs[near]):
+                m = frames[k] @ self._origins[k]  # (4, 4) the object in the base frame
+                self._objects[k].setTransform(fcl.Transform(m[:3, :3], m[:3, 3]))
         return near
 
     def colliding_pairs(self, q: np.ndarray) -> list[str]:
