@@ -4,6 +4,7 @@ step is never emitted: the stream holds the last safe command and says why."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,43 +49,44 @@ class CommandLimiter:
             raise ConfigError(f"acceleration must be > 0 rad/s², got {acceleration}")
         self.vmax = kin.velocity_limit * velocity_scale  # (n,)
         self.amax = float(acceleration)
+        self._alpha = self.amax / float(np.max(self.vmax))  # line acceleration keeping every joint within amax
         self._lower, self._upper = kin.lower, kin.upper
         self.q = kin.check_pose(q0, "start pose")
         self.v = np.zeros(kin.n)
         self.velocity_scale = velocity_scale
 
-    def step(self, target: np.ndarray) -> Command:
-        """The next command towards `target` (a feasible pose)."""
-        dt = self.period
+    def step(self, target: np.ndarray, dt: float | None = None) -> Command:
+        """The next command towards `target` (a feasible pose), `dt` seconds after the last one (default and
+        at most one control period: a command sent early, e.g. on a new target, moves less)."""
+        dt = self.period if dt is None else min(max(float(dt), 1e-6), self.period)
         target = np.asarray(target, dtype=float)
-        if target.shape != self.q.shape or not np.all(np.isfinite(target)):
+        if target.shape != self.q.shape or not np.isfinite(target).all():
             self.v = np.zeros_like(self.v)
             return Command(self.q.copy(), self.v.copy(), True, "target is not a finite pose of the right size")
+        # (ndarray methods and ufuncs, not np.clip/np.max: this runs for every command on small arrays)
         error = target - self.q
         # move along the straight line to the target: `reach` is the time to get there at full speed,
         # `direction` the joint velocities at full speed (the slowest-to-arrive joint at its limit)
-        reach = float(np.max(np.abs(error) / self.vmax))
+        reach = float((np.abs(error) / self.vmax).max())
         if reach < 1e-12:
             v_des = np.zeros_like(error)
         else:
-            direction = error / reach
-            alpha = self.amax / float(np.max(self.vmax))  # line acceleration keeping every joint within amax
-            speed = min(1.0, reach / dt, np.sqrt(2.0 * alpha * reach))  # fraction of full speed, braking in time
-            v_des = speed * direction
-        v = self.v + np.clip(v_des - self.v, -self.amax * dt, self.amax * dt)
-        over = np.max(np.abs(v) / self.vmax)
+            speed = min(1.0, reach / dt, math.sqrt(2.0 * self._alpha * reach))  # fraction of full speed, braking
+            v_des = (speed / reach) * error
+        dv = self.amax * dt
+        v = self.v + np.minimum(np.maximum(v_des - self.v, -dv), dv)
+        over = float((np.abs(v) / self.vmax).max())
         if over > 1.0:
             v = v / over
         step = v * dt
-        overshoot = np.abs(step) > np.abs(error)  # never step past the target
-        step = np.where(overshoot, error, step)
+        step = np.where(np.abs(step) > np.abs(error), error, step)  # never step past the target
         # braking from an earlier direction can carry a joint past the line to the target: stop it at its limit
-        q_next = np.clip(self.q + step, self._lower, self._upper)
+        q_next = np.minimum(np.maximum(self.q + step, self._lower), self._upper)
         step = q_next - self.q
         if not self.check:
             self.v, self.q = step / dt, q_next
             return Command(self.q.copy(), self.v.copy(), False)
-        within = bool(np.all(np.abs(step) <= self.vmax * dt + 1e-12))
+        within = bool((np.abs(step) <= self.vmax * dt + 1e-12).all())
         clearance = self.checker.feasible_clearance(q_next) if within else None
         if clearance is not None:  # fast path; the full report only to say why
             self.v, self.q, self.clearance = step / dt, q_next, clearance

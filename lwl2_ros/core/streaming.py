@@ -49,8 +49,10 @@ class StreamingRetargeter:
             raise ConfigError(f"lookahead_steps must be >= 1 or None (the whole line), got {lookahead_steps}")
         self.checker, self.lookup, self.encode, self.graph = checker, lookup, encode, graph
         self.lookahead = lookahead_steps
-        self._since_check = 0  # control ticks since the straight line ahead was last checked
+        self._since_check = 0.0  # control periods of motion since the straight line ahead was last checked
         self._target_clearance: float | None = None
+        self._pending = False  # a deferred target whose line is still to be checked
+        self.deferred_reason = ""  # why the deferred check held ("" = it did not); the caller clears it
         kin = checker.kin
         self.limiter = CommandLimiter(checker, kin.neutral() if q0 is None else q0, period_s, velocity_scale,
                                       acceleration)
@@ -88,12 +90,20 @@ class StreamingRetargeter:
         reason = self.set_target(found.q, found.min_distance - self.checker.capsules.margin)
         return FrameResult(True, found.q, found.k, found.min_distance, self.mode, reason, time.perf_counter() - t0)
 
-    def set_target(self, target: np.ndarray, clearance: float | None = None) -> str:
+    def set_target(self, target: np.ndarray, clearance: float | None = None, defer: bool = False) -> str:
         """Plan the transition from the current command to a feasible target (its capsule clearance
-        above the margin when known); returns why if held."""
+        above the margin when known); returns why if held.
+
+        With `defer`, while on a straight line checked less than one control period of motion ago, the new
+        target is taken at once and its line is checked by the first `tick` a period after that check (at
+        most one line check per period however fast targets come; every command is checked anyway)."""
         q = self.limiter.q
         self.target = np.asarray(target, dtype=float)
         self._target_clearance = clearance
+        if defer and self.mode == "direct" and self._since_check < 1.0:
+            self.waypoints, self._pending = [self.target], True
+            return ""
+        self._pending = False
         if self._line_ahead_is_free():
             self.waypoints, self.mode = [self.target], "direct"
             return ""
@@ -114,7 +124,7 @@ class StreamingRetargeter:
     def _line_ahead_is_free(self) -> bool:
         """Is the straight line from the current command to the target free for the next `lookahead` control
         steps (the whole line when it is shorter)? `tick` checks again before the robot passes the checked part."""
-        self._since_check = 0
+        self._since_check = 0.0
         q = self.limiter.q
         n = steps_needed(q, self.target, self.max_step)
         known = self.limiter.clearance  # of the current command, from its own check
@@ -123,14 +133,18 @@ class StreamingRetargeter:
             return self.lines.is_free(q, self.target, d0=d0, d1=self._target_clearance)
         return self.lines.is_free(q, q + self.lookahead / n * (self.target - q), d0=d0)
 
-    def tick(self) -> Command:
-        """One control period: step towards the next waypoint (or hold)."""
-        if self.mode == "direct" and self.lookahead is not None:
-            self._since_check += 1
+    def tick(self, dt: float | None = None) -> Command:
+        """One command, `dt` seconds after the last (default and at most one control period): step towards
+        the next waypoint (or hold)."""
+        period = self.limiter.period
+        self._since_check += 1.0 if dt is None else min(max(dt, 0.0), period) / period
+        if self._pending and self._since_check >= 1.0:
+            self.deferred_reason = self.set_target(self.target, self._target_clearance)
+        elif self.mode == "direct" and self.lookahead is not None:
             if self._since_check >= max(1, self.lookahead // 2) and not self._line_ahead_is_free():
                 self.set_target(self.target, self._target_clearance)  # blocked further on: re-plan from here
         while len(self.waypoints) > 1 and np.all(np.abs(self.waypoints[0] - self.limiter.q) < 1e-9):
             self.waypoints.pop(0)  # reached: continue with the next one
         if not self.waypoints:
-            return self.limiter.step(self.limiter.q)
-        return self.limiter.step(self.waypoints[0])
+            return self.limiter.step(self.limiter.q, dt)
+        return self.limiter.step(self.waypoints[0], dt)

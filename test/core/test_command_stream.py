@@ -31,6 +31,24 @@ def test_reaches_target_within_limits(checker):
     np.testing.assert_allclose(prev, target, atol=1e-9)
 
 
+def test_an_early_command_moves_only_as_far_as_its_time_allows(checker):
+    """step(dt) after less than a period (a command sent on a new target) keeps the real-time velocity."""
+    kin = checker.kin
+    target = kin.neutral().copy()
+    target[[1, 8]] = [0.6, -0.6]
+    limiter = CommandLimiter(checker, kin.neutral(), 0.008)
+    prev, moved = kin.neutral(), 0.0
+    for k in range(400):
+        dt = (0.001, 0.004, 0.0083)[k % 3]  # 0.0083 s: more than a period counts as one
+        cmd = limiter.step(target, dt)
+        assert np.all(np.abs(cmd.q - prev) <= kin.velocity_limit * min(dt, 0.008) + 1e-12)
+        assert np.all(np.abs(cmd.v) <= kin.velocity_limit + 1e-9)
+        moved = max(moved, float(np.max(np.abs(cmd.q - prev) / (kin.velocity_limit * min(dt, 0.008)))))
+        prev = cmd.q
+    np.testing.assert_allclose(prev, target, atol=1e-9)
+    assert moved > 0.5  # near full speed on the way (the acceleration limit decides how near)
+
+
 def test_holds_instead_of_emitting_a_colliding_command(checker):
     kin = checker.kin
     limiter = CommandLimiter(checker, kin.neutral(), 0.008)
