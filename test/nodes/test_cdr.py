@@ -1,14 +1,15 @@
-"""The PoseArray CDR reader against rclpy's own serialisation."""
+"""The PoseArray reader and the JointState codec (CDR) against rclpy's own serialisation."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
 
-from lwl2_ros.nodes.cdr import read_pose_array
-from lwl2_ros.nodes.common import NodeInputError, pose_array
+from lwl2_ros.nodes.cdr import JointStateCodec, read_pose_array, read_stamp
+from lwl2_ros.nodes.common import JointMap, NodeInputError, pose_array
 
 
 @pytest.mark.parametrize("frame_id", ["", "w", "world", "mocap_frame_01", "ünïcode"])
@@ -27,3 +28,53 @@ def test_refuses_bytes_that_are_not_a_pose_array():
     for bad in (b"", b"\x00\x01\x00\x00", good[:-8], good + b"\x00" * 16, b"\x07\x07" + good[2:]):
         with pytest.raises(NodeInputError):
             read_pose_array(bad)
+
+
+NAMES = ("torso_y", "r_arm_sh_p1", "l_arm_el_y", "ü")
+
+
+@pytest.mark.parametrize("frame_id", ["", "w", "base", "odd_frame"])
+@pytest.mark.parametrize("with_velocity", [False, True])
+def test_joint_state_codec_round_trips_with_rclpy(frame_id, with_velocity):
+    rng = np.random.default_rng(len(frame_id))
+    q, v = rng.normal(size=4), (rng.normal(size=4) if with_velocity else None)
+    codec = JointStateCodec(NAMES)
+    msg = deserialize_message(codec.encode(q, v, 7, 123_456_789, frame_id), JointState)  # ours → rclpy
+    assert tuple(msg.name) == NAMES and (msg.header.stamp.sec, msg.header.stamp.nanosec) == (7, 123_456_789)
+    assert msg.header.frame_id == frame_id and len(msg.effort) == 0
+    np.testing.assert_array_equal(msg.position, q)
+    np.testing.assert_array_equal(msg.velocity, [] if v is None else v)
+    for reader in (codec, JointStateCodec(("other",))):  # rclpy → ours: the fast path and the decoded names
+        frame = reader.decode(serialize_message(msg))
+        assert frame.names == NAMES and (frame.sec, frame.nanosec, frame.frame_id) == (7, 123_456_789, frame_id)
+        np.testing.assert_array_equal(frame.position, q)
+        np.testing.assert_array_equal(frame.velocity, np.empty(0) if v is None else v)
+    assert read_stamp(codec.encode(q, v, 7, 5)) == (7, 5)
+
+
+def test_joint_state_codec_refuses_bytes_that_are_not_one():
+    msg = JointState(name=list(NAMES), position=[0.0] * 4)
+    good = serialize_message(msg)
+    codec = JointStateCodec(NAMES)
+    for bad in (b"", b"\x00\x01\x00\x00" + bytes(range(40)), good[:40], b"\x07\x07" + good[2:]):
+        with pytest.raises(NodeInputError):
+            codec.decode(bad)
+    with pytest.raises(NodeInputError):
+        read_stamp(b"\x00\x01")
+
+
+def test_joint_map_reads_serialized_states_like_messages():
+    """JointMap.read_cdr applies the same checks as read: reordered names, unknown, missing, NaN."""
+    jm = JointMap(NAMES)
+    q = np.arange(4.0)
+    back, v, _ = jm.read_cdr(jm.cdr(q, q + 1))
+    np.testing.assert_array_equal(back, q)
+    np.testing.assert_array_equal(v, q + 1)
+    shuffled = JointState(name=list(reversed(NAMES)), position=list(reversed(q.tolist())))
+    np.testing.assert_array_equal(jm.read_cdr(serialize_message(shuffled))[0], q)
+    for bad, words in ((JointState(name=list(NAMES[:3]), position=[0.0] * 3), "missing joints"),
+                       (JointState(name=[*NAMES[:3], "waist"], position=[0.0] * 4), "unknown joint names"),
+                       (JointState(name=list(NAMES), position=[0.0, float("nan"), 0.0, 0.0]), "NaN"),
+                       (JointState(name=list(NAMES), position=[0.0] * 3), "wrong array length")):
+        with pytest.raises(NodeInputError, match=words):
+            jm.read_cdr(serialize_message(bad))
