@@ -20,6 +20,7 @@ mocap_player:
     start_delay_s: 0.0
     wait_for_subscribers: 0
     wait_timeout_s: 10.0
+    match_settle_s: 1.0             # after the match: the subscribers match the player on their side too
     diagnostics_period_s: 1.0
 
 retargeter:

@@ -9,11 +9,15 @@ then `settle_s` more; at most `warmup_timeout_s`), measurement (`seconds` × `ra
 With `robot` set it is also an ideal driver: it publishes `/joint_states` at `states_hz`, the robot's
 neutral pose until the first command and the last received command after, so a planner that starts from
 the current joint states has one.
+
+The probe costs the same in every phase and as little as it can: the skeletons are serialized once and
+only their stamp bytes change; replies are taken raw and only their stamp is read (`cdr.read_stamp`).
 """
 
 from __future__ import annotations
 
 import json
+import struct
 import threading
 import time
 from pathlib import Path
@@ -23,12 +27,14 @@ import rclpy
 from geometry_msgs.msg import PoseArray
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.skeleton import KEYPOINTS
 
+from .cdr import read_stamp
 from .common import (
     COMMANDS,
     LATCHED_QOS,
@@ -41,7 +47,6 @@ from .common import (
     make_executor,
     pose_array,
     spin_executor,
-    stamp_ns,
     steady_clock,
     to_stamp,
 )
@@ -95,17 +100,21 @@ class BenchProbe(Node):
         from .mocap_player import clip_skeleton
 
         skel = clip_skeleton(p["clip"], list(KEYPOINTS), include_hips=True)
-        self.frames = [pose_array(pts, to_stamp(0)) for pts in skel.positions]  # one PoseArray per clip frame
+        # one serialized PoseArray per clip frame; the stamp is bytes 4..12 (after the encapsulation header)
+        self.frames = [bytearray(serialize_message(pose_array(pts, to_stamp(0)))) for pts in skel.positions]
+        if any(f[:2] != b"\x00\x01" for f in self.frames):
+            raise NodeConfigError("bench_probe: rclpy serialised the skeletons big-endian; the stamp patch needs "
+                                  "little-endian CDR")
         self.pub = self.create_publisher(PoseArray, p["output"], STREAM_QOS)
         info = self.create_publisher(String, p["output"] + "_info", LATCHED_QOS)
         info.publish(String(data=json.dumps(skeleton_info(skel, p["output"]))))
         self._info_pub = info
-        self.create_subscription(message_class(p["input_type"]), p["input"], self._on_reply, STREAM_QOS)
+        self.create_subscription(message_class(p["input_type"]), p["input"], self._on_reply, STREAM_QOS, raw=True)
         self.first_reply: dict[int, int] = {}  # stamp [ns] → first receive time [ns]
         self.first_tap: dict[str, dict[int, int]] = {t: {} for t in p["taps"]}
         for topic in p["taps"]:
             self.create_subscription(message_class(p["taps_type"]), topic, self._tap(self.first_tap[topic]),
-                                     STREAM_QOS)
+                                     STREAM_QOS, raw=True)
         self.replies = 0
         self.diagnostics: dict[str, dict[str, str]] = {}  # status name → the values of its last report
         from diagnostic_msgs.msg import DiagnosticArray
@@ -120,7 +129,8 @@ class BenchProbe(Node):
         self._stop = threading.Event()
         self._last_ns = 0
         self._measuring = False
-        self._last_cmd: JointState | None = None
+        self._last_cmd: bytearray | None = None  # the last reply (a serialized JointState command)
+        self._states_type = message_class(p["input_type"]) is JointState
         if p["robot"]:
             from lwl2_ros.core.kinematics import RobotKinematics
 
@@ -132,14 +142,15 @@ class BenchProbe(Node):
         self._thread.start()
 
     # ------------------------------------------------------------------ sink
-    def _on_reply(self, msg) -> None:
+    def _on_reply(self, raw: bytes) -> None:
         now = time.time_ns()
         self.replies += 1
-        ns = stamp_ns(msg.header.stamp)
+        sec, nanosec = read_stamp(raw)
+        ns = sec * 1_000_000_000 + nanosec
         if ns not in self.first_reply:
             self.first_reply[ns] = now
-        if isinstance(msg, JointState):
-            self._last_cmd = msg
+        if self._states_type and raw[:2] == b"\x00\x01":  # little-endian CDR: the stamp is patched in place
+            self._last_cmd = bytearray(raw)
 
     def _on_diagnostics(self, msg) -> None:
         if self._measuring:
@@ -148,24 +159,28 @@ class BenchProbe(Node):
 
     @staticmethod
     def _tap(first: dict[int, int]):
-        def on_msg(msg) -> None:
-            first.setdefault(stamp_ns(msg.header.stamp), time.time_ns())
+        def on_msg(raw: bytes) -> None:
+            sec, nanosec = read_stamp(raw)
+            first.setdefault(sec * 1_000_000_000 + nanosec, time.time_ns())
         return on_msg
 
     def _publish_states(self) -> None:
-        last = self._last_cmd
-        msg = JointState(name=self._names, position=self._neutral) if last is None else \
-            JointState(name=list(last.name), position=list(last.position))
-        msg.header.stamp = to_stamp(time.time_ns())
-        self.states_pub.publish(msg)
+        last, now = self._last_cmd, time.time_ns()
+        if last is None:
+            msg = JointState(name=self._names, position=self._neutral)
+            msg.header.stamp = to_stamp(now)
+            self.states_pub.publish(msg)
+        else:  # the last command as the robot's state (its positions and velocities), stamped now
+            last[4:12] = struct.pack("<iI", now // 1_000_000_000, now % 1_000_000_000)
+            self.states_pub.publish(bytes(last))
 
     # ------------------------------------------------------------------ source
     def _send(self, i: int) -> int:
         msg = self.frames[i % len(self.frames)]
         ns = max(time.time_ns(), self._last_ns + 1)
         self._last_ns = ns
-        msg.header.stamp = to_stamp(ns)
-        self.pub.publish(msg)
+        msg[4:12] = struct.pack("<iI", ns // 1_000_000_000, ns % 1_000_000_000)  # little endian (serialize_message)
+        self.pub.publish(bytes(msg))
         return ns
 
     def _run(self) -> None:

@@ -4,11 +4,16 @@ Every command is checked again, with the guard's own models (nothing shared with
 limits, the capsules (coal), the exact URDF collision geometry with coal and with python-fcl as an
 independent second opinion (`FclExactChecker`), the velocity limits against the last forwarded command
 over the elapsed time (`StepGate`: at least one period, at most `max_step_periods`), and finite velocities
-within the limits. The first command must start within one step (+ `start_tolerance_rad`) of `/joint_states`.
+within the limits. The first command must start within one step (+ `start_tolerance_rad`) of `/joint_states`
+(listened to until then; with `keep_states` always).
 
 A command that fails, or one that is malformed (NaN or missing joints, wrong array lengths, unknown
 joint names), has a stamp older than the last forwarded one, or arrives under e-stop, is not forwarded:
-the guard republishes the last safe command (`republish_on_reject`) and says why on `/diagnostics`.
+the guard republishes the last safe command (`republish_on_reject`), says why on `/diagnostics`, and
+sends a hold notice on `/lwl2/guard_hold` (JointState: the held command with the refused command's stamp;
+no positions when it has forwarded nothing yet) so the planner can re-plan from where the robot stands.
+Commands are read and forwarded as CDR bytes (a raw subscription; `cdr.py`): what goes out is the
+planner's message byte for byte.
 `/lwl2/capsules` (visualization_msgs/MarkerArray) shows the capsules of the last checked command, red
 where a pair is closer than the margin, at most every `markers_period_s`.
 """
@@ -18,13 +23,13 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from builtin_interfaces.msg import Duration
+from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, ColorRGBA
+from std_msgs.msg import Bool, ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from lwl2_ros.core.capsules import _z_to
@@ -34,6 +39,7 @@ from .common import (
     COMMANDS,
     ERROR,
     ESTOP,
+    GUARD_HOLD,
     LATCHED_QOS,
     OK,
     PLANNED,
@@ -92,6 +98,8 @@ class CollisionGuard(Node):
             Param("markers_frame", "", "frame_id of the capsule markers ('' = the robot's base link)"),
             Param("stamp_reset_s", 1.0, "a stamp this much older than the last forwarded starts a new stream "
                   "(0 = never)", low=0.0, high=3600.0),
+            Param("keep_states", False, "keep listening to /joint_states after the first forwarded command (they "
+                  "are only needed to check it; each state message costs a callback)", read_only=True),
             Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
         ])
         p = self.params
@@ -104,7 +112,7 @@ class CollisionGuard(Node):
         self.report = Reporter(self, hardware_id=kin.spec.name)
         self.measured: np.ndarray | None = None
         self.estop = False
-        self.last_msg: JointState | None = None  # the last forwarded command
+        self.last_msg: bytes | None = None  # the last forwarded command, serialized
         self.last_ns: int | None = None
         self.checked: np.ndarray | None = None  # (n,) the last parsed command (for the markers)
         self._markers_dirty = False
@@ -112,9 +120,10 @@ class CollisionGuard(Node):
         self.unsafe = 0  # collision / limit / velocity refusals since the last status
         self._times: list[float] = []
         self.pub = self.create_publisher(JointState, COMMANDS, STREAM_QOS)
+        self.hold_pub = self.create_publisher(JointState, GUARD_HOLD, STREAM_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, CAPSULES, MARKER_QOS)
-        self.create_subscription(JointState, PLANNED, self._on_planned, STREAM_QOS)
-        self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
+        self.create_subscription(JointState, PLANNED, self._on_planned, STREAM_QOS, raw=True)
+        self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
         self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)
         if p["markers_period_s"] > 0:
             self.create_timer(p["markers_period_s"], self._publish_markers, clock=steady_clock())
@@ -140,47 +149,52 @@ class CollisionGuard(Node):
             if self.estop and self.last_msg is not None:
                 self.pub.publish(self.last_msg)
 
-    def _on_planned(self, msg: JointState) -> None:
+    def _on_planned(self, raw: bytes) -> None:
         t0 = time.perf_counter()
         now = time.monotonic()
         self.received += 1
         try:
-            q, v = self.joints.read(msg)
+            q, v, frame = self.joints.read_cdr(raw)
         except NodeInputError as err:
             self._reject("malformed", str(err))
             return
+        stamp = Time(sec=frame.sec, nanosec=frame.nanosec)
         self.checked, self._markers_dirty = q, True
         if self.estop:
-            self._reject("estop", "e-stop is active", level=OK)
+            self._reject("estop", "e-stop is active", level=OK, stamp=stamp)
             return
-        ns = stamp_ns(msg.header.stamp)
+        ns = stamp_ns(stamp)
         if self.last_ns is not None and ns < self.last_ns:
             reset = self.params["stamp_reset_s"]
             if not (reset > 0 and self.last_ns - ns > reset * 1e9):
                 self._reject("out_of_order", f"stamp {ns / 1e9:.6f} s is older than the last forwarded "
-                             f"{self.last_ns / 1e9:.6f} s")
+                             f"{self.last_ns / 1e9:.6f} s", stamp=stamp)
                 return
-        reasons = self._check(q, v, now)
+        reasons = self._check(q, v, now, stamp)
         if reasons is None:
             return
         if reasons:
             self.unsafe += 1
-            self._reject(reason_kind(reasons), "; ".join(reasons[:3]) + (" ..." if len(reasons) > 3 else ""))
+            self._reject(reason_kind(reasons), "; ".join(reasons[:3]) + (" ..." if len(reasons) > 3 else ""),
+                         stamp=stamp)
             return
-        self.pub.publish(msg)  # the planner's message as it is: same names, stamp, position, velocity
+        self.pub.publish(raw)  # the planner's message as it is: same names, stamp, position, velocity
         self.gate.accept(q, now)
-        self.last_msg, self.last_ns = msg, ns
+        self.last_msg, self.last_ns = raw, ns
         self.forwarded += 1
+        if self._states_sub is not None and not self.params["keep_states"]:
+            self.destroy_subscription(self._states_sub)  # from now on every command is checked against the last
+            self._states_sub = None
         self._times.append(time.perf_counter() - t0)
 
-    def _check(self, q: np.ndarray, v: np.ndarray | None, now: float) -> list[str] | None:
+    def _check(self, q: np.ndarray, v: np.ndarray | None, now: float, stamp: Time) -> list[str] | None:
         """Reasons to refuse q (empty: safe); None when already refused (no reference pose yet)."""
         checker = self.models.checker
         reasons = [] if checker.is_feasible(q) else checker.check(q).reasons
         if self.gate.q is None:  # the first command: against the robot's own pose
             if self.measured is None:
                 if self.params["require_joint_states"]:
-                    self._reject("no_state", f"no {STATES} yet: cannot check the first command")
+                    self._reject("no_state", f"no {STATES} yet: cannot check the first command", stamp=stamp)
                     return None
             else:
                 tol = self.vmax * self.period + self.params["start_tolerance_rad"]
@@ -194,13 +208,17 @@ class CollisionGuard(Node):
                         f"{self.vmax[i]:.3f})" for i in fast]
         return reasons
 
-    def _reject(self, kind: str, message: str, level: bytes = WARN) -> None:
+    def _reject(self, kind: str, message: str, level: bytes = WARN, stamp: Time | None = None) -> None:
         self.rejected += 1
         held = self.params["republish_on_reject"] and self.last_msg is not None
         self.report.problem(kind, f"{message}: " + ("holding the last safe command" if held else "not forwarded"),
                             level=level)
         if held:
             self.pub.publish(self.last_msg)
+        # the hold notice: where the robot was told to stay (nothing when nothing was forwarded yet)
+        notice = (self.joints.cdr(self.gate.q, stamp=stamp) if self.gate.q is not None else
+                  JointState(header=Header(stamp=stamp) if stamp is not None else Header()))
+        self.hold_pub.publish(notice)
 
     # ------------------------------------------------------------------ markers and status
     def markers(self, q: np.ndarray) -> MarkerArray:

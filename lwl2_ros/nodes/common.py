@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import array
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -28,12 +28,16 @@ from sensor_msgs.msg import JointState
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.skeleton import KEYPOINTS
 
+from .cdr import JointStateCodec, JointStateFrame
+from .errors import NodeConfigError, NodeInputError
+
 # ------------------------------------------------------------------------------------------ topics and QoS
 SKELETON = "/mocap/skeleton"
 SKELETON_INFO = "/mocap/skeleton_info"
 TARGET = "/lwl2/target"
 PLANNED = "/lwl2/planned"
 COMMANDS = "/joint_commands"
+GUARD_HOLD = "/lwl2/guard_hold"
 STATES = "/joint_states"
 DESCRIPTION = "/robot_description"
 ESTOP = "/lwl2/estop"
@@ -49,14 +53,6 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=R
 """E-stop, robot description, skeleton info: reliable, transient local (late joiners get the last one)."""
 DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
-
-
-class NodeConfigError(Lwl2Error):
-    """A parameter value a node refuses at start-up (the message names the value and the valid range)."""
-
-
-class NodeInputError(Lwl2Error):
-    """A message a node refuses (NaN, wrong array lengths, unknown joint names, ...); the node holds."""
 
 
 # ------------------------------------------------------------------------------------------ parameters
@@ -290,6 +286,7 @@ class JointMap:
     def __init__(self, names: Iterable[str]):
         self.names = tuple(names)
         self.index = {n: i for i, n in enumerate(self.names)}
+        self.codec = JointStateCodec(self.names)
 
     @property
     def n(self) -> int:
@@ -298,24 +295,32 @@ class JointMap:
     def read(self, msg: JointState, allow_extra: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
         """(q (n,), v (n,) or None). Raises NodeInputError on mismatched lengths, unknown (unless
         `allow_extra`), missing or duplicate names, and NaN/inf values."""
-        names = list(msg.name)
-        pos = np.asarray(msg.position, dtype=float)  # (len(names),)
-        vel = np.asarray(msg.velocity, dtype=float)
+        return self._arrange(tuple(msg.name), np.asarray(msg.position, dtype=float),
+                             np.asarray(msg.velocity, dtype=float), allow_extra)
+
+    def read_cdr(self, data: bytes, allow_extra: bool = False) -> tuple[np.ndarray, np.ndarray | None, JointStateFrame]:
+        """`read` of a serialized JointState (a raw subscription's bytes); also returns the parsed frame."""
+        frame = self.codec.decode(data)
+        q, v = self._arrange(frame.names, frame.position, frame.velocity, allow_extra)
+        return q, v, frame
+
+    def _arrange(self, names: tuple[str, ...], pos: np.ndarray, vel: np.ndarray,
+                 allow_extra: bool) -> tuple[np.ndarray, np.ndarray | None]:
         if pos.shape != (len(names),):
             raise NodeInputError(f"wrong array length: {len(names)} joint names but {pos.size} positions")
         if vel.size not in (0, len(names)):
             raise NodeInputError(f"wrong array length: {len(names)} joint names but {vel.size} velocities")
-        if tuple(names) == self.names:
+        if names == self.names:
             q, v = pos.copy(), (vel.copy() if vel.size else None)
         else:
             if len(set(names)) != len(names):
-                raise NodeInputError(f"duplicate joint names in {names}")
+                raise NodeInputError(f"duplicate joint names in {list(names)}")
             unknown = [n for n in names if n not in self.index]
             if unknown and not allow_extra:
                 raise NodeInputError(f"unknown joint names {unknown}; this robot's joints: {list(self.names)}")
             missing = [n for n in self.names if n not in names]
             if missing:
-                raise NodeInputError(f"missing joints {missing} (got {names})")
+                raise NodeInputError(f"missing joints {missing} (got {list(names)})")
             where = {n: i for i, n in enumerate(names)}
             order = np.array([where[n] for n in self.names], dtype=int)
             q, v = pos[order], (vel[order] if vel.size else None)
@@ -334,6 +339,12 @@ class JointMap:
             out.header.stamp = stamp
         out.header.frame_id = frame_id
         return out
+
+    def cdr(self, q: np.ndarray, v: np.ndarray | None = None, stamp: Time | None = None,
+            frame_id: str = "") -> bytes:
+        """`msg`, serialized (for `Publisher.publish(bytes)`: no Python message is built)."""
+        sec, nanosec = (stamp.sec, stamp.nanosec) if stamp is not None else (0, 0)
+        return self.codec.encode(q, v, sec, nanosec, frame_id)
 
 
 def _doubles(values: np.ndarray) -> array.array:
@@ -447,36 +458,60 @@ class RobotModels:
 
 # ------------------------------------------------------------------------------------------ step gate
 class StepGate:
-    """The velocity check of a command stream against the last command let through.
+    """The velocity check of a command stream, in real time.
 
-    Joint i may move at most `vmax[i] × clamp(elapsed, period, max_periods × period)` since the last
-    accepted command: the floor of one period tolerates timer jitter and the planner's immediate emission
-    on a new target; the cap keeps a command after a pause from jumping (the robot stood still meanwhile).
+    Two bounds, on the receiver's clock: (1) joint i may move at most `vmax[i] × clamp(elapsed, period,
+    max_periods × period)` from the last accepted command: the floor of one period tolerates timer jitter
+    and the planner's early command on a new target, the cap keeps a command after a pause from jumping
+    (the robot stood still meanwhile); (2) it may move at most `vmax[i] × (min(elapsed, 2 periods) +
+    jitter_s)` from the command that was in force one period ago, so a stream of commands coming faster
+    than the control rate (or a burst of them) cannot add up to more than the velocity limits allow.
     """
 
     def __init__(self, names: Sequence[str], vmax: np.ndarray, period: float, max_periods: float = 2.0,
-                 tolerance: float = 1e-9):
+                 tolerance: float = 1e-9, jitter_s: float = 0.002):
         self.names, self.vmax = tuple(names), np.asarray(vmax, dtype=float)  # (n,)
         self.period, self.max_periods, self.tolerance = float(period), float(max_periods), float(tolerance)
+        self.jitter = float(jitter_s)
         self.q: np.ndarray | None = None  # (n,) the last accepted command
         self.t = 0.0  # its time [s] (steady clock)
+        self._history: deque[tuple[float, np.ndarray]] = deque()  # accepted (time, q), from the one in force a
+        # period ago on
 
     def limit(self, now: float) -> np.ndarray:
-        """(n,) the largest joint steps allowed at time `now`."""
+        """(n,) the largest joint steps from the last accepted command allowed at time `now`."""
         dt = min(max(now - self.t, self.period), self.max_periods * self.period)
         return self.vmax * dt + self.tolerance
 
+    def _in_force(self, now: float) -> tuple[float, np.ndarray] | None:
+        """(time, q) of the command that was in force one period before `now` (None: no command yet)."""
+        h = self._history
+        while len(h) >= 2 and h[1][0] <= now - self.period:
+            h.popleft()
+        return h[0] if h else None
+
     def violations(self, q: np.ndarray, now: float) -> list[str]:
-        """Why `q` moves too fast from the last accepted command (empty: fine, or no command yet)."""
+        """Why `q` moves too fast (empty: fine, or no command yet)."""
         if self.q is None:
             return []
         limit = self.limit(now)
         step = np.abs(q - self.q)
-        return [f"velocity limit: {self.names[i]} moves {step[i]:.4f} rad, at most {limit[i]:.4f} in "
-                f"{(now - self.t) * 1e3:.1f} ms" for i in np.flatnonzero(step > limit)]
+        out = [f"velocity limit: {self.names[i]} moves {step[i]:.4f} rad, at most {limit[i]:.4f} in "
+               f"{(now - self.t) * 1e3:.1f} ms" for i in np.flatnonzero(step > limit)]
+        t_ref, q_ref = self._in_force(now)
+        if t_ref < self.t:  # commands since: together they must keep within the limits too
+            elapsed = now - t_ref
+            window = self.vmax * (min(elapsed, 2 * self.period) + self.jitter) + self.tolerance
+            moved = np.abs(q - q_ref)
+            out += [f"velocity limit: {self.names[i]} moves {moved[i]:.4f} rad in {elapsed * 1e3:.1f} ms over "
+                    f"several commands, at most {window[i]:.4f}" for i in np.flatnonzero(moved > window)
+                    if step[i] <= limit[i]]
+        return out
 
     def accept(self, q: np.ndarray, now: float) -> None:
         self.q, self.t = np.array(q, dtype=float), float(now)
+        self._history.append((self.t, self.q))
+        self._in_force(now)  # (trims the history)
 
 
 # ------------------------------------------------------------------------------------------ running nodes

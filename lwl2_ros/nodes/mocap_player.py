@@ -129,6 +129,9 @@ class MocapPlayer(Node):
                   low=0, high=64),
             Param("wait_timeout_s", 10.0, "give up waiting for subscribers after this long [s]", low=0.0,
                   high=3600.0),
+            Param("match_settle_s", 1.0, "after the subscribers matched, wait this long before the first frame: "
+                  "discovery is two-sided, and a subscriber that has not yet matched the player on its side misses "
+                  "the first frames [s]", low=0.0, high=60.0),
             Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
         ])
         p = self.params
@@ -212,6 +215,8 @@ class MocapPlayer(Node):
         if want and self.pub.get_subscription_count() < want:
             self.report.problem("subscribers", f"only {self.pub.get_subscription_count()} of {want} subscribers "
                                 f"after {p['wait_timeout_s']} s: playing anyway")
+        if want:
+            self._stop.wait(p["match_settle_s"])
 
     def _play(self) -> None:
         self._wait_to_start()

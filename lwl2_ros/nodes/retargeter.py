@@ -262,7 +262,7 @@ class Retargeter(Node):
             self.report.problem("bad_target", "method returned a non-finite pose: no target", level=ERROR)
             return
         self.last_ns = ns
-        self.pub.publish(self.joints.msg(q, stamp=stamp, frame_id=frame_id))
+        self.pub.publish(self.joints.cdr(q, stamp=stamp, frame_id=frame_id))  # serialized: no message built
         self.targets += 1
         self._window.append((time.perf_counter() - t0, k, clearance))
 

@@ -1,30 +1,36 @@
 """transition_planner: `/lwl2/target` (JointState) → `/lwl2/planned` (JointState: position, velocity).
 
 It starts from `/joint_states` (until the first target it keeps following them, so the first command is
-one step from where the robot is then: a ramp, never a jump). For each new target it plans the transition
+one step from where the robot is then: a ramp, never a jump); once its commands have gone out for
+`states_window_s` it stops listening to them (a callback per state message saved) until the guard says it
+has nothing to hold. For each new target it plans the transition
 with `StreamingRetargeter.set_target`: the straight line when its capsules stay clear, else a path through
 the pose graph (`pose_graph`, default `<model_dir>/pose_graph.npz` when present), else it holds. Commands
 come from the velocity/acceleration limiter (`CommandLimiter`), which checks every one of them (joint
 limits, velocity over one period, capsules, exact URDF geometry) and holds the last safe command when a
 step is not safe. From the first target on, a command goes out immediately on each new target and then
-every control period (the timer is restarted, so commands stay a period apart); every command carries the
-header stamp of the latest target.
+every control period (the timer is restarted); a command sent before a period is up moves only as far as
+the velocity limits allow in the time since the last one, so the robot keeps within them however fast
+targets come. Every command carries the header stamp of the latest target.
 
 Refused input (NaN or missing joints, wrong array lengths, unknown joint names, infeasible targets, stamps
 not after the last target's) is logged and reported on `/diagnostics`; the planner keeps going towards the
 last accepted target. `/lwl2/estop` (std_msgs/Bool, latched) true: the next command, sent at once, repeats
 the last one with zero velocity, targets are ignored until it is released, then motion resumes with the
-next target. With `follow_guard`, when the collision guard holds (it republishes an older command on
-`/joint_commands`), the planner re-plans from that command, so the stream can go on.
+next target. With `follow_guard`, when the collision guard holds (its notice on `/lwl2/guard_hold` carries
+the command it holds), the planner re-plans from that command, so the stream can go on; a notice without
+positions (the guard has forwarded nothing yet, e.g. it had no `/joint_states` for the first command) makes
+the planner start again from the next `/joint_states`. Targets are read and commands written as CDR bytes
+(`cdr.py`): no Python message is built on the 240 Hz path.
 """
 
 from __future__ import annotations
 
 import time
-from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -35,9 +41,9 @@ from lwl2_ros.core.pose_graph import PoseGraph
 from lwl2_ros.core.streaming import StreamingRetargeter
 
 from .common import (
-    COMMANDS,
     ERROR,
     ESTOP,
+    GUARD_HOLD,
     LATCHED_QOS,
     OK,
     PLANNED,
@@ -103,9 +109,13 @@ class TransitionPlanner(Node):
             Param("stamp_reset_s", 1.0, "a target stamp this much older than the last starts a new stream "
                   "(0 = never)", low=0.0, high=3600.0),
             Param("follow_guard", True, "re-plan from the collision guard's command when it holds one (listens "
-                  "to /joint_commands)", read_only=True),
+                  "to /lwl2/guard_hold)", read_only=True),
             Param("resync_window_s", 0.05, "after re-planning from a held command, repeats of it within this time "
                   "are taken for refusals of commands still in flight [s]", low=0.0, high=10.0),
+            Param("states_window_s", 1.0, "listen to /joint_states until the commands have gone out this long "
+                  "without the guard refusing them for want of a pose (again after such a refusal); 0 = always "
+                  "(each state message costs a callback; the tracking error on /diagnostics needs them)", low=0.0,
+                  high=3600.0, read_only=True),
             Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
         ])
         p = self.params
@@ -120,21 +130,22 @@ class TransitionPlanner(Node):
         self.measured: np.ndarray | None = None  # (n,) latest /joint_states
         self.last_sent: np.ndarray | None = None  # (n,) the last command published
         self.estop = False
-        self._guard_q: np.ndarray | None = None  # (n,) the last command the guard sent on
+        self._estop_hold: np.ndarray | None = None  # (n,) the command the guard held during the e-stop
+        self._restart = False  # the guard has nothing to hold: start again from the next /joint_states
         self.last_target_ns: int | None = None
         self.stamp = None  # header stamp of the commands: the last target's
-        self.targets = self.commands = self.held = self.resyncs = self._seq = 0
-        self._sent: OrderedDict[bytes, int] = OrderedDict()  # recent commands → sequence number
-        self._last_echo = -1  # sequence number of the newest command the guard forwarded
-        self._resync_key: bytes | None = None
+        self.targets = self.commands = self.held = self.resyncs = self.restarts = 0
+        self._resync_key: bytes | None = None  # the held command the planner last re-planned from
         self._resync_t = 0.0  # when the planner last re-planned from a held command (steady clock)
         self._times: list[float] = []  # planning + tick seconds since the last status
+        self._emitted_at: float | None = None  # when the last command went out (monotonic clock)
         self.pub = self.create_publisher(JointState, PLANNED, STREAM_QOS)
-        self.create_subscription(JointState, TARGET, self._on_target, STREAM_QOS)
-        self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
+        self.create_subscription(JointState, TARGET, self._on_target, STREAM_QOS, raw=True)
+        self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
+        self._running_since: float | None = None  # first command after the last (re)start (monotonic clock)
         self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)
         if p["follow_guard"]:
-            self.create_subscription(JointState, COMMANDS, self._on_forwarded, STREAM_QOS)
+            self.create_subscription(JointState, GUARD_HOLD, self._on_guard_hold, STREAM_QOS)
         self.timer = self.create_timer(self.period, self._tick, clock=steady_clock())
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
         self.get_logger().info(f"robot {kin.spec.name}, period {self.period * 1e3:.1f} ms, "
@@ -149,9 +160,12 @@ class TransitionPlanner(Node):
             self.report.problem("bad_state", f"{STATES}: {err}: ignored")
             return
         self.measured = q
-        # before the first command, and (with follow_guard) until the guard has forwarded one: start from the
-        # robot's pose, so commands the guard refused (e.g. sent before it had /joint_states) never pile up
-        if self.stream is None or self.commands == 0 or (self.params["follow_guard"] and self._guard_q is None):
+        # before the first command, and when the guard had nothing to hold: start from the robot's pose, so
+        # commands the guard refused (e.g. sent before it had /joint_states) never pile up
+        if self.stream is None or self.commands == 0 or self._restart:
+            if self._restart:
+                self._restart = False
+                self.restarts += 1
             self._start(q)
 
     def _start(self, q: np.ndarray) -> None:
@@ -183,7 +197,8 @@ class TransitionPlanner(Node):
         self.last_sent = q.copy()
         self.get_logger().info("started from /joint_states: " + ", ".join(f"{x:.3f}" for x in q))
 
-    def _on_target(self, msg: JointState) -> None:
+    def _on_target(self, raw: bytes) -> None:
+        """One target, as the serialized JointState of the raw subscription."""
         t0 = time.perf_counter()
         if self.stream is None:
             self.report.problem("not_started", f"no usable {STATES} yet: target ignored")
@@ -191,7 +206,13 @@ class TransitionPlanner(Node):
         if self.estop:
             self.report.problem("estop", "e-stop is active: target ignored", level=OK)
             return
-        ns = stamp_ns(msg.header.stamp)
+        try:
+            q, _, frame = self.joints.read_cdr(raw)
+        except NodeInputError as err:
+            self.report.problem("bad_target", f"{err}: ignored (going on to the last target)")
+            return
+        stamp = Time(sec=frame.sec, nanosec=frame.nanosec)
+        ns = stamp_ns(stamp)
         if self.last_target_ns is not None and ns <= self.last_target_ns:
             reset = self.params["stamp_reset_s"]
             if not (reset > 0 and self.last_target_ns - ns > reset * 1e9):
@@ -199,20 +220,15 @@ class TransitionPlanner(Node):
                                     f"{self.last_target_ns / 1e9:.6f} s: ignored")
                 return
             self.get_logger().info("target stamps jumped back: a new stream")
-        try:
-            q, _ = self.joints.read(msg)
-        except NodeInputError as err:
-            self.report.problem("bad_target", f"{err}: ignored (going on to the last target)")
-            return
         checker = self.models.checker
         if not checker.is_feasible(q):
             reasons = checker.check(q).reasons
             self.report.problem("infeasible_target", f"{'; '.join(reasons[:3])}: ignored")
             return
-        reason = self.stream.set_target(q)
+        reason = self.stream.set_target(q, defer=True)  # at most one line check per control period
         if reason:
             self.report.problem("no_transition", reason)
-        self.last_target_ns, self.stamp = ns, msg.header.stamp
+        self.last_target_ns, self.stamp = ns, stamp
         self.targets += 1
         self._emit(t0)
         self.timer.reset()  # the next periodic command one full period from now
@@ -224,6 +240,7 @@ class TransitionPlanner(Node):
         self.estop = active
         if active:
             self.get_logger().warning("e-stop: holding")
+            self._estop_hold = None
             if self.stream is not None:
                 self.stream.waypoints, self.stream.target, self.stream.mode = [], None, "hold"
                 self.stream.limiter.v = np.zeros_like(self.stream.limiter.v)
@@ -232,36 +249,36 @@ class TransitionPlanner(Node):
                     self.timer.reset()
         else:
             self.get_logger().info("e-stop released: waiting for the next target")
-            if self.stream is not None and self._guard_q is not None:  # go on from where the guard stands
-                self.stream.limiter.q, self.stream.limiter.v = self._guard_q.copy(), np.zeros(self.joints.n)
-                self.last_sent = self._guard_q.copy()
-                self._resync_key, self._last_echo = None, self._seq
+            if self.stream is not None and self._estop_hold is not None:  # go on from where the guard stands
+                self.stream.limiter.q, self.stream.limiter.v = self._estop_hold.copy(), np.zeros(self.joints.n)
+                self.last_sent = self._estop_hold.copy()
+                self._resync_key = None
         self.report.status(WARN if active else OK, "e-stop active" if active else "e-stop released")
 
-    def _on_forwarded(self, msg: JointState) -> None:
-        """The guard's output: a repeated older command of ours means it held; re-plan from there."""
+    def _on_guard_hold(self, msg: JointState) -> None:
+        """The guard refused a command and holds the one in the notice: re-plan from there."""
+        if len(msg.position) == 0:  # it has forwarded nothing yet: start again from the robot's pose
+            self._restart, self._running_since = True, None
+            if self._states_sub is None:
+                self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
+            return
         try:
             q, _ = self.joints.read(msg)
-        except NodeInputError:
-            return  # not ours: the guard forwards only commands it could read
-        self._guard_q = q
-        if self.stream is None or self.estop or not self._sent:
+        except NodeInputError as err:
+            self.report.problem("bad_guard_hold", f"{GUARD_HOLD}: {err}: ignored")
             return
-        key = q.tobytes()
-        seq = self._sent.get(key)
-        if key == self.last_sent.tobytes():
+        if self.estop:
+            self._estop_hold = q
             return
-        if seq is not None and seq > self._last_echo:  # forwarded, in order (it may lag behind the newest)
-            self._last_echo, self._resync_key = seq, None  # past any stale repeats of an earlier hold
+        if self.stream is None or np.array_equal(q, self.last_sent):
             return
-        # an older command again (or one too old to remember): the guard holds it. Repeats of the hold we
-        # already re-planned from are the guard refusing commands still in flight, for a short while; after
-        # that, the guard still holds (e.g. a command of ours was lost on the way): re-plan from it again
-        now = time.monotonic()
+        # notices of the hold we already re-planned from are the guard refusing commands still in flight, for a
+        # short while; after that, the guard still holds (e.g. a command of ours was lost): re-plan again
+        key, now = q.tobytes(), time.monotonic()
         if key == self._resync_key and now - self._resync_t < self.params["resync_window_s"]:
             return
         self.resyncs += 1
-        self._resync_key, self._last_echo, self._resync_t = key, self._seq, now
+        self._resync_key, self._resync_t = key, now
         self.stream.limiter.q, self.stream.limiter.v = q.copy(), np.zeros(self.joints.n)
         self.last_sent = q.copy()
         reason = self.stream.set_target(self.stream.target) if self.stream.target is not None else ""
@@ -275,10 +292,17 @@ class TransitionPlanner(Node):
 
     def _emit(self, t0: float) -> None:
         stream = self.stream
+        now = time.monotonic()
+        # a command sent before a full period is up (on a new target) moves only as far as the time allows,
+        # so the robot never goes faster than the limits however often targets come
+        dt = self.period if self._emitted_at is None else min(self.period, max(1e-6, now - self._emitted_at))
         if self.estop:
             cmd = Command(stream.q.copy(), np.zeros(self.joints.n), True, "")
         else:
-            cmd = stream.tick()
+            cmd = stream.tick(dt)
+            if stream.deferred_reason:
+                self.report.problem("no_transition", stream.deferred_reason)
+                stream.deferred_reason = ""
         if cmd.held:
             self.held += 1
             if cmd.reason:
@@ -286,24 +310,25 @@ class TransitionPlanner(Node):
         q, v = cmd.q, cmd.v
         kin = self.models.kin
         if (q.shape != (self.joints.n,) or not np.all(np.isfinite(q)) or not kin.within_limits(q)
-                or np.any(np.abs(q - self.last_sent) > self.step_limit)):  # the limiter never does this
+                or np.any(np.abs(q - self.last_sent) > self.step_limit * (dt / self.period) + 1e-12)):  # never
             self.report.problem("unsafe_command", "the limiter produced an unsafe command: holding", level=ERROR)
             q, v = self.last_sent, np.zeros(self.joints.n)
-        self.pub.publish(self.joints.msg(q, v, stamp=self.stamp))
-        self.last_sent = q.copy()
+        self.pub.publish(self.joints.cdr(q, v, stamp=self.stamp))
+        self.last_sent, self._emitted_at = q.copy(), now
         self.commands += 1
-        self._seq = self.commands
-        key = q.tobytes()
-        self._sent[key] = self._seq
-        self._sent.move_to_end(key)
-        if len(self._sent) > 256:
-            self._sent.popitem(last=False)
+        window = self.params["states_window_s"]
+        if self._running_since is None:
+            self._running_since = now
+        elif window > 0 and self._states_sub is not None and now - self._running_since > window:
+            self.destroy_subscription(self._states_sub)  # running: /joint_states only after a refusal
+            self._states_sub, self.measured = None, None
         self._times.append(time.perf_counter() - t0)
 
     def _diagnose(self) -> None:
         times, self._times = self._times, []
         values: dict = {"period_ms": self.period * 1e3, "commands": self.commands, "targets": self.targets,
-                        "held": self.held, "guard_holds": self.resyncs, "rejected": sum(self.report.counts.values()),
+                        "held": self.held, "guard_holds": self.resyncs,
+                        "restarts": self.restarts, "rejected": sum(self.report.counts.values()),
                         "pose_graph_nodes": self.graph.n_nodes if self.graph else 0}
         values.update({f"rejected_{k}": n for k, n in self.report.counts.items()})
         if times:

@@ -129,7 +129,7 @@ def crossing(checker, q_free: np.ndarray, q_bad: np.ndarray, step: np.ndarray) -
 
 class PublishLog:
     """Stands in for a node's publisher: records (time [s], message, names of the calling functions) of
-    every publish, then publishes."""
+    every publish, then publishes. Serialized messages (bytes) are recorded deserialized."""
 
     def __init__(self, pub):
         self.pub, self.log = pub, []
@@ -141,7 +141,12 @@ class PublishLog:
         while frame is not None:
             names.add(frame.f_code.co_name)
             frame = frame.f_back
-        self.log.append((time.monotonic(), msg, names))
+        if isinstance(msg, bytes):
+            from rclpy.serialization import deserialize_message
+
+            self.log.append((time.monotonic(), deserialize_message(msg, self.pub.msg_type), names))
+        else:
+            self.log.append((time.monotonic(), msg, names))
         self.pub.publish(msg)
 
     def __getattr__(self, name: str):

@@ -27,6 +27,7 @@ class Rig:
         self.kin = self.guard.models.kin
         self.step = self.kin.velocity_limit * self.guard.period
         self.out = ros.collect(JointState, "/joint_commands")
+        self.holds = ros.collect(JointState, "/lwl2/guard_hold")
         self.diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
         self.planned = ros.publisher(JointState, "/lwl2/planned")
         self.states = ros.publisher(JointState, "/joint_states")
@@ -35,8 +36,9 @@ class Rig:
         assert ros.spin_until(lambda: self.guard.measured is not None)
         self.sec = 100
 
-    def send(self, q: np.ndarray | None, wait_out: bool = True, msg: JointState | None = None) -> JointState:
-        """Publish one planned command (stamped sec, 7 ns) and spin until the guard handled it."""
+    def send(self, q: np.ndarray | None, wait_out: bool = True, msg: JointState | bytes | None = None) -> JointState:
+        """Publish one planned command (stamped sec, 7 ns; or `msg`, also serialized bytes) and spin until the
+        guard handled it."""
         self.sec += 1
         if msg is None:
             msg = self.guard.joints.msg(q, np.zeros(len(q)), stamp=to_stamp(self.sec * 10**9 + 7))
@@ -58,6 +60,16 @@ def test_forwards_a_good_command_with_its_stamp(ros):
     assert got.header.stamp == sent.header.stamp and list(got.name) == list(rig.kin.joint_names)
     np.testing.assert_array_equal(got.position, q)
     assert isinstance(rig.guard.models.checker.fcl, FclExactChecker)  # python-fcl, the second opinion
+    # the first command was checked against /joint_states; the guard no longer needs them
+    assert ros.spin_until(lambda: rig.states.get_subscription_count() == 0)
+
+
+def test_keep_states_keeps_listening(ros):
+    rig = Rig(ros, np.zeros(13), keep_states=True)
+    rig.send(rig.kin.neutral())
+    assert len(rig.out) == 1
+    ros.spin_for(0.2)
+    assert rig.states.get_subscription_count() == 1
 
 
 def test_refuses_colliding_and_too_fast_commands(ros):
@@ -72,9 +84,13 @@ def test_refuses_colliding_and_too_fast_commands(ros):
     good = rig.send(free)
     assert len(rig.out) == 1 and rig.out[-1].header.stamp == good.header.stamp
 
-    rig.send(colliding)  # collides: the last good command is republished
+    assert not rig.holds
+    bad = rig.send(colliding)  # collides: the last good command is republished
     assert len(rig.out) == 2 and rig.out[-1].header.stamp == good.header.stamp
     np.testing.assert_array_equal(rig.out[-1].position, free)
+    assert ros.spin_until(lambda: len(rig.holds) == 1)  # the hold notice: what it holds, for which command
+    assert rig.holds[0].header.stamp == bad.header.stamp and list(rig.holds[0].name) == list(kin.joint_names)
+    np.testing.assert_array_equal(rig.holds[0].position, free)
     assert "collision:" in diagnostics_text(rig.diags)
 
     fast = free.copy()
@@ -117,15 +133,17 @@ def test_malformed_and_estop(ros):
     short.position = short.position[:-2]
     unknown = rig.guard.joints.msg(kin.neutral(), stamp=to_stamp(202 * 10**9))
     unknown.name[0] = "waist"
-    for msg in (nan, short, unknown):
+    garbage = b"\x00\x01\x00\x00" + bytes(range(40))  # bytes that are no JointState, sent as one
+    for msg in (nan, short, unknown, garbage):
         rig.send(None, msg=msg)
     older = rig.guard.joints.msg(kin.neutral(), stamp=to_stamp(100_600_000_000))  # 0.4 s before the good one
     rig.send(None, msg=older)
-    assert rig.guard.report.counts["malformed"] == 3 and rig.guard.report.counts["out_of_order"] == 1
+    assert rig.guard.report.counts["malformed"] == 4 and rig.guard.report.counts["out_of_order"] == 1
     text = diagnostics_text(rig.diags)
-    for words in ("NaN", "wrong array length", "unknown joint names", "older than the last forwarded"):
+    for words in ("NaN", "wrong array length", "unknown joint names", "JointState frame_id of",
+                  "older than the last forwarded"):
         assert words in text, words
-    assert len(rig.out) == n + 4 and all(m.header.stamp == good.header.stamp for m in rig.out[n:])
+    assert len(rig.out) == n + 5 and all(m.header.stamp == good.header.stamp for m in rig.out[n:])
 
     estop = ros.publisher(Bool, "/lwl2/estop", LATCHED_QOS)
     assert ros.wait_matched(estop)
@@ -148,6 +166,8 @@ def test_first_command_must_start_at_the_joint_states(ros):
     far[1] = 0.5
     rig.send(far, wait_out=False)
     assert not rig.out and "start jump" in diagnostics_text(rig.diags)
+    assert ros.spin_until(lambda: len(rig.holds) == 1)
+    assert len(rig.holds[0].position) == 0  # nothing forwarded yet: nothing to hold
 
 
 @pytest.mark.parametrize("colliding", [False, True])

@@ -120,7 +120,7 @@ def test_estop_holds_within_one_period(ros, judge):
 
 def test_malformed_input_is_reported_and_never_followed(ros, judge):
     kin = judge.kin
-    planner = start(ros, kin.neutral())
+    planner = start(ros, kin.neutral(), states_window_s=0.0)  # listens to /joint_states all the time
     planned = ros.collect(JointState, "/lwl2/planned")
     diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
     pub = ros.publisher(JointState, "/lwl2/target")
@@ -247,15 +247,13 @@ def test_replans_from_the_command_the_guard_held(ros, judge):
     planner.pub = log
     diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
     pub = ros.publisher(JointState, "/lwl2/target")
-    guard_out = ros.publisher(JointState, "/joint_commands")
-    assert ros.wait_matched(pub) and ros.wait_matched(guard_out)
+    notice = ros.publisher(JointState, "/lwl2/guard_hold")
+    assert ros.wait_matched(pub) and ros.wait_matched(notice)
     target = pose(kin, r_arm_sh_p1=-1.2)
     pub.publish(target_msg(planner, target, 5))
     assert ros.spin_until(lambda: len(log.log) >= 12)
     held = log.log[5][1]
-    for entry in log.log[:6]:  # the guard forwarded commands 0..5 ...
-        guard_out.publish(entry[1])
-    guard_out.publish(held)  # ... then held command 5 (it refused a later one)
+    notice.publish(held)  # the guard refused a later command and holds command 5
     assert ros.spin_until(lambda: planner.resyncs == 1)
     n = len(log.log)
     ros.spin_for(0.05)
@@ -265,31 +263,66 @@ def test_replans_from_the_command_the_guard_held(ros, judge):
     assert ros.spin_until(lambda: np.allclose(log.log[-1][1].position, target, atol=1e-9), timeout=4.0)
     assert ros.spin_until(lambda: "guard_hold" in diagnostics_text(diags))
     planner.set_parameters([Parameter("resync_window_s", value=10.0)])
-    guard_out.publish(held)  # a repeat of the same hold within the window: refusals in flight, nothing changes
+    notice.publish(held)  # a repeat of the same hold within the window: refusals in flight, nothing changes
     ros.spin_for(0.05)
     assert planner.resyncs == 1
     planner.set_parameters([Parameter("resync_window_s", value=0.0)])
-    guard_out.publish(held)  # after it, with nothing newer forwarded: the guard still holds, re-plan again
+    notice.publish(held)  # after it: the guard still holds, re-plan again
     assert ros.spin_until(lambda: planner.resyncs == 2)
 
 
-def test_starts_from_joint_states_until_the_guard_forwards(ros, judge):
-    """Commands nobody forwarded (e.g. sent before the guard had /joint_states) do not pile up: until the
-    guard forwards one, each /joint_states puts the planner back at the robot's pose."""
+def test_starts_again_from_joint_states_when_the_guard_has_nothing_to_hold(ros, judge):
+    """Commands nobody forwarded (e.g. sent before the guard had /joint_states) do not pile up: the guard's
+    empty hold notice puts the planner back at the robot's pose with the next /joint_states."""
     kin = judge.kin
     q0 = kin.neutral()
-    planner = start(ros, q0)
+    planner = start(ros, q0, states_window_s=0.3)
     log = PublishLog(planner.pub)
     planner.pub = log
     states = ros.publisher(JointState, "/joint_states")
     target = ros.publisher(JointState, "/lwl2/target")
-    assert ros.wait_matched(states) and ros.wait_matched(target)
+    notice = ros.publisher(JointState, "/lwl2/guard_hold")
+    assert ros.wait_matched(states) and ros.wait_matched(target) and ros.wait_matched(notice)
     target.publish(target_msg(planner, pose(kin, r_arm_sh_p1=-1.2), 5))
     assert ros.spin_until(lambda: len(log.log) >= 10)
     assert np.max(np.abs(np.array(log.log[-1][1].position) - q0)) > 2 * kin.velocity_limit.min() * planner.period
-    states.publish(planner.joints.msg(q0))  # the robot has not moved: nothing was forwarded
-    assert ros.spin_until(lambda: np.allclose(planner.stream.q, q0) or len(log.log) > 200, timeout=2.0)
+    states.publish(planner.joints.msg(q0))  # the robot has not moved, but nobody said so: the planner goes on
+    ros.spin_for(0.4)  # past states_window_s: it no longer listens to /joint_states
+    assert planner.restarts == 0 and not np.allclose(planner.stream.q, q0) and planner.measured is None
+    assert states.get_subscription_count() == 0
+    notice.publish(JointState())  # the guard: nothing forwarded, nothing to hold
+    ros.spin_for(0.1)
+    states.publish(planner.joints.msg(q0))
+    assert ros.spin_until(lambda: planner.restarts == 1)
     n = len(log.log)
     assert ros.spin_until(lambda: len(log.log) > n)
     step = np.abs(np.array(log.log[n][1].position) - q0)
     assert np.all(step <= kin.velocity_limit * planner.period + 1e-9)  # one step from the robot's pose again
+
+
+def test_targets_faster_than_the_control_rate_keep_the_velocity_limits(ros, judge):
+    """A command goes out on every target (here every 3 ms, more than twice the control rate), but the
+    robot must not move faster: each command moves at most what the limits allow since the one before."""
+    import time
+
+    from rclpy.serialization import serialize_message
+
+    kin = judge.kin
+    planner = start(ros, kin.neutral())
+    log = PublishLog(planner.pub)
+    planner.pub = log
+    target = pose(kin, r_arm_sh_p1=-1.0, l_arm_sh_p1=1.0)
+    raw = [serialize_message(target_msg(planner, target, sec)) for sec in range(10, 110)]
+    for data in raw:  # the subscription's callback, called directly at a steady 3 ms
+        due = time.monotonic() + 0.003
+        planner._on_target(data)
+        time.sleep(max(0.0, due - time.monotonic()))
+    assert planner.targets == len(raw) and len(log.log) >= len(raw)
+    t = np.array([e[0] for e in log.log])
+    q = np.array([e[1].position for e in log.log])
+    gaps = np.minimum(np.diff(t), planner.period) + 0.001  # between the publishes, plus the time to publish
+    steps = np.abs(np.diff(q, axis=0))
+    assert np.all(steps <= kin.velocity_limit * gaps[:, None] + 1e-9), (steps / kin.velocity_limit).max()
+    assert np.median(np.diff(t)) < 0.6 * planner.period  # commands did come faster than the control rate
+    assert steps.max() > 0.5 * kin.velocity_limit.min() * 0.003  # and it moved
+    assert planner.report.counts.get("unsafe_command", 0) == 0  # by the limiter, not by the last-resort check

@@ -1,0 +1,63 @@
+"""nodes/common.py helpers without a running graph: the real-time velocity gate (StepGate)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lwl2_ros.nodes.common import StepGate
+
+VMAX = np.array([1.0, 2.0])
+PERIOD = 0.008
+STEP = VMAX * PERIOD  # (2,) one period at full speed
+
+
+def gate() -> StepGate:
+    g = StepGate(("a", "b"), VMAX, PERIOD, max_periods=1.0)
+    g.accept(np.zeros(2), 0.0)
+    return g
+
+
+def test_a_stream_at_the_control_rate_passes_and_a_big_step_does_not():
+    g = gate()
+    for k in range(1, 20):
+        q = k * STEP
+        assert g.violations(q, k * PERIOD) == []
+        g.accept(q, k * PERIOD)
+    assert g.violations(g.q + 1.5 * STEP, 20 * PERIOD)  # one and a half periods in one
+    assert g.violations(g.q + 1.5 * STEP, 30 * PERIOD)  # after a pause: still at most max_periods
+
+
+def test_commands_faster_than_the_control_rate_must_not_add_up():
+    """Half-period steps every half period pass; full-period steps every half period (twice the velocity
+    limit) are refused once they add up, though each alone is within one period's step."""
+    g = gate()
+    for k in range(1, 40):
+        now, q = k * PERIOD / 2, k * STEP / 2
+        assert g.violations(q, now) == [], k
+        g.accept(q, now)
+    g = gate()
+    refused = []
+    for k in range(1, 10):
+        now, q = k * PERIOD / 2, k * STEP
+        why = g.violations(q, now)
+        if why:
+            refused.append(k)
+            assert "over several commands" in why[0]
+            break
+        g.accept(q, now)
+    assert refused == [2]
+
+
+def test_a_burst_after_a_pause_is_bounded():
+    g = gate()
+    t = 1.0  # a second later, commands arrive 1 ms apart, each a full step from the last
+    total = np.zeros(2)
+    accepted = 0
+    for k in range(10):
+        q = total + STEP
+        if g.violations(q, t + k * 0.001):
+            break
+        g.accept(q, t + k * 0.001)
+        total, accepted = q, accepted + 1
+    assert accepted == 2  # at most two periods (plus the jitter allowance) in one burst
+    assert np.all(total <= VMAX * (2 * PERIOD + g.jitter) + 1e-12)
