@@ -43,6 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--warmup-timeout", type=float, default=90.0,
                         help="give up on a phase when nothing came back after this long [s] (default 90)")
     parser.add_argument("--latencies", action="store_true", help="include every latency [ms] in the JSON")
+    parser.add_argument("--executor", choices=("events", "single", "multi"), default=None,
+                        help="executor of every process in every phase (default: $LWL2_EXECUTOR, else events)")
 
 
 def _probe_params(args: argparse.Namespace, result: Path, output: str, input_: str, input_type: str,
@@ -66,6 +68,7 @@ def _run_phase(phase: str, args: argparse.Namespace, log_root: Path, domain_id: 
     result = log_dir / "probe_result.json"
     started = time.monotonic()
     with ProcessGroup(log_dir, domain_id=domain_id) as group:
+        group.env["LWL2_EXECUTOR"] = args.executor  # the same executor for the nodes, the relays and the probe
         if phase == "relay":
             hops = [f"/bench/hop{i}" for i in range(len(CHAIN) + 1)]
             msgtype = "geometry_msgs/msg/PoseArray"
@@ -130,13 +133,14 @@ def run(args: argparse.Namespace) -> int:
     if bad or not phases:
         raise ConfigError(f"--phases: unknown {bad or 'empty'}; choose from {list(PHASES)}")
     out = console()
+    args.executor = args.executor or os.environ.get("LWL2_EXECUTOR", "events").strip().lower() or "events"
     log_root = args.log_dir or Path(tempfile.mkdtemp(prefix="lwl2_bench_pipeline_"))
     log_root.mkdir(parents=True, exist_ok=True)
     domain_id = args.domain_id if args.domain_id is not None else random_domain_id()
     results: dict[str, dict] = {}
     load_before = os.getloadavg()[0]
     for phase in phases:
-        out.print(f"phase {phase}: {args.rate:g} Hz for {args.seconds:g} s ...")
+        out.print(f"phase {phase}: {args.rate:g} Hz for {args.seconds:g} s ({args.executor} executor) ...")
         r = _run_phase(phase, args, log_root, domain_id)
         results[phase] = r
         if "error" in r:
@@ -155,6 +159,7 @@ def run(args: argparse.Namespace) -> int:
         return results.get(phase, {}).get(key)
 
     payload = {"robot": args.robot, "rate_hz": args.rate, "seconds": args.seconds, "method": args.method,
+               "executor": args.executor,
                "domain_id": domain_id, "log_dir": str(log_root),
                "sent": field("nodes", "sent"), "received": field("nodes", "received"), "lost": field("nodes", "lost"),
                "p50_ms": field("nodes", "p50_ms"), "p99_ms": field("nodes", "p99_ms"),

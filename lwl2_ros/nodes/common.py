@@ -519,15 +519,15 @@ EXECUTORS = ("events", "single", "multi")
 
 
 def make_executor(threads: int = 1):
-    """The executor of a node process: $LWL2_EXECUTOR = single (default: SingleThreadedExecutor), events
-    (rclpy's experimental C++ EventsExecutor: about half the overhead per message; once, in a loaded test
-    run, a recorder under it received none of a topic's messages, so it is opt-in) or multi; `threads` > 1
-    means multi."""
+    """The executor of a node process: $LWL2_EXECUTOR = events (default: rclpy's C++ EventsExecutor, driven
+    by spin_once; it dispatches a message for about half the CPU of the Python SingleThreadedExecutor, which
+    is what lets the separate node processes keep up with 240 Hz mocap on two cores), single
+    (SingleThreadedExecutor) or multi (MultiThreadedExecutor); `threads` > 1 means multi."""
     import os
 
     from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 
-    kind = os.environ.get("LWL2_EXECUTOR", "single").strip().lower()
+    kind = os.environ.get("LWL2_EXECUTOR", "events").strip().lower()
     if kind not in EXECUTORS:
         raise NodeConfigError(f"LWL2_EXECUTOR must be one of {list(EXECUTORS)}, got {kind!r}")
     if threads > 1 or kind == "multi":

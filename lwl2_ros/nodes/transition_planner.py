@@ -221,11 +221,13 @@ class TransitionPlanner(Node):
                 return
             self.get_logger().info("target stamps jumped back: a new stream")
         checker = self.models.checker
-        if not checker.is_feasible(q):
+        clearance = checker.feasible_clearance(q)
+        if clearance is None:
             reasons = checker.check(q).reasons
             self.report.problem("infeasible_target", f"{'; '.join(reasons[:3])}: ignored")
             return
-        reason = self.stream.set_target(q, defer=True)  # at most one line check per control period
+        # the target's capsule clearance serves the line check too; at most one line check per control period
+        reason = self.stream.set_target(q, clearance - checker.capsules.margin, defer=True)
         if reason:
             self.report.problem("no_transition", reason)
         self.last_target_ns, self.stamp = ns, stamp
