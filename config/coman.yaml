@@ -55,6 +55,7 @@ collision_guard:
     control_period_s: 0.008
     velocity_scale: 1.0
     max_step_periods: 1.0
+    jitter_s: 0.004                 # arrival jitter allowed when a control period's commands are added up
     require_joint_states: true
     start_tolerance_rad: 0.05
     republish_on_reject: true

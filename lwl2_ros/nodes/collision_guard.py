@@ -3,7 +3,8 @@
 Every command is checked again, with the guard's own models (nothing shared with the planner): joint
 limits, the capsules (coal), the exact URDF collision geometry with coal and with python-fcl as an
 independent second opinion (`FclExactChecker`), the velocity limits against the last forwarded command
-over the elapsed time (`StepGate`: at least one period, at most `max_step_periods`), and finite velocities
+over the elapsed time (`StepGate`: at least one period, at most `max_step_periods`; and summed over the
+last control period, with `jitter_s` of arrival jitter allowed), and finite velocities
 within the limits. The first command must start within one step (+ `start_tolerance_rad`) of `/joint_states`
 (listened to until then; with `keep_states` always).
 
@@ -86,6 +87,9 @@ class CollisionGuard(Node):
             period_param(),
             Param("velocity_scale", 1.0, "fraction of the URDF velocity limits a command may use", low=0.01,
                   high=1.0, read_only=True),
+            Param("jitter_s", 0.004, "arrival jitter allowed when the commands of the last control period are added "
+                  "up (a stream faster than the velocity limits is refused however the commands are spaced) [s]",
+                  low=0.0, high=0.1, read_only=True),
             Param("max_step_periods", 1.0, "after a pause a step may cover at most this many periods at the "
                   "velocity limit", low=1.0, high=100.0, read_only=True),
             Param("require_joint_states", True, "forward nothing before /joint_states arrived (the first "
@@ -108,7 +112,7 @@ class CollisionGuard(Node):
         self.period = self.models.period(p["control_period_s"])
         self.joints = JointMap(kin.joint_names)
         self.vmax = kin.velocity_limit * p["velocity_scale"]  # (n,)
-        self.gate = StepGate(kin.joint_names, self.vmax, self.period, p["max_step_periods"])
+        self.gate = StepGate(kin.joint_names, self.vmax, self.period, p["max_step_periods"], jitter_s=p["jitter_s"])
         self.report = Reporter(self, hardware_id=kin.spec.name)
         self.measured: np.ndarray | None = None
         self.estop = False

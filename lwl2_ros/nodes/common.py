@@ -469,7 +469,7 @@ class StepGate:
     """
 
     def __init__(self, names: Sequence[str], vmax: np.ndarray, period: float, max_periods: float = 2.0,
-                 tolerance: float = 1e-9, jitter_s: float = 0.002):
+                 tolerance: float = 1e-9, jitter_s: float = 0.004):
         self.names, self.vmax = tuple(names), np.asarray(vmax, dtype=float)  # (n,)
         self.period, self.max_periods, self.tolerance = float(period), float(max_periods), float(tolerance)
         self.jitter = float(jitter_s)
