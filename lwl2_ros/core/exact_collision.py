@@ -47,12 +47,14 @@ class CoalExactChecker:
             gm.addCollisionPair(pin.CollisionPair(int(i), int(j)))
         self.geometry_model = gm
         self.geometry_data = pin.GeometryData(gm)
+        # the verdict through coal's dynamic AABB tree (Pinocchio's broad phase, same pair filter): pairs whose
+        # boxes are apart are skipped (half the time of all pairs on Theo); colliding_pairs visits every pair
+        self._broad = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(kin.model, gm, self.geometry_data)
         self.link_pairs: set[frozenset[str]] = {frozenset((links[i], links[j])) for i, j in self.pairs}
 
     def in_collision(self, q: np.ndarray) -> bool:
         """True if any checked pair intersects (stops at the first). FK included."""
-        return pin.computeCollisions(self.kin.model, self.kin.data, self.geometry_model, self.geometry_data,
-                                     self.kin.to_pin(q), True)
+        return pin.computeCollisions(self.kin.model, self.kin.data, self._broad, self.kin.to_pin(q), True)
 
     def colliding_pairs(self, q: np.ndarray) -> list[str]:
         """Names "geomA|geomB" of every intersecting checked pair."""

@@ -158,7 +158,7 @@ class JointStateCodec:
         e, body, sec, nanosec, frame_id, end = _header(data, "JointState")
         at = _align(end, 4)
         block = self._block
-        if e == "<" and body[at:at + len(block)] == block:
+        if e == "<" and data[4 + at:4 + at + len(block)] == block:  # bytes == bytes: one memcmp
             names, at = self.names, at + len(block)
         else:
             names, at = _read_names(e, body, at)

@@ -61,3 +61,13 @@ def test_enclosure_reports_offenders(models):
     shrunk = [c.__class__(c.name, c.link, c.a, c.b, c.radius * 0.5) for c in caps.capsules]
     report = check_enclosure(shrunk, caps.urdf.collisions)
     assert not report.enclosed and any("sticks out" in o for o in report.offenders())
+
+
+def test_coal_broad_phase_verdict_matches_every_pair(robot_name, models, rng):
+    """in_collision (coal's AABB tree) says True exactly when the all-pairs pass finds a colliding pair."""
+    kin, caps, exact = models(robot_name)
+    poses = np.vstack([kin.random_poses(400, rng), [kin.neutral(), ARMS_CROSSED[robot_name]]])
+    verdicts = np.array([exact.in_collision(q) for q in poses])
+    every = np.array([bool(exact.colliding_pairs(q)) for q in poses])
+    assert np.array_equal(verdicts, every)
+    assert verdicts.any() and not verdicts.all()
