@@ -139,6 +139,7 @@ class TransitionPlanner(Node):
         self._resync_t = 0.0  # when the planner last re-planned from a held command (steady clock)
         self._times: list[float] = []  # planning + tick seconds since the last status
         self._emitted_at: float | None = None  # when the last command went out (monotonic clock)
+        self._now = time.monotonic  # the clock of the command timing (a test can step it)
         self.pub = self.create_publisher(JointState, PLANNED, STREAM_QOS)
         self.create_subscription(JointState, TARGET, self._on_target, STREAM_QOS, raw=True)
         self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
@@ -294,7 +295,7 @@ class TransitionPlanner(Node):
 
     def _emit(self, t0: float) -> None:
         stream = self.stream
-        now = time.monotonic()
+        now = self._now()
         # a command sent before a full period is up (on a new target) moves only as far as the time allows,
         # so the robot never goes faster than the limits however often targets come
         dt = self.period if self._emitted_at is None else min(self.period, max(1e-6, now - self._emitted_at))

@@ -288,8 +288,8 @@ def test_starts_again_from_joint_states_when_the_guard_has_nothing_to_hold(ros, 
     assert np.max(np.abs(np.array(log.log[-1][1].position) - q0)) > 2 * kin.velocity_limit.min() * planner.period
     states.publish(planner.joints.msg(q0))  # the robot has not moved, but nobody said so: the planner goes on
     ros.spin_for(0.4)  # past states_window_s: it no longer listens to /joint_states
+    assert ros.spin_until(lambda: states.get_subscription_count() == 0)
     assert planner.restarts == 0 and not np.allclose(planner.stream.q, q0) and planner.measured is None
-    assert states.get_subscription_count() == 0
     notice.publish(JointState())  # the guard: nothing forwarded, nothing to hold
     ros.spin_for(0.1)
     states.publish(planner.joints.msg(q0))
@@ -302,27 +302,26 @@ def test_starts_again_from_joint_states_when_the_guard_has_nothing_to_hold(ros, 
 
 def test_targets_faster_than_the_control_rate_keep_the_velocity_limits(ros, judge):
     """A command goes out on every target (here every 3 ms, more than twice the control rate), but the
-    robot must not move faster: each command moves at most what the limits allow since the one before."""
-    import time
-
+    robot must not move faster: each command moves at most what the limits allow since the one before.
+    The planner's command clock is stepped by the test, so the check is exact."""
     from rclpy.serialization import serialize_message
 
     kin = judge.kin
     planner = start(ros, kin.neutral())
     log = PublishLog(planner.pub)
     planner.pub = log
+    clock = [100.0]
+    planner._now = lambda: clock[0]
     target = pose(kin, r_arm_sh_p1=-1.0, l_arm_sh_p1=1.0)
     raw = [serialize_message(target_msg(planner, target, sec)) for sec in range(10, 110)]
-    for data in raw:  # the subscription's callback, called directly at a steady 3 ms
-        due = time.monotonic() + 0.003
+    times = []
+    for data in raw:  # the subscription's callback, called directly every 3 ms of the planner's clock
+        clock[0] += 0.003
+        times.append(clock[0])
         planner._on_target(data)
-        time.sleep(max(0.0, due - time.monotonic()))
-    assert planner.targets == len(raw) and len(log.log) >= len(raw)
-    t = np.array([e[0] for e in log.log])
+    assert planner.targets == len(raw) and len(log.log) == len(raw)  # one command per target
     q = np.array([e[1].position for e in log.log])
-    gaps = np.minimum(np.diff(t), planner.period) + 0.001  # between the publishes, plus the time to publish
-    steps = np.abs(np.diff(q, axis=0))
-    assert np.all(steps <= kin.velocity_limit * gaps[:, None] + 1e-9), (steps / kin.velocity_limit).max()
-    assert np.median(np.diff(t)) < 0.6 * planner.period  # commands did come faster than the control rate
-    assert steps.max() > 0.5 * kin.velocity_limit.min() * 0.003  # and it moved
+    steps = np.abs(np.diff(q, axis=0))  # (99, n)
+    assert np.all(steps <= kin.velocity_limit * 0.003 + 1e-9), (steps / kin.velocity_limit).max()
+    assert steps.max() > 0.9 * kin.velocity_limit.min() * 0.003  # at full speed on the way
     assert planner.report.counts.get("unsafe_command", 0) == 0  # by the limiter, not by the last-resort check
