@@ -59,6 +59,7 @@ from .common import (
     spin_nodes,
     stamp_ns,
     steady_clock,
+    velocity_scale_param,
 )
 
 MARKER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -85,8 +86,7 @@ class CollisionGuard(Node):
         self.params = Params(self, [
             robot_param(),
             period_param(),
-            Param("velocity_scale", 1.0, "fraction of the URDF velocity limits a command may use", low=0.01,
-                  high=1.0, read_only=True),
+            velocity_scale_param(),
             Param("jitter_s", 0.004, "arrival jitter allowed when the commands of the last control period are added "
                   "up (a stream faster than the velocity limits is refused however the commands are spaced) [s]",
                   low=0.0, high=0.1, read_only=True),

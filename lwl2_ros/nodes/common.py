@@ -220,6 +220,11 @@ def period_param(what: str = "control") -> Param:
                  low=0.0, high=0.1)
 
 
+def velocity_scale_param(what: str = "a command") -> Param:
+    return Param("velocity_scale", 1.0, f"fraction of the URDF velocity limits {what} may use", low=0.01, high=1.0,
+                 read_only=True)
+
+
 # ------------------------------------------------------------------------------------------ diagnostics
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 

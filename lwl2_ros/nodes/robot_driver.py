@@ -52,6 +52,7 @@ from .common import (
     robot_param,
     spin_nodes,
     steady_clock,
+    velocity_scale_param,
 )
 
 OUTPUT_TYPES = {"joint_state": JointState, "float64_multi_array": Float64MultiArray,
@@ -86,8 +87,7 @@ class RobotDriver(Node):
                   "far from the last output", low=0.01, high=1.0),
             Param("acceleration", 10.0, "acceleration limit for easing and catching up [rad/s²]", low=0.1,
                   high=10000.0),
-            Param("velocity_scale", 1.0, "fraction of the URDF velocity limits a relayed command may use",
-                  low=0.01, high=1.0, read_only=True),
+            velocity_scale_param("a relayed command"),
             Param("max_step_periods", 1.0, "after a pause a relayed step may cover at most this many periods at "
                   "the velocity limit", low=1.0, high=100.0, read_only=True),
             Param("trajectory_time_s", 0.0, "joint_trajectory: time_from_start of the point (0 = one period)",

@@ -63,6 +63,7 @@ from .common import (
     spin_nodes,
     stamp_ns,
     steady_clock,
+    velocity_scale_param,
 )
 
 
@@ -94,8 +95,7 @@ class TransitionPlanner(Node):
         self.params = Params(self, [
             robot_param(),
             period_param(),
-            Param("velocity_scale", 1.0, "fraction of the URDF velocity limits the commands may use", low=0.01,
-                  high=1.0, read_only=True),
+            velocity_scale_param("the commands"),
             Param("acceleration", 40.0, "acceleration limit of every joint [rad/s²]", low=0.1, high=10000.0,
                   read_only=True),
             Param("lookahead_steps", 8, "control steps of the straight line checked ahead of the robot, checked "
