@@ -52,16 +52,18 @@ def test_ik_targets_carry_stamps_and_bad_frames_are_reported(ros, walk):
     short = frame(walk, 6, 21)
     short.poses = short.poses[:4]
     older = frame(walk, 7, 14)  # not after the last one
-    for msg in (nan, short, older):
+    garbage = b"\x00\x01\x00\x00" + bytes(range(60))  # bytes that are no PoseArray, sent as one
+    for msg in (nan, short, older, garbage):
         ros.publish_refused(pub, msg, node)
     assert len(targets) == 5
     pub.publish(frame(walk, 8, 22))
     assert ros.spin_until(lambda: len(targets) == 6) and targets[-1].header.stamp.sec == 22
-    assert ros.spin_until(lambda: last_values(diags, NAME).get("rejected") == "3")
+    assert ros.spin_until(lambda: last_values(diags, NAME).get("rejected") == "4")
     values = last_values(diags, NAME)
-    assert values["rejected_bad_frame"] == "2" and values["rejected_out_of_order"] == "1"
+    assert values["rejected_bad_frame"] == "3" and values["rejected_out_of_order"] == "1"
     text = diagnostics_text(diags)
     assert "NaN/missing joints" in text and "wrong array length" in text and "is not after" in text
+    assert "PoseArray frame_id of" in text
     assert ros.spin_until(lambda: "latency_p50_ms" in diagnostics_text(diags))
     assert "clearance_mm" in diagnostics_text(diags) and " k=0" in diagnostics_text(diags)
 

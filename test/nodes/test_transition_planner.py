@@ -139,12 +139,13 @@ def test_malformed_input_is_reported_and_never_followed(ros, judge):
     older = target_msg(planner, pose(kin, r_arm_sh_p1=-0.5), 49)  # out of order
     crossed = target_msg(planner, np.array(ARMS_CROSSED["theo"]), 55)  # collides
     out = target_msg(planner, pose(kin, r_arm_sh_p1=3.0), 56)  # beyond the joint limit
-    for msg in (nan, short, unknown, missing, older, crossed, out):
+    garbage = b"\x00\x01\x00\x00" + bytes(range(60))  # bytes that are no JointState, sent as one
+    for msg in (nan, short, unknown, missing, older, crossed, out, garbage):
         ros.publish_refused(pub, msg, planner)
     bad_state = planner.joints.msg(kin.neutral())
     bad_state.position[0] = float("nan")
     states.publish(bad_state)
-    assert ros.spin_until(lambda: last_values(diags, NAME).get("rejected_bad_target") == "4"
+    assert ros.spin_until(lambda: last_values(diags, NAME).get("rejected_bad_target") == "5"
                           and "rejected_infeasible_target" in last_values(diags, NAME)
                           and "rejected_bad_state" in last_values(diags, NAME), timeout=4.0)
     assert ros.spin_until(lambda: planned and np.allclose(planned[-1].position, good, atol=1e-9), timeout=3.0)
@@ -152,7 +153,7 @@ def test_malformed_input_is_reported_and_never_followed(ros, judge):
     assert values["rejected_out_of_order"] == "1" and values["rejected_infeasible_target"] == "2"
     text = diagnostics_text(diags)
     for words in ("NaN", "wrong array length", "unknown joint names", "missing joints", "not after", "capsules",
-                  "joint limit"):
+                  "joint limit", "JointState frame_id of"):
         assert words in text, words
     q = np.array([m.position for m in planned])
     assert_safe_stream(q, np.array([m.velocity for m in planned]), judge, planner.period)
