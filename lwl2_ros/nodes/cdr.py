@@ -25,6 +25,7 @@ import numpy as np
 from .errors import NodeInputError
 
 _ENDIAN = {b"\x00\x01": "<", b"\x00\x00": ">"}
+_LE = b"\x00\x01\x00\x00"  # the encapsulation header of little-endian CDR, as written here
 
 
 @dataclass(frozen=True)
@@ -84,8 +85,6 @@ def _header_bytes(sec: int, nanosec: int, frame_id: str) -> bytes:
     return _LE + head + b"\0" * (_align(len(head), 4) - len(head))
 
 
-_LE = b"\x00\x01\x00\x00"
-
 
 def _names_block(names: tuple[str, ...]) -> bytes:
     """The `name` field (count, then each string), padded to a multiple of 4 (it starts 4-aligned)."""
@@ -131,7 +130,6 @@ class JointStateCodec:
     def __init__(self, names: tuple[str, ...] | list[str]):
         self.names = tuple(names)
         self._block = _names_block(self.names)  # (its start is 4-aligned after the header)
-        self._headers: dict[str, bytes] = {}
 
     def encode(self, position: np.ndarray, velocity: np.ndarray | None = None, sec: int = 0, nanosec: int = 0,
                frame_id: str = "") -> bytes:
