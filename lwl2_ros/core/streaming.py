@@ -94,13 +94,14 @@ class StreamingRetargeter:
         """Plan the transition from the current command to a feasible target (its capsule clearance
         above the margin when known); returns why if held.
 
-        With `defer`, while on a straight line checked less than one control period of motion ago, the new
-        target is taken at once and its line is checked by the first `tick` a period after that check (at
-        most one line check per period however fast targets come; every command is checked anyway)."""
+        With `defer`, while on a straight line, the new target is taken at once and its line is checked by
+        `check_pending` (by the first `tick` by default) once a control period of motion has passed since
+        the last check: at most one line check per period however fast targets come, and none before the
+        next command goes out (every command is checked anyway)."""
         q = self.limiter.q
         self.target = np.asarray(target, dtype=float)
         self._target_clearance = clearance
-        if defer and self.mode == "direct" and self._since_check < 1.0:
+        if defer and self.mode == "direct":
             self.waypoints, self._pending = [self.target], True
             return ""
         self._pending = False
@@ -133,13 +134,22 @@ class StreamingRetargeter:
             return self.lines.is_free(q, self.target, d0=d0, d1=self._target_clearance)
         return self.lines.is_free(q, q + self.lookahead / n * (self.target - q), d0=d0)
 
-    def tick(self, dt: float | None = None) -> Command:
+    def check_pending(self) -> str:
+        """Check the line to a deferred target when a control period of motion has passed since the last
+        check; returns why the stream now holds ("" = it does not, or nothing was due)."""
+        if self._pending and self._since_check >= 1.0:
+            return self.set_target(self.target, self._target_clearance)
+        return ""
+
+    def tick(self, dt: float | None = None, check_pending: bool = True) -> Command:
         """One command, `dt` seconds after the last (default and at most one control period): step towards
-        the next waypoint (or hold)."""
+        the next waypoint (or hold). `check_pending=False` leaves a deferred line check to the caller's
+        `check_pending` (after the command went out)."""
         period = self.limiter.period
         self._since_check += 1.0 if dt is None else min(max(dt, 0.0), period) / period
-        if self._pending and self._since_check >= 1.0:
-            self.deferred_reason = self.set_target(self.target, self._target_clearance)
+        if self._pending:
+            if check_pending:
+                self.deferred_reason = self.check_pending()
         elif self.mode == "direct" and self.lookahead is not None:
             if self._since_check >= max(1, self.lookahead // 2) and not self._line_ahead_is_free():
                 self.set_target(self.target, self._target_clearance)  # blocked further on: re-plan from here

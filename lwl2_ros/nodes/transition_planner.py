@@ -227,7 +227,8 @@ class TransitionPlanner(Node):
             reasons = checker.check(q).reasons
             self.report.problem("infeasible_target", f"{'; '.join(reasons[:3])}: ignored")
             return
-        # the target's capsule clearance serves the line check too; at most one line check per control period
+        # the target's capsule clearance serves the line check too, which runs after the next command went out,
+        # at most once per control period
         reason = self.stream.set_target(q, clearance - checker.capsules.margin, defer=True)
         if reason:
             self.report.problem("no_transition", reason)
@@ -302,10 +303,7 @@ class TransitionPlanner(Node):
         if self.estop:
             cmd = Command(stream.q.copy(), np.zeros(self.joints.n), True, "")
         else:
-            cmd = stream.tick(dt)
-            if stream.deferred_reason:
-                self.report.problem("no_transition", stream.deferred_reason)
-                stream.deferred_reason = ""
+            cmd = stream.tick(dt, check_pending=False)  # a deferred line check waits until this one is out
         if cmd.held:
             self.held += 1
             if cmd.reason:
@@ -319,6 +317,10 @@ class TransitionPlanner(Node):
         self.pub.publish(self.joints.cdr(q, v, stamp=self.stamp))
         self.last_sent, self._emitted_at = q.copy(), now
         self.commands += 1
+        if not self.estop:
+            reason = stream.check_pending()  # the line to a new target, off the critical path
+            if reason:
+                self.report.problem("no_transition", reason)
         window = self.params["states_window_s"]
         if self._running_since is None:
             self._running_since = now

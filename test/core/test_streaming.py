@@ -118,6 +118,31 @@ def test_without_graph_a_colliding_transition_holds(setup):
     assert stream.mode == "hold" and not np.allclose(stream.q, b)
 
 
+def test_a_deferred_target_gets_its_line_checked_after_the_next_command(setup):
+    """set_target(defer=True) on a straight line: the next command goes out first (checked on its own), then
+    check_pending, a period of motion on, finds the new line blocked and holds; every command stays feasible."""
+    kin, checker, bank = setup
+    period = kin.spec.control_period_s
+    step = kin.velocity_limit * period
+    a = bank.poses[0]
+    free = next(q for q in bank.poses[1:] if line_is_free(checker, a, q, step))
+    blocked = next(q for q in bank.poses[1:] if not line_is_free(checker, a, q, step))
+    stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f, q0=a, lookahead_steps=None)
+    assert stream.set_target(free) == "" and stream.mode == "direct"
+    assert stream.set_target(blocked, defer=True) == "" and stream.mode == "direct"  # not checked yet
+    cmd = stream.tick(period / 2, check_pending=False)
+    assert checker.is_feasible(cmd.q) and np.all(np.abs(cmd.q - a) <= step / 2 + 1e-12)
+    assert stream.check_pending() == ""  # half a period since the last check: not due yet
+    stream.tick(period / 2, check_pending=False)
+    reason = stream.check_pending()  # now due: the line from here to `blocked` collides, no graph
+    assert "no pose graph" in reason and stream.mode == "hold"
+    prev = stream.q.copy()
+    for _ in range(50):
+        cmd = stream.tick()
+        assert checker.is_feasible(cmd.q) and np.all(np.abs(cmd.q - prev) <= step + 1e-12)
+        prev = cmd.q
+
+
 def test_lookahead_must_be_positive(setup):
     kin, checker, bank = setup
     with pytest.raises(ConfigError, match="lookahead_steps"):
