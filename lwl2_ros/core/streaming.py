@@ -52,7 +52,6 @@ class StreamingRetargeter:
         self._since_check = 0.0  # control periods of motion since the straight line ahead was last checked
         self._target_clearance: float | None = None
         self._pending = False  # a deferred target whose line is still to be checked
-        self.deferred_reason = ""  # why the deferred check held ("" = it did not); the caller clears it
         kin = checker.kin
         self.limiter = CommandLimiter(checker, kin.neutral() if q0 is None else q0, period_s, velocity_scale,
                                       acceleration)
@@ -95,9 +94,9 @@ class StreamingRetargeter:
         above the margin when known); returns why if held.
 
         With `defer`, while on a straight line, the new target is taken at once and its line is checked by
-        `check_pending` (by the first `tick` by default) once a control period of motion has passed since
-        the last check: at most one line check per period however fast targets come, and none before the
-        next command goes out (every command is checked anyway)."""
+        `check_pending`, which the caller runs after each `tick` (once the command is out): it checks once a
+        control period of motion has passed since the last check, so at most one line check per period
+        however fast targets come (every command is checked anyway)."""
         q = self.limiter.q
         self.target = np.asarray(target, dtype=float)
         self._target_clearance = clearance
@@ -134,6 +133,17 @@ class StreamingRetargeter:
             return self.lines.is_free(q, self.target, d0=d0, d1=self._target_clearance)
         return self.lines.is_free(q, q + self.lookahead / n * (self.target - q), d0=d0)
 
+    def hold(self) -> None:
+        """Stop where the stream stands: no target, no waypoints, no line check left to do, zero velocity."""
+        self.target, self.waypoints, self.mode, self._pending = None, [], "hold", False
+        self.limiter.v = np.zeros_like(self.limiter.v)
+
+    def restart_from(self, q: np.ndarray) -> str:
+        """Stand at q at rest (e.g. where the robot or the safety gate stands) and plan again to the current
+        target, if any; returns why if held."""
+        self.limiter.q, self.limiter.v = np.array(q, dtype=float), np.zeros_like(self.limiter.v)
+        return self.set_target(self.target, self._target_clearance) if self.target is not None else ""
+
     def check_pending(self) -> str:
         """Check the line to a deferred target when a control period of motion has passed since the last
         check; returns why the stream now holds ("" = it does not, or nothing was due)."""
@@ -141,16 +151,12 @@ class StreamingRetargeter:
             return self.set_target(self.target, self._target_clearance)
         return ""
 
-    def tick(self, dt: float | None = None, check_pending: bool = True) -> Command:
+    def tick(self, dt: float | None = None) -> Command:
         """One command, `dt` seconds after the last (default and at most one control period): step towards
-        the next waypoint (or hold). `check_pending=False` leaves a deferred line check to the caller's
-        `check_pending` (after the command went out)."""
+        the next waypoint (or hold). A deferred line check is left to `check_pending`."""
         period = self.limiter.period
         self._since_check += 1.0 if dt is None else min(max(dt, 0.0), period) / period
-        if self._pending:
-            if check_pending:
-                self.deferred_reason = self.check_pending()
-        elif self.mode == "direct" and self.lookahead is not None:
+        if not self._pending and self.mode == "direct" and self.lookahead is not None:
             if self._since_check >= max(1, self.lookahead // 2) and not self._line_ahead_is_free():
                 self.set_target(self.target, self._target_clearance)  # blocked further on: re-plan from here
         while len(self.waypoints) > 1 and np.all(np.abs(self.waypoints[0] - self.limiter.q) < 1e-9):

@@ -184,10 +184,9 @@ class TransitionPlanner(Node):
                                 "not starting; move it to a collision-free pose", level=ERROR)
             return
         if self.stream is not None:  # not moved yet: start from the robot's latest pose
-            if np.any(self.stream.limiter.q != q):
-                self.stream.limiter.q, self.stream.limiter.v, self.last_sent = q.copy(), np.zeros(len(q)), q.copy()
-                if self.stream.target is not None:
-                    self.stream.set_target(self.stream.target)
+            if np.any(self.stream.q != q):
+                self.stream.restart_from(q)
+                self.last_sent = q.copy()
             return
         p = self.params
         # the planner uses only set_target/tick: no look-up and no encoder
@@ -246,15 +245,14 @@ class TransitionPlanner(Node):
             self.get_logger().warning("e-stop: holding")
             self._estop_hold = None
             if self.stream is not None:
-                self.stream.waypoints, self.stream.target, self.stream.mode = [], None, "hold"
-                self.stream.limiter.v = np.zeros_like(self.stream.limiter.v)
+                self.stream.hold()
                 if self.stamp is not None:
                     self._emit(time.perf_counter())
                     self.timer.reset()
         else:
             self.get_logger().info("e-stop released: waiting for the next target")
             if self.stream is not None and self._estop_hold is not None:  # go on from where the guard stands
-                self.stream.limiter.q, self.stream.limiter.v = self._estop_hold.copy(), np.zeros(self.joints.n)
+                self.stream.restart_from(self._estop_hold)  # (no target after the e-stop: nothing to plan)
                 self.last_sent = self._estop_hold.copy()
                 self._resync_key = None
         self.report.status(WARN if active else OK, "e-stop active" if active else "e-stop released")
@@ -283,9 +281,8 @@ class TransitionPlanner(Node):
             return
         self.resyncs += 1
         self._resync_key, self._resync_t = key, now
-        self.stream.limiter.q, self.stream.limiter.v = q.copy(), np.zeros(self.joints.n)
+        reason = self.stream.restart_from(q)
         self.last_sent = q.copy()
-        reason = self.stream.set_target(self.stream.target) if self.stream.target is not None else ""
         self.report.problem("guard_hold", "the collision guard held an earlier command: re-planning from it"
                             + (f" ({reason})" if reason else ""))
 
@@ -303,7 +300,7 @@ class TransitionPlanner(Node):
         if self.estop:
             cmd = Command(stream.q.copy(), np.zeros(self.joints.n), True, "")
         else:
-            cmd = stream.tick(dt, check_pending=False)  # a deferred line check waits until this one is out
+            cmd = stream.tick(dt)  # a deferred line check waits until this command is out
         if cmd.held:
             self.held += 1
             if cmd.reason:

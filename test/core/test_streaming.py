@@ -130,10 +130,10 @@ def test_a_deferred_target_gets_its_line_checked_after_the_next_command(setup):
     stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f, q0=a, lookahead_steps=None)
     assert stream.set_target(free) == "" and stream.mode == "direct"
     assert stream.set_target(blocked, defer=True) == "" and stream.mode == "direct"  # not checked yet
-    cmd = stream.tick(period / 2, check_pending=False)
+    cmd = stream.tick(period / 2)
     assert checker.is_feasible(cmd.q) and np.all(np.abs(cmd.q - a) <= step / 2 + 1e-12)
     assert stream.check_pending() == ""  # half a period since the last check: not due yet
-    stream.tick(period / 2, check_pending=False)
+    stream.tick(period / 2)
     reason = stream.check_pending()  # now due: the line from here to `blocked` collides, no graph
     assert "no pose graph" in reason and stream.mode == "hold"
     prev = stream.q.copy()
@@ -141,6 +141,27 @@ def test_a_deferred_target_gets_its_line_checked_after_the_next_command(setup):
         cmd = stream.tick()
         assert checker.is_feasible(cmd.q) and np.all(np.abs(cmd.q - prev) <= step + 1e-12)
         prev = cmd.q
+
+
+def test_hold_drops_a_deferred_check_and_restart_from_plans_again(setup):
+    kin, checker, bank = setup
+    period = kin.spec.control_period_s
+    step = kin.velocity_limit * period
+    a = bank.poses[0]
+    free = [q for q in bank.poses[1:] if line_is_free(checker, a, q, step)][:2]
+    stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f, q0=a, lookahead_steps=None)
+    stream.set_target(free[0])
+    stream.set_target(free[1], defer=True)
+    stream.hold()  # e.g. an e-stop: the deferred target and its check are gone
+    stream.tick(period)
+    assert stream.check_pending() == "" and stream.target is None and stream.mode == "hold"
+    np.testing.assert_array_equal(stream.tick().q, stream.q)
+    assert stream.restart_from(a) == "" and stream.target is None  # nothing to plan to
+    stream.set_target(free[0])
+    b = stream.tick().q
+    assert stream.restart_from(b) == "" and stream.mode == "direct"  # at rest at b, planned again to the target
+    np.testing.assert_array_equal(stream.q, b)
+    assert np.all(stream.limiter.v == 0)
 
 
 def test_lookahead_must_be_positive(setup):

@@ -326,3 +326,30 @@ def test_targets_faster_than_the_control_rate_keep_the_velocity_limits(ros, judg
     assert np.all(steps <= kin.velocity_limit * 0.003 + 1e-9), (steps / kin.velocity_limit).max()
     assert steps.max() > 0.9 * kin.velocity_limit.min() * 0.003  # at full speed on the way
     assert planner.report.counts.get("unsafe_command", 0) == 0  # by the limiter, not by the last-resort check
+
+
+def test_estop_with_a_deferred_line_check_pending(ros, judge):
+    """An e-stop while the line to a new target is still to be checked drops that check with the target:
+    after the release the planner holds and goes on with the next target."""
+    from rclpy.serialization import serialize_message
+
+    kin = judge.kin
+    planner = start(ros, kin.neutral())
+    log = PublishLog(planner.pub)
+    planner.pub = log
+    clock = [100.0]
+    planner._now = lambda: clock[0]
+    for sec in (10, 11, 12):  # the last one's line check is deferred: less than a period since the one before
+        clock[0] += 0.003
+        planner._on_target(serialize_message(target_msg(planner, pose(kin, r_arm_sh_p1=-0.1 * (sec - 9)), sec)))
+    planner._on_estop(Bool(data=True))
+    planner._on_estop(Bool(data=False))
+    clock[0] += 0.01
+    planner._tick()  # a periodic command after the release: holds, nothing left to check
+    assert planner.stream.mode == "hold" and planner.stream.target is None
+    np.testing.assert_array_equal(log.log[-1][1].position, log.log[-2][1].position)
+    clock[0] += 0.003
+    target = pose(kin, r_arm_sh_p1=-0.7)
+    planner._on_target(serialize_message(target_msg(planner, target, 13)))
+    assert planner.stream.mode == "direct"
+    np.testing.assert_array_equal(planner.stream.target, target)
