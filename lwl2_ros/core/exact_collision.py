@@ -114,8 +114,8 @@ class FclExactChecker:
         self.pair_names = list(reference.pair_names)
         self._request = fcl.CollisionRequest()
         # broad phase: bounding spheres about each primitive's centre; pairs whose spheres are apart cannot touch
-        self._radii = np.array([_bounding_radius(prims[n]) for n in self.names])  # (n_objects,)
-        self._reach = self._radii[self.pairs[:, 0]] + self._radii[self.pairs[:, 1]]  # (n_pairs,)
+        radii = np.array([_bounding_radius(prims[n]) for n in self.names])  # (n_objects,)
+        self._reach2 = (radii[self.pairs[:, 0]] + radii[self.pairs[:, 1]]) ** 2  # (n_pairs,) touching distance²
         # the frames carrying objects, once each; every object's centre in its frame (homogeneous); and the
         # pair difference matrix (+1 first object, -1 second), so the broad phase is a few array operations
         frame_ids, self._frame_of = np.unique(np.array(self._frames), return_inverse=True)  # (n_f,), (n_o,)
@@ -124,7 +124,6 @@ class FclExactChecker:
         self._pair_diff = np.zeros((len(self.pairs), len(self.names)))  # (n_pairs, n_objects)
         self._pair_diff[np.arange(len(self.pairs)), self.pairs[:, 0]] = 1.0
         self._pair_diff[np.arange(len(self.pairs)), self.pairs[:, 1]] -= 1.0
-        self._reach2 = self._reach ** 2  # (n_pairs,)
 
     def _candidates(self, q: np.ndarray) -> np.ndarray:
         """(m,) indices of the pairs whose bounding spheres overlap at q; their objects get their transforms."""

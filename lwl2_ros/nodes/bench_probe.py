@@ -17,7 +17,6 @@ only their stamp bytes change; replies are taken raw and only their stamp is rea
 from __future__ import annotations
 
 import json
-import struct
 import threading
 import time
 from pathlib import Path
@@ -34,7 +33,7 @@ from std_msgs.msg import String
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.skeleton import KEYPOINTS
 
-from .cdr import read_stamp
+from .cdr import read_stamp_ns, write_stamp_ns
 from .common import (
     COMMANDS,
     LATCHED_QOS,
@@ -145,8 +144,7 @@ class BenchProbe(Node):
     def _on_reply(self, raw: bytes) -> None:
         now = time.time_ns()
         self.replies += 1
-        sec, nanosec = read_stamp(raw)
-        ns = sec * 1_000_000_000 + nanosec
+        ns = read_stamp_ns(raw)
         if ns not in self.first_reply:
             self.first_reply[ns] = now
         if self._states_type and raw[:2] == b"\x00\x01":  # little-endian CDR: the stamp is patched in place
@@ -160,8 +158,7 @@ class BenchProbe(Node):
     @staticmethod
     def _tap(first: dict[int, int]):
         def on_msg(raw: bytes) -> None:
-            sec, nanosec = read_stamp(raw)
-            first.setdefault(sec * 1_000_000_000 + nanosec, time.time_ns())
+            first.setdefault(read_stamp_ns(raw), time.time_ns())
         return on_msg
 
     def _publish_states(self) -> None:
@@ -171,7 +168,7 @@ class BenchProbe(Node):
             msg.header.stamp = to_stamp(now)
             self.states_pub.publish(msg)
         else:  # the last command as the robot's state (its positions and velocities), stamped now
-            last[4:12] = struct.pack("<iI", now // 1_000_000_000, now % 1_000_000_000)
+            write_stamp_ns(last, now)
             self.states_pub.publish(bytes(last))
 
     # ------------------------------------------------------------------ source
@@ -179,7 +176,7 @@ class BenchProbe(Node):
         msg = self.frames[i % len(self.frames)]
         ns = max(time.time_ns(), self._last_ns + 1)
         self._last_ns = ns
-        msg[4:12] = struct.pack("<iI", ns // 1_000_000_000, ns % 1_000_000_000)  # little endian (serialize_message)
+        write_stamp_ns(msg, ns)
         self.pub.publish(bytes(msg))
         return ns
 

@@ -64,6 +64,19 @@ def read_stamp(data: bytes) -> tuple[int, int]:
     return struct.unpack_from(_ENDIAN[data[:2]] + "iI", data, 4)
 
 
+def read_stamp_ns(data: bytes) -> int:
+    """`read_stamp` as nanoseconds."""
+    sec, nanosec = read_stamp(data)
+    return sec * 1_000_000_000 + nanosec
+
+
+def write_stamp_ns(buf: bytearray, ns: int) -> None:
+    """Set the header stamp of a serialized little-endian message in place (bytes 4..12)."""
+    if buf[:2] != _LE[:2]:
+        raise NodeInputError("write_stamp_ns needs little-endian CDR")
+    struct.pack_into("<iI", buf, 4, ns // 1_000_000_000, ns % 1_000_000_000)
+
+
 def read_pose_array(data: bytes) -> PoseArrayFrame:
     """Parse a serialized PoseArray; NodeInputError when the bytes are not one."""
     e, body, sec, nanosec, frame_id, end = _header(data, "PoseArray")
@@ -83,7 +96,6 @@ def _header_bytes(sec: int, nanosec: int, frame_id: str) -> bytes:
     fid = frame_id.encode("utf-8") + b"\0"
     head = struct.pack("<iII", sec, nanosec, len(fid)) + fid
     return _LE + head + b"\0" * (_align(len(head), 4) - len(head))
-
 
 
 def _names_block(names: tuple[str, ...]) -> bytes:

@@ -8,7 +8,7 @@ from builtin_interfaces.msg import Time
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
-from lwl2_ros.nodes.cdr import JointStateCodec, read_pose_array, read_stamp
+from lwl2_ros.nodes.cdr import JointStateCodec, read_pose_array, read_stamp, read_stamp_ns, write_stamp_ns
 from lwl2_ros.nodes.common import JointMap, NodeInputError, pose_array
 
 
@@ -50,6 +50,9 @@ def test_joint_state_codec_round_trips_with_rclpy(frame_id, with_velocity):
         np.testing.assert_array_equal(frame.position, q)
         np.testing.assert_array_equal(frame.velocity, np.empty(0) if v is None else v)
     assert read_stamp(codec.encode(q, v, 7, 5)) == (7, 5)
+    buf = bytearray(codec.encode(q, v, 7, 5))
+    write_stamp_ns(buf, 12 * 10**9 + 345)  # in place, the rest untouched
+    assert read_stamp_ns(bytes(buf)) == 12 * 10**9 + 345 and buf[12:] == codec.encode(q, v, 7, 5)[12:]
 
 
 def test_joint_state_codec_refuses_bytes_that_are_not_one():
@@ -61,6 +64,8 @@ def test_joint_state_codec_refuses_bytes_that_are_not_one():
             codec.decode(bad)
     with pytest.raises(NodeInputError):
         read_stamp(b"\x00\x01")
+    with pytest.raises(NodeInputError):
+        write_stamp_ns(bytearray(b"\x00\x00" + good[2:]), 1)  # big endian: not patched
 
 
 def test_joint_map_reads_serialized_states_like_messages():
