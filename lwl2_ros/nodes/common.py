@@ -526,9 +526,9 @@ EXECUTORS = ("events", "single", "multi")
 def make_executor(threads: int = 1):
     """The executor of a node process: $LWL2_EXECUTOR = events (default: rclpy's C++ EventsExecutor, driven
     by spin_once; it dispatches a message for about half the CPU of the Python SingleThreadedExecutor: at
-    240 Hz on two cores the separate node processes lose nothing under it in a quiet minute, ~40% under
-    the SingleThreadedExecutor), single
-    (SingleThreadedExecutor) or multi (MultiThreadedExecutor); `threads` > 1 means multi."""
+    240 Hz on two cores the separate node processes lose nothing under it in a quiet minute, ~40% under the
+    SingleThreadedExecutor), single (SingleThreadedExecutor) or multi (MultiThreadedExecutor); `threads` > 1
+    means multi."""
     import os
 
     from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
