@@ -9,6 +9,7 @@ import fcl
 import numpy as np
 import pinocchio as pin
 
+from .bounding_spheres import BoundingSpheres
 from .errors import UrdfError
 from .kinematics import RobotKinematics
 from .pair_filter import PairSelection, select_pairs
@@ -56,22 +57,17 @@ class CoalExactChecker:
         """True if any checked pair intersects (stops at the first). FK included."""
         return pin.computeCollisions(self.kin.model, self.kin.data, self._broad, self.kin.to_pin(q), True)
 
+    def pairs_in_collision(self, q: np.ndarray, pairs: np.ndarray) -> bool:
+        """True if any of the checked pairs with these indices (m,) intersects at q. FK included."""
+        pin.updateGeometryPlacements(self.kin.model, self.kin.data, self.geometry_model, self.geometry_data,
+                                     self.kin.to_pin(q))
+        return any(pin.computeCollision(self.geometry_model, self.geometry_data, int(k)) for k in pairs)
+
     def colliding_pairs(self, q: np.ndarray) -> list[str]:
         """Names "geomA|geomB" of every intersecting checked pair."""
         pin.computeCollisions(self.kin.model, self.kin.data, self.geometry_model, self.geometry_data,
                               self.kin.to_pin(q), False)
         return [self.pair_names[k] for k, r in enumerate(self.geometry_data.collisionResults) if r.isCollision()]
-
-
-def _bounding_radius(prim: CollisionPrimitive) -> float:
-    """Radius [m] of a sphere about the primitive's origin that contains it (all shapes are centred there)."""
-    if prim.kind == "box":
-        return 0.5 * float(np.linalg.norm(prim.params))
-    if prim.kind == "cylinder":
-        return float(np.hypot(prim.params[0], 0.5 * prim.params[1]))
-    if prim.kind == "capsule":
-        return prim.params[0] + 0.5 * prim.params[1]
-    return prim.params[0]
 
 
 def _fcl_shape(prim: CollisionPrimitive):
@@ -96,60 +92,45 @@ class FclExactChecker:
 
     def __init__(self, kin: RobotKinematics, reference: CoalExactChecker):
         self.kin = kin
-        prims = {p.name: p for p in reference.urdf.collisions}
-        objects, frames, origins = {}, {}, {}
-        for name, link in zip(reference.names, reference.links):
-            # Pinocchio names URDF collision objects "<link>_<index>"; so does our reader.
-            if name not in prims:
-                raise UrdfError(f"collision object {name!r} of Pinocchio not found by the URDF reader")
-            prim = prims[name]
-            objects[name] = fcl.CollisionObject(_fcl_shape(prim), fcl.Transform())
-            frames[name] = kin.frame_id(link)
-            origins[name] = prim.origin
-        self.names = list(reference.names)
-        self._objects = [objects[n] for n in self.names]
-        self._frames = [frames[n] for n in self.names]
-        self._origins = [origins[n] for n in self.names]
+        self.spheres = BoundingSpheres(kin, reference)  # the broad phase; raises for unknown objects
+        self.names = self.spheres.names
+        self._objects = [fcl.CollisionObject(_fcl_shape(p), fcl.Transform()) for p in self.spheres.primitives]
+        self._origins = [p.origin for p in self.spheres.primitives]
         self.pairs = reference.pairs.copy()
         self.pair_names = list(reference.pair_names)
         self._request = fcl.CollisionRequest()
-        # broad phase: bounding spheres about each primitive's centre; pairs whose spheres are apart cannot touch
-        radii = np.array([_bounding_radius(prims[n]) for n in self.names])  # (n_objects,)
-        self._reach2 = (radii[self.pairs[:, 0]] + radii[self.pairs[:, 1]]) ** 2  # (n_pairs,) touching distance²
-        # the frames carrying objects, once each; every object's centre in its frame (homogeneous); and the
-        # pair difference matrix (+1 first object, -1 second), so the broad phase is a few array operations
-        frame_ids, self._frame_of = np.unique(np.array(self._frames), return_inverse=True)  # (n_f,), (n_o,)
-        self._frame_ids = [int(f) for f in frame_ids]
-        self._centre_local = np.array([o[:, 3] for o in self._origins])  # (n_objects, 4)
-        self._pair_diff = np.zeros((len(self.pairs), len(self.names)))  # (n_pairs, n_objects)
-        self._pair_diff[np.arange(len(self.pairs)), self.pairs[:, 0]] = 1.0
-        self._pair_diff[np.arange(len(self.pairs)), self.pairs[:, 1]] -= 1.0
+
+    def _place(self, placements: np.ndarray, pairs: np.ndarray) -> None:
+        """Give the objects of these pairs (m,) their transforms from `BoundingSpheres.placements`."""
+        for k in np.unique(self.pairs[pairs]):
+            m = placements[k] @ self._origins[k]  # (4, 4) the object in the base frame
+            self._objects[k].setTransform(fcl.Transform(m[:3, :3], m[:3, 3]))
+
+    def _colliding(self, pairs: np.ndarray, first: bool) -> list[int]:
+        out = []
+        for k in pairs:
+            i, j = self.pairs[k]
+            if fcl.collide(self._objects[i], self._objects[j], self._request, fcl.CollisionResult()) > 0:
+                out.append(int(k))
+                if first:
+                    break
+        return out
 
     def _candidates(self, q: np.ndarray) -> np.ndarray:
         """(m,) indices of the pairs whose bounding spheres overlap at q; their objects get their transforms."""
-        self.kin.forward(q)
-        oMf = self.kin.data.oMf
-        frames = np.array([oMf[fid].homogeneous for fid in self._frame_ids])[self._frame_of]  # (n_objects, 4, 4)
-        centres = np.einsum("oij,oj->oi", frames, self._centre_local)  # (n_objects, 4) in the base frame
-        d = self._pair_diff @ centres  # (n_pairs, 4) centre to centre (last column 0)
-        near = np.flatnonzero(np.einsum("ij,ij->i", d, d) <= self._reach2)
-        if near.size:
-            for k in np.unique(self.pairs[near]):
-                m = frames[k] @ self._origins[k]  # (4, 4) the object in the base frame
-                self._objects[k].setTransform(fcl.Transform(m[:3, :3], m[:3, 3]))
+        frames = self.spheres.placements(q)  # (n_objects, 4, 4)
+        near = np.flatnonzero(self.spheres.gaps(q, frames) <= 0.0)
+        self._place(frames, near)
         return near
 
     def colliding_pairs(self, q: np.ndarray) -> list[str]:
-        out = []
-        for k in self._candidates(q):
-            i, j = self.pairs[k]
-            if fcl.collide(self._objects[i], self._objects[j], self._request, fcl.CollisionResult()) > 0:
-                out.append(self.pair_names[k])
-        return out
+        return [self.pair_names[k] for k in self._colliding(self._candidates(q), first=False)]
 
     def in_collision(self, q: np.ndarray) -> bool:
-        for k in self._candidates(q):
-            i, j = self.pairs[k]
-            if fcl.collide(self._objects[i], self._objects[j], self._request, fcl.CollisionResult()) > 0:
-                return True
-        return False
+        return bool(self._colliding(self._candidates(q), first=True))
+
+    def pairs_in_collision(self, placements: np.ndarray, pairs: np.ndarray) -> bool:
+        """True if any of the checked pairs with these indices (m,) intersects, the links placed by
+        `self.spheres.placements(q)`."""
+        self._place(placements, pairs)
+        return bool(self._colliding(pairs, first=True))

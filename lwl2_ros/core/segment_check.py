@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .feasibility import FeasibilityChecker
+from .motion_bounds import capsule_motion_bounds
 
 
 def steps_needed(q0: np.ndarray, q1: np.ndarray, max_step: np.ndarray) -> int:
@@ -44,33 +45,6 @@ def _coarse_to_fine(n: int) -> list[int]:
                 out.append(k)
         step //= 2
     return out
-
-
-def capsule_motion_bounds(checker: FeasibilityChecker) -> np.ndarray:
-    """(n_pairs, n) bounds B such that a joint move Δq changes every checked pair's signed distance by at
-    most (B @ |Δq|)[pair] along the straight line. The distance rate is nᵀ(v_a − v_b) at the witness
-    points; a revolute joint i above only capsule a adds at most |q̇_i| · |p − o_i|, bounded by the joint
-    offsets down the chain plus the capsule's end point and radius; a joint above both adds
-    nᵀ(ω × (p_a − p_b)) = 0, since n is parallel to p_a − p_b."""
-    kin, caps = checker.kin, checker.capsules
-    model = kin.model
-    n_caps = len(caps.capsules)
-    per_capsule = np.zeros((n_caps, kin.n))  # (n_caps, n) in controlled-joint order
-    pin_to_ctrl = {int(p): c for c, p in enumerate(kin._perm)}  # Pinocchio idx_q → controlled index
-    for c, fid in enumerate(caps.frame_ids):
-        frame = model.frames[fid]
-        reach = max(np.linalg.norm(frame.placement.act(caps.local_a[c])),
-                    np.linalg.norm(frame.placement.act(caps.local_b[c]))) + caps.radii[c]
-        joint = frame.parentJoint
-        while joint > 0:  # walk up: distance from this joint's origin to the capsule grows by the offsets
-            per_capsule[c, pin_to_ctrl[model.joints[joint].idx_q]] = reach
-            reach += np.linalg.norm(model.jointPlacements[joint].translation)
-            joint = model.parents[joint]
-    # a joint above both capsules of a pair moves them rigidly together: it cannot change their distance
-    ancestor = per_capsule > 0.0  # (n_caps, n)
-    a, b = caps.pairs[:, 0], caps.pairs[:, 1]
-    own = ancestor[a] ^ ancestor[b]  # (n_pairs, n) joints above exactly one of the two
-    return own * (per_capsule[a] + per_capsule[b])
 
 
 class LineChecker:

@@ -34,6 +34,7 @@ from std_msgs.msg import Bool, ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from lwl2_ros.core.capsules import _z_to
+from lwl2_ros.core.stream_feasibility import StreamFeasibility
 
 from .common import (
     CAPSULES,
@@ -108,6 +109,7 @@ class CollisionGuard(Node):
         ])
         p = self.params
         self.models = RobotModels.load(p["robot"], second_opinion=True)  # coal + python-fcl
+        self.verdict = StreamFeasibility(self.models.checker)  # its verdicts, certified shortcuts on a stream
         kin = self.models.kin
         self.period = self.models.period(p["control_period_s"])
         self.joints = JointMap(kin.joint_names)
@@ -194,7 +196,7 @@ class CollisionGuard(Node):
     def _check(self, q: np.ndarray, v: np.ndarray | None, now: float, stamp: Time) -> list[str] | None:
         """Reasons to refuse q (empty: safe); None when already refused (no reference pose yet)."""
         checker = self.models.checker
-        reasons = [] if checker.is_feasible(q) else checker.check(q).reasons
+        reasons = [] if self.verdict.feasible_clearance(q) is not None else checker.check(q).reasons
         if self.gate.q is None:  # the first command: against the robot's own pose
             if self.measured is None:
                 if self.params["require_joint_states"]:

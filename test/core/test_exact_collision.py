@@ -31,7 +31,7 @@ def test_python_fcl_broad_phase_loses_no_pair(robot_name, models, rng):
     poses = np.vstack([kin.random_poses(100, rng), [ARMS_CROSSED[robot_name]]])
     for q in poses:
         kin.forward(q)
-        for obj, fid, origin in zip(checker._objects, checker._frames, checker._origins):
+        for obj, fid, origin in zip(checker._objects, checker.spheres.frames, checker._origins):
             m = kin.data.oMf[fid].homogeneous @ origin
             obj.setTransform(fcl.Transform(m[:3, :3], m[:3, 3]))
         every = [checker.pair_names[k] for k, (i, j) in enumerate(checker.pairs)
