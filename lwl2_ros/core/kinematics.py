@@ -97,7 +97,7 @@ class RobotKinematics:
         return arr
 
     def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> bool:
-        return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
+        return bool((q >= self.lower - tol).all() and (q <= self.upper + tol).all())
 
     def clip(self, q: np.ndarray) -> np.ndarray:
         return np.clip(q, self.lower, self.upper)

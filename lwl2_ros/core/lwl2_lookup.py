@@ -114,10 +114,11 @@ class Lwl2Lookup:
         """The blended pose of the largest feasible k for latent code z (z,)."""
         t0 = time.perf_counter()
         z = np.asarray(z, dtype=float).reshape(-1)
-        if z.shape != (self.bank.latent_dim,) or not np.all(np.isfinite(z)):
+        if z.shape != (self.bank.latent_dim,) or not np.isfinite(z).all():
             raise PoseBankError(f"latent code must be {self.bank.latent_dim} finite values, got {z}")
         dist, idx = self.bank.tree.query(z, k=self.k_max)
-        dist, idx = np.atleast_1d(dist), np.atleast_1d(idx)
+        if self.k_max == 1:  # (scalars then)
+            dist, idx = np.atleast_1d(dist), np.atleast_1d(idx)
         poses = self.bank.poses[idx]  # (K, n)
         for k in range(self.k_max, 1, -1):
             q = self.weights(dist[:k]) @ poses[:k]

@@ -3,6 +3,8 @@ largest joint step of one control period, so every command that follows the line
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .feasibility import FeasibilityChecker
@@ -11,7 +13,7 @@ from .motion_bounds import capsule_motion_bounds
 
 def steps_needed(q0: np.ndarray, q1: np.ndarray, max_step: np.ndarray) -> int:
     """Control periods to go from q0 to q1 when joint i moves at most max_step[i] per period."""
-    return max(1, int(np.ceil(float(np.max(np.abs(q1 - q0) / max_step)) - 1e-12)))
+    return max(1, math.ceil(float((np.abs(q1 - q0) / max_step).max()) - 1e-12))
 
 
 def line_is_free(checker: FeasibilityChecker, q0: np.ndarray, q1: np.ndarray, max_step: np.ndarray,
@@ -70,7 +72,7 @@ class LineChecker:
         if d0 < 0.0 or d1 < 0.0:
             return False
         delta = q1 - q0
-        approach = float(np.max(self.bounds @ np.abs(delta)))  # largest distance change per unit of t
+        approach = float((self.bounds @ np.abs(delta)).max())  # largest distance change per unit of t
         n = steps_needed(q0, q1, self.max_step)
         caps = self.checker.capsules
         # conservative bisection on t ∈ [0, 1]: a piece [ta, tb] whose end clearances outweigh the largest

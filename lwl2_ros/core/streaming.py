@@ -69,8 +69,8 @@ class StreamingRetargeter:
         """Retarget one skeleton frame ((7, 3) keypoints, optional (2, 3) hips) to a new target."""
         t0 = time.perf_counter()
         kp = np.asarray(keypoints, dtype=float)
-        if kp.shape != (7, 3) or not np.all(np.isfinite(kp)) or (
-                hip_line is not None and (np.shape(hip_line) != (2, 3) or not np.all(np.isfinite(hip_line)))):
+        if kp.shape != (7, 3) or not np.isfinite(kp).all() or (
+                hip_line is not None and (np.shape(hip_line) != (2, 3) or not np.isfinite(hip_line).all())):
             return FrameResult(False, None, 0, float("nan"), self.mode,
                                "skeleton frame has NaN/missing joints or the wrong size: holding the last target",
                                time.perf_counter() - t0)
@@ -78,11 +78,11 @@ class StreamingRetargeter:
         feats = frame_features(kp, hips)  # fast path; degenerate headings go through pose_features
         if feats is None:
             feats = pose_features(kp[None], None if hips is None else hips[None], allow_nan=True)[0]
-        if not np.all(np.isfinite(feats)):
+        if not np.isfinite(feats).all():
             return FrameResult(False, None, 0, float("nan"), self.mode, "skeleton frame has a zero-length bone",
                                time.perf_counter() - t0)
         z = np.asarray(self.encode(feats[None]), dtype=float).reshape(-1)
-        if not np.all(np.isfinite(z)):
+        if not np.isfinite(z).all():
             return FrameResult(False, None, 0, float("nan"), self.mode, "encoder returned non-finite values",
                                time.perf_counter() - t0)
         found = self.lookup.query(z)
@@ -159,7 +159,7 @@ class StreamingRetargeter:
         if not self._pending and self.mode == "direct" and self.lookahead is not None:
             if self._since_check >= max(1, self.lookahead // 2) and not self._line_ahead_is_free():
                 self.set_target(self.target, self._target_clearance)  # blocked further on: re-plan from here
-        while len(self.waypoints) > 1 and np.all(np.abs(self.waypoints[0] - self.limiter.q) < 1e-9):
+        while len(self.waypoints) > 1 and (np.abs(self.waypoints[0] - self.limiter.q) < 1e-9).all():
             self.waypoints.pop(0)  # reached: continue with the next one
         if not self.waypoints:
             return self.limiter.step(self.limiter.q, dt)

@@ -329,7 +329,7 @@ class JointMap:
             where = {n: i for i, n in enumerate(names)}
             order = np.array([where[n] for n in self.names], dtype=int)
             q, v = pos[order], (vel[order] if vel.size else None)
-        if not np.all(np.isfinite(q)) or (v is not None and not np.all(np.isfinite(v))):
+        if not np.isfinite(q).all() or (v is not None and not np.isfinite(v).all()):
             bad = [self.names[i] for i in np.flatnonzero(~np.isfinite(q))]
             raise NodeInputError(f"NaN/inf joint values{' in ' + str(bad) if bad else ' (velocities)'}")
         return q, v
@@ -397,10 +397,10 @@ class SkeletonMap:
                                  f"{len(self.joints)} joints")
         kp = pts[self.kp_index]
         hips = pts[self.hip_index] if self.hip_index is not None else None
-        bad = ~np.all(np.isfinite(kp), axis=1)
-        if bad.any():
+        if not np.isfinite(kp).all():
+            bad = ~np.isfinite(kp).all(axis=1)
             raise NodeInputError(f"NaN/missing joints {[KEYPOINTS[i] for i in np.flatnonzero(bad)]} in the frame")
-        if hips is not None and not np.all(np.isfinite(hips)):
+        if hips is not None and not np.isfinite(hips).all():
             hips = None  # the hips only set the heading: fall back to the shoulder line
         return kp, hips
 

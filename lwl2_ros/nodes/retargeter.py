@@ -114,7 +114,7 @@ class Lwl2Method:
             feats = pose_features(kp[None], None if hips is None else hips[None])[0]
         feats = feats[None]  # (1, 15)
         z = np.asarray(self.art.encode_human(feats), dtype=float).reshape(-1)  # (z,)
-        if not np.all(np.isfinite(z)):
+        if not np.isfinite(z).all():
             raise RetargetError("encoder returned non-finite values")
         found = self.lookup.query(z)
         return found.q, found.k, float(found.min_distance)
@@ -258,7 +258,7 @@ class Retargeter(Node):
         except Exception as err:  # never die on input: report and keep the last target
             self.report.problem("internal", f"{type(err).__name__}: {err}", level=ERROR)
             return
-        if q.shape != (self.joints.n,) or not np.all(np.isfinite(q)):
+        if q.shape != (self.joints.n,) or not np.isfinite(q).all():
             self.report.problem("bad_target", "method returned a non-finite pose: no target", level=ERROR)
             return
         self.last_ns = ns

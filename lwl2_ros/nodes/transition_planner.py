@@ -307,8 +307,8 @@ class TransitionPlanner(Node):
                 self.report.problem("held", f"unsafe step refused, holding: {cmd.reason}")
         q, v = cmd.q, cmd.v
         kin = self.models.kin
-        if (q.shape != (self.joints.n,) or not np.all(np.isfinite(q)) or not kin.within_limits(q)
-                or np.any(np.abs(q - self.last_sent) > self.step_limit * (dt / self.period) + 1e-12)):  # never
+        if (q.shape != (self.joints.n,) or not np.isfinite(q).all() or not kin.within_limits(q)
+                or (np.abs(q - self.last_sent) > self.step_limit * (dt / self.period) + 1e-12).any()):  # never
             self.report.problem("unsafe_command", "the limiter produced an unsafe command: holding", level=ERROR)
             q, v = self.last_sent, np.zeros(self.joints.n)
         self.pub.publish(self.joints.cdr(q, v, stamp=self.stamp))
