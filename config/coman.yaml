@@ -41,7 +41,7 @@ transition_planner:
     control_period_s: 0.008         # command period [s] (0 = the robot's, robot.yaml)
     velocity_scale: 1.0             # fraction of the URDF velocity limits
     acceleration: 40.0              # [rad/s^2]
-    lookahead_steps: 8              # straight-line check ahead of the robot [control steps]; 0 = whole line
+    lookahead_steps: 4              # straight-line check ahead of the robot [control steps]; 0 = whole line
     model_dir: ""
     pose_graph: ""                  # "" = <model_dir>/pose_graph.npz when present, "none" = straight lines only
     start_tolerance_rad: 0.02

@@ -44,7 +44,7 @@ class StreamingRetargeter:
 
     def __init__(self, checker: FeasibilityChecker, lookup: Lwl2Lookup, encode: Encoder,
                  graph: PoseGraph | None = None, q0: np.ndarray | None = None, period_s: float | None = None,
-                 velocity_scale: float = 1.0, acceleration: float = 40.0, lookahead_steps: int | None = 8):
+                 velocity_scale: float = 1.0, acceleration: float = 40.0, lookahead_steps: int | None = 4):
         if lookahead_steps is not None and lookahead_steps < 1:
             raise ConfigError(f"lookahead_steps must be >= 1 or None (the whole line), got {lookahead_steps}")
         self.checker, self.lookup, self.encode, self.graph = checker, lookup, encode, graph

@@ -98,7 +98,7 @@ class TransitionPlanner(Node):
             velocity_scale_param("the commands"),
             Param("acceleration", 40.0, "acceleration limit of every joint [rad/s²]", low=0.1, high=10000.0,
                   read_only=True),
-            Param("lookahead_steps", 8, "control steps of the straight line checked ahead of the robot, checked "
+            Param("lookahead_steps", 4, "control steps of the straight line checked ahead of the robot, checked "
                   "again before it gets there (0 = the whole line at once)", low=0, high=100000, read_only=True),
             Param("model_dir", "", "trained model folder ('' = models/<robot>/lwl2), where the pose graph is looked "
                   "for", read_only=True),

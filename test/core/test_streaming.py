@@ -62,7 +62,7 @@ def test_bad_frames_hold(setup):
                                    lambda f: f * np.nan).on_frame(kp[0]).accepted
 
 
-@pytest.mark.parametrize("lookahead", [None, 8])
+@pytest.mark.parametrize("lookahead", [None, 4, 8])
 def test_graph_transition_around_a_collision(setup, lookahead):
     """With the whole line checked the graph is chosen at once; with a look-ahead the robot starts on the
     straight line and switches to the graph before the blocked part. Either way every command is feasible
