@@ -118,6 +118,22 @@ def _ratio(a: float | None, b: float | None) -> float | None:
     return a / b if a is not None and b else None
 
 
+def verdict(payload: dict) -> tuple[bool, bool, str]:
+    """(baseline_ok, target_met, why) of a bench payload. The baseline counts only when the bare relay
+    chain lost nothing and the probe kept its schedule in that phase (p99 lateness at most half a period):
+    otherwise the machine stalled while the baseline was measured and the ratios say nothing. The target:
+    nothing lost, p50 within 1.5× and p99 within 2× of the relay chain."""
+    half_period_ms = 500.0 / payload["rate_hz"]
+    late = (payload.get("send_late_p99_ms") or {}).get("relay")
+    if payload.get("relay_lost") is None or payload.get("p50_ratio") is None:
+        return False, False, "no relay phase"
+    if payload["relay_lost"] > 0 or late is None or late > half_period_ms:
+        return False, False, (f"baseline disturbed (the relay chain lost {payload['relay_lost']}, the probe sent "
+                              f"{late if late is not None else float('nan'):.1f} ms late at p99): no verdict")
+    met = payload["lost"] == 0 and payload["p50_ratio"] <= 1.5 and payload["p99_ratio"] <= 2.0
+    return True, met, "target met" if met else "target missed"
+
+
 def run(args: argparse.Namespace) -> int:
     import tempfile
 
@@ -174,20 +190,19 @@ def run(args: argparse.Namespace) -> int:
     payload["p99_ratio"] = _ratio(payload["p99_ms"], payload["relay_p99_ms"])
     payload["inprocess_p50_ratio"] = _ratio(payload["inprocess_p50_ms"], payload["relay_p50_ms"])
     payload["inprocess_p99_ratio"] = _ratio(payload["inprocess_p99_ms"], payload["relay_p99_ms"])
-    payload["target_met"] = (payload["lost"] == 0 and payload["p50_ratio"] is not None and payload["p50_ratio"] <= 1.5
-                             and payload["p99_ratio"] is not None and payload["p99_ratio"] <= 2.0)
     payload["errors"] = {p: r["error"] for p, r in results.items() if "error" in r}
     # how trustworthy the figures are: the machine's load, and how late the probe itself sent (its schedule)
     payload["load_avg_1min"] = [load_before, os.getloadavg()[0]]
     payload["cpus"] = os.cpu_count()
     payload["send_late_p99_ms"] = {p: r.get("send_late_p99_ms") for p, r in results.items()}
+    payload["baseline_ok"], payload["target_met"], why = verdict(payload)
     payload["phases"] = {p: {k: v for k, v in r.items() if k not in ("latencies_ms", "log_tails")
                              and not k.startswith("hop_latencies")} for p, r in results.items()}
     if args.latencies:
         payload["latencies_ms"] = {p: r.get("latencies_ms", []) for p, r in results.items()}
     if payload["p50_ratio"] is not None:
         out.print(f"nodes vs relay: p50 ×{payload['p50_ratio']:.2f} (target ≤ 1.5), p99 ×{payload['p99_ratio']:.2f} "
-                  f"(target ≤ 2); lost {payload['lost']}; target {'met' if payload['target_met'] else 'missed'}")
+                  f"(target ≤ 2); lost {payload['lost']}; {why}")
     if payload["load_avg_1min"][0] > (payload["cpus"] or 1):
         out.print(f"[yellow]note[/yellow]: load average {payload['load_avg_1min'][0]:.1f} on {payload['cpus']} CPUs: "
                   "other processes compete, the figures are not the pipeline's own")

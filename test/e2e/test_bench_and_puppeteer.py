@@ -87,3 +87,21 @@ def test_puppeteer_in_process_records_and_stops_on_ctrl_c(tmp_path, tiny_model):
     assert counts["/joint_commands"] > 0 and counts["/mocap/skeleton"] > 0
     names, times, positions, _ = read_joint_state_bag(bag, "/joint_commands")
     assert len(names) == 13 and positions.shape == (len(times), 13)
+
+
+def test_bench_verdict_needs_an_undisturbed_baseline():
+    """A relay chain that lost frames, or a probe that fell behind its schedule while the baseline ran, gives
+    no verdict (the ratios then compare against a stalled machine); otherwise the three conditions decide."""
+    from lwl2_ros.cli.bench_pipeline import verdict
+
+    good = {"rate_hz": 240.0, "lost": 0, "relay_lost": 0, "p50_ratio": 1.3, "p99_ratio": 1.8,
+            "send_late_p99_ms": {"nodes": 1.5, "relay": 0.4}}
+    assert verdict(good) == (True, True, "target met")
+    assert verdict({**good, "p50_ratio": 1.6})[:2] == (True, False)
+    assert verdict({**good, "p99_ratio": 2.1})[:2] == (True, False)
+    assert verdict({**good, "lost": 1})[:2] == (True, False)
+    ok, met, why = verdict({**good, "relay_lost": 47, "p50_ratio": 0.5, "p99_ratio": 0.2})
+    assert (ok, met) == (False, False) and "lost 47" in why
+    ok, met, why = verdict({**good, "send_late_p99_ms": {"nodes": 1.0, "relay": 10.6}})
+    assert (ok, met) == (False, False) and "10.6 ms late" in why
+    assert verdict({**good, "relay_lost": None, "p50_ratio": None})[:2] == (False, False)
