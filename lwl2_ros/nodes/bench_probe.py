@@ -33,7 +33,7 @@ from std_msgs.msg import String
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.skeleton import KEYPOINTS
 
-from .cdr import read_stamp_ns, write_stamp_ns
+from .cdr import little_endian, read_stamp_ns, write_stamp_ns
 from .common import (
     COMMANDS,
     LATCHED_QOS,
@@ -101,7 +101,7 @@ class BenchProbe(Node):
         skel = clip_skeleton(p["clip"], list(KEYPOINTS), include_hips=True)
         # one serialized PoseArray per clip frame; the stamp is bytes 4..12 (after the encapsulation header)
         self.frames = [bytearray(serialize_message(pose_array(pts, to_stamp(0)))) for pts in skel.positions]
-        if any(f[:2] != b"\x00\x01" for f in self.frames):
+        if not all(little_endian(f) for f in self.frames):
             raise NodeConfigError("bench_probe: rclpy serialised the skeletons big-endian; the stamp patch needs "
                                   "little-endian CDR")
         self.pub = self.create_publisher(PoseArray, p["output"], STREAM_QOS)
@@ -147,7 +147,7 @@ class BenchProbe(Node):
         ns = read_stamp_ns(raw)
         if ns not in self.first_reply:
             self.first_reply[ns] = now
-        if self._states_type and raw[:2] == b"\x00\x01":  # little-endian CDR: the stamp is patched in place
+        if self._states_type and little_endian(raw):  # the stamp is patched in place
             self._last_cmd = bytearray(raw)
 
     def _on_diagnostics(self, msg) -> None:

@@ -57,11 +57,22 @@ def _header(data: bytes, what: str) -> tuple[str, memoryview, int, int, str, int
     return e, body, sec, nanosec, frame_id, end
 
 
-def read_stamp(data: bytes) -> tuple[int, int]:
+def _stamp_format(data: bytes | bytearray) -> str:
+    """The struct format of the header stamp of a serialized message that starts with a std_msgs/Header."""
+    kind = bytes(data[:2])
+    if len(data) < 12 or kind not in _ENDIAN:
+        raise NodeInputError(f"not a CDR message with a header ({len(data)} bytes, encapsulation {kind.hex()})")
+    return _ENDIAN[kind] + "iI"
+
+
+def little_endian(data: bytes | bytearray) -> bool:
+    """Is this serialized message little-endian CDR (the encapsulation this module writes)?"""
+    return bytes(data[:2]) == _LE[:2]
+
+
+def read_stamp(data: bytes | bytearray) -> tuple[int, int]:
     """(sec, nanosec) of the header of any serialized message that starts with a std_msgs/Header."""
-    if len(data) < 12 or data[:2] not in _ENDIAN:
-        raise NodeInputError(f"not a CDR message with a header ({len(data)} bytes)")
-    return struct.unpack_from(_ENDIAN[data[:2]] + "iI", data, 4)
+    return struct.unpack_from(_stamp_format(data), data, 4)
 
 
 def read_stamp_ns(data: bytes) -> int:
@@ -72,9 +83,17 @@ def read_stamp_ns(data: bytes) -> int:
 
 def write_stamp_ns(buf: bytearray, ns: int) -> None:
     """Set the header stamp of a serialized little-endian message in place (bytes 4..12)."""
-    if buf[:2] != _LE[:2]:
+    if not little_endian(buf):
         raise NodeInputError("write_stamp_ns needs little-endian CDR")
     struct.pack_into("<iI", buf, 4, ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+def restamped(data: bytes | bytearray, ns: int) -> bytes:
+    """A copy of a serialized message (either endianness) whose header stamp is `ns`."""
+    fmt = _stamp_format(data)
+    buf = bytearray(data)
+    struct.pack_into(fmt, buf, 4, int(ns) // 1_000_000_000, int(ns) % 1_000_000_000)
+    return bytes(buf)
 
 
 def read_pose_array(data: bytes) -> PoseArrayFrame:

@@ -18,7 +18,6 @@ parameter services alive. `rate` can be changed while playing.
 from __future__ import annotations
 
 import json
-import struct
 import threading
 import time
 from collections.abc import Iterator
@@ -33,6 +32,7 @@ from std_msgs.msg import String
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.skeleton import KEYPOINTS, Skeleton
 
+from .cdr import read_stamp_ns, restamped
 from .common import (
     CLOCK,
     LATCHED_QOS,
@@ -52,26 +52,6 @@ from .common import (
 )
 
 DEFAULT_SOURCE = "humanoid3d_punch"
-_CDR_LE, _CDR_BE = b"\x00\x01", b"\x00\x00"
-
-
-def restamp_cdr(raw: bytes, ns: int) -> bytes:
-    """CDR bytes of a message that starts with a std_msgs/Header, with its stamp replaced by `ns`."""
-    kind = bytes(raw[:2])
-    if kind not in (_CDR_LE, _CDR_BE) or len(raw) < 12:
-        raise NodeInputError(f"cannot restamp: unknown CDR encapsulation {kind.hex()} or {len(raw)} bytes")
-    buf = bytearray(raw)
-    struct.pack_into("<iI" if kind == _CDR_LE else ">iI", buf, 4, int(ns) // 10**9, int(ns) % 10**9)
-    return bytes(buf)
-
-
-def cdr_stamp_ns(raw: bytes) -> int:
-    """The header stamp [ns] of the CDR bytes of a message that starts with a std_msgs/Header."""
-    fmt = "<iI" if bytes(raw[:2]) == _CDR_LE else ">iI"
-    sec, nsec = struct.unpack_from(fmt, raw, 4)
-    return sec * 10**9 + nsec
-
-
 def is_bag(path: str) -> bool:
     p = Path(path)
     return p.suffix.lower() in (".mcap", ".db3") or (p.is_dir() and (p / "metadata.yaml").is_file())
@@ -246,12 +226,14 @@ class MocapPlayer(Node):
             stamp = now_ns
             if p["restamp"]:
                 try:
-                    frame = restamp_cdr(frame, now_ns)
+                    frame = restamped(frame, now_ns)
                 except NodeInputError as err:
-                    self.report.problem("restamp", str(err))
-                    stamp = cdr_stamp_ns(frame)
+                    self.report.problem("restamp", f"cannot restamp: {err}")
             else:
-                stamp = cdr_stamp_ns(frame)
+                try:
+                    stamp = read_stamp_ns(frame)
+                except NodeInputError as err:
+                    self.report.problem("stamp", f"{err}: /clock takes the wall time")
             self.pub.publish(frame)
         else:
             stamp = now_ns

@@ -8,7 +8,15 @@ from builtin_interfaces.msg import Time
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
-from lwl2_ros.nodes.cdr import JointStateCodec, read_pose_array, read_stamp, read_stamp_ns, write_stamp_ns
+from lwl2_ros.nodes.cdr import (
+    JointStateCodec,
+    little_endian,
+    read_pose_array,
+    read_stamp,
+    read_stamp_ns,
+    restamped,
+    write_stamp_ns,
+)
 from lwl2_ros.nodes.common import JointMap, NodeInputError, pose_array
 
 
@@ -83,3 +91,22 @@ def test_joint_map_reads_serialized_states_like_messages():
                        (JointState(name=list(NAMES), position=[0.0] * 3), "wrong array length")):
         with pytest.raises(NodeInputError, match=words):
             jm.read_cdr(serialize_message(bad))
+
+
+def test_restamped_copies_either_endianness():
+    """`restamped` (the player's restamp of recorded bytes) writes the stamp in the message's own byte order,
+    leaves the rest and the input alone, and refuses bytes without a header."""
+    import struct
+
+    good = serialize_message(JointState(name=list(NAMES), position=[0.5] * 4))
+    big = bytearray(good)
+    big[:2] = b"\x00\x00"
+    for data, fmt in ((good, "<iI"), (bytes(big), ">iI"), (bytearray(good), "<iI")):
+        out = restamped(data, 3 * 10**9 + 7)
+        assert struct.unpack_from(fmt, out, 4) == (3, 7) and out[12:] == bytes(data[12:]) and out[:4] == data[:4]
+        assert read_stamp(data) == struct.unpack_from(fmt, data, 4)  # the input unchanged (bytearray too)
+    assert read_stamp_ns(restamped(good, 42)) == 42
+    for bad in (b"", b"\x00\x01\x00\x00", b"\x07\x07" + good[2:]):
+        with pytest.raises(NodeInputError):
+            restamped(bad, 1)
+    assert little_endian(good) and not little_endian(big)

@@ -42,6 +42,16 @@ def start(ros, q0: np.ndarray, **params) -> TransitionPlanner:
     return planner
 
 
+def start_on_a_test_clock(ros, q0: np.ndarray) -> tuple[TransitionPlanner, PublishLog, list[float]]:
+    """`start`, its commands logged, and its command clock stepped by the test (clock[0], seconds)."""
+    planner = start(ros, q0)
+    log = PublishLog(planner.pub)
+    planner.pub = log
+    clock = [100.0]
+    planner._now = lambda: clock[0]
+    return planner, log, clock
+
+
 def target_msg(planner: TransitionPlanner, q: np.ndarray, sec: int) -> JointState:
     msg = planner.joints.msg(q, stamp=to_stamp(sec * 10**9 + 123))
     return msg
@@ -308,11 +318,7 @@ def test_targets_faster_than_the_control_rate_keep_the_velocity_limits(ros, judg
     from rclpy.serialization import serialize_message
 
     kin = judge.kin
-    planner = start(ros, kin.neutral())
-    log = PublishLog(planner.pub)
-    planner.pub = log
-    clock = [100.0]
-    planner._now = lambda: clock[0]
+    planner, log, clock = start_on_a_test_clock(ros, kin.neutral())
     target = pose(kin, r_arm_sh_p1=-1.0, l_arm_sh_p1=1.0)
     raw = [serialize_message(target_msg(planner, target, sec)) for sec in range(10, 110)]
     times = []
@@ -334,11 +340,7 @@ def test_estop_with_a_deferred_line_check_pending(ros, judge):
     from rclpy.serialization import serialize_message
 
     kin = judge.kin
-    planner = start(ros, kin.neutral())
-    log = PublishLog(planner.pub)
-    planner.pub = log
-    clock = [100.0]
-    planner._now = lambda: clock[0]
+    planner, log, clock = start_on_a_test_clock(ros, kin.neutral())
     for sec in (10, 11, 12):  # the last one's line check is deferred: less than a period since the one before
         clock[0] += 0.003
         planner._on_target(serialize_message(target_msg(planner, pose(kin, r_arm_sh_p1=-0.1 * (sec - 9)), sec)))
