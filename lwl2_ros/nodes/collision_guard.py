@@ -55,10 +55,10 @@ from .common import (
     Reporter,
     RobotModels,
     StepGate,
+    frame_stamp,
     period_param,
     robot_param,
     spin_nodes,
-    stamp_ns,
     steady_clock,
     velocity_scale_param,
 )
@@ -164,12 +164,11 @@ class CollisionGuard(Node):
         except NodeInputError as err:
             self._reject("malformed", str(err))
             return
-        stamp = Time(sec=frame.sec, nanosec=frame.nanosec)
+        stamp, ns = frame_stamp(frame)
         self.checked, self._markers_dirty = q, True
         if self.estop:
             self._reject("estop", "e-stop is active", level=OK, stamp=stamp)
             return
-        ns = stamp_ns(stamp)
         if self.last_ns is not None and ns < self.last_ns:
             reset = self.params["stamp_reset_s"]
             if not (reset > 0 and self.last_ns - ns > reset * 1e9):

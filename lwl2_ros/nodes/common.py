@@ -275,6 +275,11 @@ def stamp_ns(stamp: Time) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
+def frame_stamp(frame) -> tuple[Time, int]:
+    """(header stamp, the same in ns) of a parsed CDR message (`cdr.PoseArrayFrame`, `cdr.JointStateFrame`)."""
+    return Time(sec=frame.sec, nanosec=frame.nanosec), frame.sec * 1_000_000_000 + frame.nanosec
+
+
 def to_stamp(ns: int) -> Time:
     return Time(sec=int(ns) // 1_000_000_000, nanosec=int(ns) % 1_000_000_000)
 

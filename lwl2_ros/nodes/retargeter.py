@@ -23,7 +23,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -51,9 +50,9 @@ from .common import (
     Reporter,
     RobotModels,
     SkeletonMap,
+    frame_stamp,
     robot_param,
     spin_nodes,
-    stamp_ns,
     steady_clock,
 )
 
@@ -236,8 +235,7 @@ class Retargeter(Node):
         except NodeInputError as err:
             self.report.problem("bad_frame", f"{err}: no target (the last one is kept)")
             return
-        stamp, frame_id = Time(sec=frame.sec, nanosec=frame.nanosec), frame.frame_id
-        ns = stamp_ns(stamp)
+        (stamp, ns), frame_id = frame_stamp(frame), frame.frame_id
         if self.map is None:
             self.report.problem("joint_names", self.map_error or "no skeleton joint names yet")
             return

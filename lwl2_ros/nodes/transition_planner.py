@@ -30,7 +30,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -58,10 +57,10 @@ from .common import (
     Params,
     Reporter,
     RobotModels,
+    frame_stamp,
     period_param,
     robot_param,
     spin_nodes,
-    stamp_ns,
     steady_clock,
     velocity_scale_param,
 )
@@ -211,8 +210,7 @@ class TransitionPlanner(Node):
         except NodeInputError as err:
             self.report.problem("bad_target", f"{err}: ignored (going on to the last target)")
             return
-        stamp = Time(sec=frame.sec, nanosec=frame.nanosec)
-        ns = stamp_ns(stamp)
+        stamp, ns = frame_stamp(frame)
         if self.last_target_ns is not None and ns <= self.last_target_ns:
             reset = self.params["stamp_reset_s"]
             if not (reset > 0 and self.last_target_ns - ns > reset * 1e9):
