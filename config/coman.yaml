@@ -31,6 +31,7 @@ retargeter:
     fallback_to_ik: true            # no trained model: use the IK retargeter (and say so)
     k_max: 3
     kernel: inverse_distance        # inverse_distance, gaussian or uniform
+    knn_eps: 1.0                    # approximate k-NN (0 = exact); see the README
     skeleton.hip_joints: [r_hip, l_hip]
     stamp_reset_s: 1.0
     diagnostics_period_s: 1.0

@@ -14,6 +14,7 @@ from .errors import ConfigError, Lwl2Error
 from .feasibility import FeasibilityChecker
 
 KERNELS = ("inverse_distance", "gaussian", "uniform")
+DEFAULT_KNN_EPS = 1.0  # measured choice, see the README (LWL² retargeting)
 
 
 class PoseBankError(Lwl2Error):
@@ -86,18 +87,26 @@ class Lwl2Lookup:
         k_max: K, the largest k tried (default 3).
         kernel: weights from latent distances: "inverse_distance" (1/(d+eps)), "gaussian"
             (exp(−d²/2h²) with h the K-th neighbour distance) or "uniform".
+        knn_eps: approximate neighbour search: the i-th neighbour returned is at most (1 + knn_eps)
+            times farther than the true i-th nearest (scipy's `eps`). 0 is exact. In 8-D latent spaces
+            the k-d tree visits many leaves for codes between the bank's clusters; a small eps cuts that
+            several-fold while the neighbours found stay near (every bank pose is feasible, so the
+            guarantees do not depend on which neighbours are found).
     """
 
     def __init__(self, bank: PoseBank, checker: FeasibilityChecker, k_max: int = 3,
-                 kernel: str = "inverse_distance"):
+                 kernel: str = "inverse_distance", knn_eps: float = DEFAULT_KNN_EPS):
         if not 1 <= k_max <= bank.size:
             raise ConfigError(f"k_max must be in [1, {bank.size}], got {k_max}")
         if kernel not in KERNELS:
             raise ConfigError(f"unknown kernel {kernel!r}; choices: {list(KERNELS)}")
+        if not (np.isfinite(knn_eps) and knn_eps >= 0):
+            raise ConfigError(f"knn_eps must be a finite value >= 0, got {knn_eps}")
         if bank.poses.shape[1] != checker.kin.n:
             raise PoseBankError(f"pose bank has {bank.poses.shape[1]} joints, robot {checker.kin.spec.name!r} "
                                f"has {checker.kin.n}")
         self.bank, self.checker, self.k_max, self.kernel = bank, checker, k_max, kernel
+        self.knn_eps = float(knn_eps)
 
     def weights(self, dist: np.ndarray) -> np.ndarray:
         """(k,) normalised weights from (k,) latent distances, nearest first."""
@@ -116,7 +125,7 @@ class Lwl2Lookup:
         z = np.asarray(z, dtype=float).reshape(-1)
         if z.shape != (self.bank.latent_dim,) or not np.isfinite(z).all():
             raise PoseBankError(f"latent code must be {self.bank.latent_dim} finite values, got {z}")
-        dist, idx = self.bank.tree.query(z, k=self.k_max)
+        dist, idx = self.bank.tree.query(z, k=self.k_max, eps=self.knn_eps)
         if self.k_max == 1:  # (scalars then)
             dist, idx = np.atleast_1d(dist), np.atleast_1d(idx)
         poses = self.bank.poses[idx]  # (K, n)

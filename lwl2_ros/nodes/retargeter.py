@@ -30,6 +30,7 @@ from std_msgs.msg import String
 
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.features import frame_features, pose_features
+from lwl2_ros.core.lwl2_lookup import DEFAULT_KNN_EPS
 from lwl2_ros.core.skeleton import KEYPOINTS
 
 from .cdr import read_pose_array
@@ -99,13 +100,14 @@ class Lwl2Method:
 
     name = "lwl2"
 
-    def __init__(self, models: RobotModels, folder: Path, k_max: int, kernel: str):
+    def __init__(self, models: RobotModels, folder: Path, k_max: int, kernel: str, knn_eps: float):
         from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
         from lwl2_ros.io.model_artifacts import load_model_folder
 
         self.art = load_model_folder(folder, robot=models.kin)
         self.bank = PoseBank(self.art.bank_q, self.art.bank_z, models.checker)
-        self.lookup = Lwl2Lookup(self.bank, models.checker, k_max=min(k_max, self.bank.size), kernel=kernel)
+        self.lookup = Lwl2Lookup(self.bank, models.checker, k_max=min(k_max, self.bank.size), kernel=kernel,
+                                  knn_eps=knn_eps)
 
     def __call__(self, kp: np.ndarray, hips: np.ndarray | None) -> tuple[np.ndarray, int, float]:
         feats = frame_features(kp, hips)  # (15,) fast single-frame path; None for a degenerate heading
@@ -147,6 +149,8 @@ class Retargeter(Node):
             Param("k_max", 3, "K: largest number of blended neighbours tried", low=1, high=16, read_only=True),
             Param("kernel", "inverse_distance", "neighbour weights", choices=("inverse_distance", "gaussian",
                                                                                "uniform"), read_only=True),
+            Param("knn_eps", DEFAULT_KNN_EPS, "approximate k-NN: neighbours at most (1 + eps) times farther than "
+                  "the exact ones (0 = exact)", low=0.0, high=10.0, read_only=True),
             Param("skeleton.joints", [], "joint names of the PoseArray, in order ([] = from /mocap/skeleton_info)",
                   kind="string_array", check=_unique),
             Param("skeleton.keypoints", [], f"joint names of the keypoints {list(KEYPOINTS)} ([] = from the info, "
@@ -182,7 +186,7 @@ class Retargeter(Node):
             return IkMethod(self.models)
         folder = model_folder(p["model_dir"], self.models.kin.spec.folder)
         try:
-            return Lwl2Method(self.models, folder, p["k_max"], p["kernel"])
+            return Lwl2Method(self.models, folder, p["k_max"], p["kernel"], p["knn_eps"])
         except Lwl2Error as err:
             if not p["fallback_to_ik"]:
                 raise NodeConfigError(f"retargeter: cannot load the lwl2 model: {err}") from None

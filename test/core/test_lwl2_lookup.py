@@ -38,8 +38,9 @@ def test_result_is_always_feasible_with_the_largest_feasible_k(bank_and_checker,
         assert checker.is_feasible(res.q) and res.min_distance >= 0
         ks.append(res.k)
         if res.k < 3:  # every larger k was infeasible
+            idx = res.neighbours
+            dist = np.linalg.norm(bank.codes[idx] - z, axis=1)
             for k in range(3, res.k, -1):
-                dist, idx = bank.tree.query(z, k=3)
                 blend = lookup.weights(dist[:k]) @ bank.poses[idx[:k]]
                 assert not checker.is_feasible(blend)
     assert 3 in ks
@@ -55,6 +56,23 @@ def test_weights_and_kernels(bank_and_checker):
         Lwl2Lookup(bank, checker, kernel="cubic")
     with pytest.raises(ConfigError, match="k_max"):
         Lwl2Lookup(bank, checker, k_max=0)
+
+
+def test_neighbours_exact_at_eps_0_and_within_the_eps_factor_otherwise(bank_and_checker, rng):
+    bank, checker = bank_and_checker
+    exact = Lwl2Lookup(bank, checker, knn_eps=0.0)
+    loose = Lwl2Lookup(bank, checker, knn_eps=1.0)
+    for z in rng.normal(size=(100, 3)) * 1.5:
+        true = np.sort(np.linalg.norm(bank.codes - z, axis=1))[:3]  # brute force
+        res = exact.query(z)
+        np.testing.assert_allclose(np.linalg.norm(bank.codes[res.neighbours] - z, axis=1), true)
+        approx = loose.query(z)
+        got = np.linalg.norm(bank.codes[approx.neighbours] - z, axis=1)
+        assert np.all(got <= 2.0 * true + 1e-12) and checker.is_feasible(approx.q)
+    with pytest.raises(ConfigError, match="knn_eps"):
+        Lwl2Lookup(bank, checker, knn_eps=-0.1)
+    with pytest.raises(ConfigError, match="knn_eps"):
+        Lwl2Lookup(bank, checker, knn_eps=float("nan"))
 
 
 def test_add_poses_refuses_infeasible(bank_and_checker):
