@@ -17,8 +17,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot-poses", type=int, default=200_000, help="robot domain size (default 200000)")
     parser.add_argument("--human-poses", type=int, default=50_000,
                         help="human arm model samples in the mocap domain (default 50000)")
-    parser.add_argument("--model-pairs", type=int, default=0,
-                        help="human arm model samples also retargeted by IK into extra glue pairs (default 0: none)")
+    parser.add_argument("--model-pairs", type=int, default=20_000,
+                        help="human arm model samples also retargeted by IK into extra glue pairs (default 20000; "
+                             "0: none)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--force", action="store_true", help="rebuild every stage")
 

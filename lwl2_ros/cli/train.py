@@ -18,7 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="model folder to write (default lwl2_out/models/<robot>/<method>)")
     parser.add_argument("--method", choices=("lwl2", "ale"), default="lwl2",
                         help="lwl2: per-domain WAEs (default); ale: the ALE baseline (two associated VAEs)")
-    parser.add_argument("--latent-dim", type=int, default=None, help="latent dimension (default 4)")
+    parser.add_argument("--latent-dim", type=int, default=None, help="latent dimension (default 8)")
     budget = parser.add_mutually_exclusive_group()
     budget.add_argument("--steps", type=int, default=None,
                         help=f"training steps (default 12000, capped at {DEFAULT_MINUTES_CAP:g} minutes)")

@@ -59,7 +59,9 @@ class WaeConfig:
 
     method: ClassVar[str] = "lwl2"
 
-    latent_dim: int = 4  # k-NN cost at run time grows fast with z (cKDTree k=3: ~27 µs at 2-D, ~180 µs at 6-D)
+    # 8: two arms need ~8 numbers (4-D held-out hands 177 mm, 8-D 128 mm at 2000 steps); the k-NN cost that grows
+    # with z is kept down by the look-up's approximate search (knn_eps)
+    latent_dim: int = 8
     width: int = 128  # hidden width of encoders and decoders
     blocks: int = 2  # residual blocks after the input layer
     discriminator_width: int = 64  # hidden width of the latent discriminators (WAE only)

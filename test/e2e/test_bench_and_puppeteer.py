@@ -9,6 +9,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from e2e_harness import wait_until
 
 from lwl2_ros.cli.main import main
@@ -69,7 +71,13 @@ def test_puppeteer_in_process_records_and_stops_on_ctrl_c(tmp_path, tiny_model):
         children = _children_of(proc.pid)
         assert len(children) == 2 and proc.poll() is None, "the puppeteer should run its suite and recorder"
         proc.send_signal(signal.SIGINT)  # Ctrl-C
-        out, _ = proc.communicate(timeout=30)
+        try:
+            out, _ = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate(timeout=10)
+            logs_text = {f.name: f.read_text(errors="replace")[-3000:] for f in sorted(logs.glob("*.log"))}
+            pytest.fail(f"the puppeteer did not stop within 30 s of Ctrl-C; its output:\n{out}\nlogs: {logs_text}")
     finally:
         if proc.poll() is None:
             proc.kill()

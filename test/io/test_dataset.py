@@ -18,7 +18,7 @@ def test_build_tiny_dataset_and_restart(tmp_path, models):
     manifest = build_dataset(settings, tmp_path, log=logs.append)
     stages = manifest["stages"]
     assert set(stages) == {"paired", "model_pairs", "robot_domain", "mocap_domain"}
-    assert stages["model_pairs"]["counts"]["robot_q"] == 0  # off by default
+    assert stages["model_pairs"]["counts"]["robot_q"] == 0  # off by default in the library (the CLI asks for them)
     assert stages["robot_domain"]["counts"]["robot_q"] == 300
     assert stages["paired"]["licenses"] == ["zlib (pybullet_data) / DeepMimic clips"]
     assert {c["source"].split("/")[-1] for c in stages["paired"]["clips"]} == {"humanoid3d_punch.txt",
@@ -69,9 +69,9 @@ def test_model_pairs_join_the_glue_set(tmp_path, models):
 
 def test_cli_and_bad_store(tmp_path, capsys):
     assert main(["dataset", "build", "--robot", "coman", "walk", "--store", str(tmp_path), "--robot-poses", "50",
-                 "--human-poses", "20", "--json"]) == 0
+                 "--human-poses", "20", "--model-pairs", "8", "--json"]) == 0
     data = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert data["robot_domain"] == 50 and data["paired"] > 0
+    assert data["robot_domain"] == 50 and data["paired"] > 0 and 0 < data["model_pairs"] <= 8
     (tmp_path / "coman" / "manifest.json").write_text("{not json")
     with pytest.raises(DatasetError, match="unreadable manifest"):
         DatasetStore(tmp_path, "coman").manifest()
