@@ -10,11 +10,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import add_robot_argument, console
+from .common import add_lookup_arguments, add_robot_argument, console
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_robot_argument(parser)
+    add_lookup_arguments(parser)
     parser.add_argument("--clips", nargs="*", default=None, help="clips (default: walk, punch, dance_b, jump)")
     parser.add_argument("--models", type=Path, default=None,
                         help="folder with the lwl2/ model folder (default: the shipped models/<robot>/)")
@@ -33,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
 
     robot = Robot.load(args.robot)
     kin = robot.kin
-    runner = MethodRunner(robot, "lwl2", args.models)
+    runner = MethodRunner(robot, "lwl2", args.models, k_max=args.k_max, knn_eps=args.knn_eps)
     builder = TargetBuilder(kin)
     ik = IkRetargeter(kin, robot.caps, robot.exact)
     step_us, ik_us, ks, modes = [], [], [], []
@@ -59,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
               "p99_us": float(np.percentile(step, 99)), "max_us": float(step.max()),
               "mean_us": float(step.mean()), "ik_p50_us": float(np.percentile(ik_us, 50)),
               "ik_p99_us": float(np.percentile(ik_us, 99)),
-              "k_share": {str(k): float(np.mean(np.array(ks) == k)) for k in (1, 2, 3)},
+              "k_share": {str(k): float(np.mean(np.array(ks) == k)) for k in range(1, runner.lookup.k_max + 1)},
               "graph_share": float(np.mean(np.array(modes) == "graph")), "bank": runner.bank.size,
               "latent_dim": runner.bank.latent_dim}
     out = console()

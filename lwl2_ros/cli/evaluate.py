@@ -12,11 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import add_robot_argument, console
+from .common import add_lookup_arguments, add_robot_argument, console
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_robot_argument(parser)
+    add_lookup_arguments(parser)
     parser.add_argument("--methods", default="lwl2,ale,decoder,ik",
                         help="comma-separated methods: lwl2, ale, decoder, ik (default: all)")
     parser.add_argument("--clips", nargs="*", default=None,
@@ -49,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     out = console()
     robot = Robot.load(args.robot)
     kin = robot.kin
-    runners = {m: MethodRunner(robot, m, args.models) for m in methods}
+    runners = {m: MethodRunner(robot, m, args.models, k_max=args.k_max, knn_eps=args.knn_eps) for m in methods}
     builder = TargetBuilder(kin)
     args.out.mkdir(parents=True, exist_ok=True)
     sim = None

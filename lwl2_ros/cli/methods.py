@@ -26,7 +26,7 @@ from lwl2_ros.core.feasibility import FeasibilityChecker
 from lwl2_ros.core.features import pose_features
 from lwl2_ros.core.ik import IkRetargeter
 from lwl2_ros.core.kinematics import RobotKinematics
-from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
+from lwl2_ros.core.lwl2_lookup import DEFAULT_K_MAX, DEFAULT_KNN_EPS, Lwl2Lookup, PoseBank
 from lwl2_ros.core.pose_graph import PoseGraph
 from lwl2_ros.core.streaming import StreamingRetargeter
 
@@ -85,7 +85,8 @@ def _limited(robot: Robot, frame_poses: np.ndarray, frame_of_tick: np.ndarray, c
 class MethodRunner:
     """Runs one method on clips (keypoints, hips, targets already computed)."""
 
-    def __init__(self, robot: Robot, method: str, models: Path | None = None, graph: bool = True):
+    def __init__(self, robot: Robot, method: str, models: Path | None = None, graph: bool = True,
+                 k_max: int = DEFAULT_K_MAX, knn_eps: float = DEFAULT_KNN_EPS):
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r}; choices: {list(METHODS)}")
         self.robot, self.method = robot, method
@@ -101,7 +102,7 @@ class MethodRunner:
                 self.graph = PoseGraph.load(graph_file)
         if method == "lwl2":
             self.bank = PoseBank(self.art.bank_q.astype(float), self.art.bank_z.astype(float), robot.checker)
-            self.lookup = Lwl2Lookup(self.bank, robot.checker)
+            self.lookup = Lwl2Lookup(self.bank, robot.checker, k_max=k_max, knn_eps=knn_eps)
 
     def run(self, keypoints: np.ndarray, hips: np.ndarray | None, targets: np.ndarray, fps: float) -> Stream:
         kin = self.robot.kin

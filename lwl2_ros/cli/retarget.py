@@ -13,12 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import add_robot_argument, console
+from .common import add_lookup_arguments, add_robot_argument, console
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("clip", help="BVH file, DeepMimic clip (path or name such as 'punch') or mocap bag")
     add_robot_argument(parser)
+    add_lookup_arguments(parser)
     parser.add_argument("-o", "--out", type=Path, required=True,
                         help="bag folder to write (OUT.csv is written beside it)")
     parser.add_argument("--method", choices=("lwl2", "ale", "decoder", "ik"), default="lwl2",
@@ -50,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         shutil.rmtree(out_dir) if out_dir.is_dir() else out_dir.unlink()
     robot = Robot.load(args.robot)
     kin = robot.kin
-    runner = MethodRunner(robot, args.method, args.models)
+    runner = MethodRunner(robot, args.method, args.models, k_max=args.k_max, knn_eps=args.knn_eps)
     skel = load_clip(args.clip)
     kp, hips = skel.keypoint_positions(), skeleton_hip_line(skel)  # (T, 7, 3), (T, 2, 3) or None
     good = np.all(np.isfinite(kp), axis=(1, 2))

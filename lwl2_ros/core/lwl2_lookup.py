@@ -14,6 +14,7 @@ from .errors import ConfigError, Lwl2Error
 from .feasibility import FeasibilityChecker
 
 KERNELS = ("inverse_distance", "gaussian", "uniform")
+DEFAULT_K_MAX = 3  # K of the paper
 DEFAULT_KNN_EPS = 1.0  # measured choice, see the README (LWL² retargeting)
 
 
@@ -94,7 +95,7 @@ class Lwl2Lookup:
             guarantees do not depend on which neighbours are found).
     """
 
-    def __init__(self, bank: PoseBank, checker: FeasibilityChecker, k_max: int = 3,
+    def __init__(self, bank: PoseBank, checker: FeasibilityChecker, k_max: int = DEFAULT_K_MAX,
                  kernel: str = "inverse_distance", knn_eps: float = DEFAULT_KNN_EPS):
         if not 1 <= k_max <= bank.size:
             raise ConfigError(f"k_max must be in [1, {bank.size}], got {k_max}")

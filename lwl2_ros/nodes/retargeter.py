@@ -30,7 +30,7 @@ from std_msgs.msg import String
 
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.features import frame_features, pose_features
-from lwl2_ros.core.lwl2_lookup import DEFAULT_KNN_EPS
+from lwl2_ros.core.lwl2_lookup import DEFAULT_K_MAX, DEFAULT_KNN_EPS
 from lwl2_ros.core.skeleton import KEYPOINTS
 
 from .cdr import read_pose_array
@@ -146,7 +146,8 @@ class Retargeter(Node):
             Param("method", "lwl2", "retargeting method", choices=METHODS, read_only=True),
             Param("model_dir", "", "trained model folder ('' = models/<robot>/lwl2)", read_only=True),
             Param("fallback_to_ik", True, "use the ik method when the lwl2 model cannot be loaded", read_only=True),
-            Param("k_max", 3, "K: largest number of blended neighbours tried", low=1, high=16, read_only=True),
+            Param("k_max", DEFAULT_K_MAX, "K: largest number of blended neighbours tried", low=1, high=16,
+                  read_only=True),
             Param("kernel", "inverse_distance", "neighbour weights", choices=("inverse_distance", "gaussian",
                                                                                "uniform"), read_only=True),
             Param("knn_eps", DEFAULT_KNN_EPS, "approximate k-NN: neighbours at most (1 + eps) times farther than "

@@ -46,6 +46,17 @@ def test_graph_build_then_evaluate_and_bench(models, tmp_path, capsys):
     assert bench["frames"] > 30
     assert bench["p50_us"] <= bench["p99_us"] <= bench["max_us"] and bench["ik_p50_us"] > 0
 
+    # the look-up's K and k-NN approximation from the command line: K = 1 is the plain table look-up
+    assert main(["bench", "retarget", "--robot", "theo", "--models", str(models), "--clips", "walk",
+                 "--repeat", "1", "--k-max", "1", "--knn-eps", "0", "--json"]) == 0
+    assert last_json(capsys)["k_share"] == {"1": 1.0}
+    assert main(["evaluate", "--robot", "theo", "--methods", "lwl2", "--clips", "walk", "--models", str(models),
+                 "--out", str(tmp_path / "eval"), "--no-sim", "--k-max", "0"]) == 1
+    assert "k_max must be in [1," in capsys.readouterr().err
+    assert main(["evaluate", "--robot", "theo", "--methods", "lwl2", "--clips", "walk", "--models", str(models),
+                 "--out", str(tmp_path / "eval"), "--no-sim", "--knn-eps", "-1"]) == 1
+    assert "knn_eps must be a finite value >= 0" in capsys.readouterr().err
+
 
 def test_model_for_another_robot_is_refused(models, tmp_path, capsys):
     assert main(["evaluate", "--robot", "coman", "--methods", "lwl2", "--clips", "walk", "--models", str(models),

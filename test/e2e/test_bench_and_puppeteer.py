@@ -10,7 +10,6 @@ import sys
 import time
 
 import pytest
-
 from e2e_harness import wait_until
 
 from lwl2_ros.cli.main import main
