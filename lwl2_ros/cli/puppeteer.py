@@ -220,7 +220,7 @@ def run(args: argparse.Namespace) -> int:
                                 loop=args.seconds is not None, rate=args.rate, record=args.record,
                                 extra=parse_param_overrides(args.param))
     group = ProcessGroup(args.log_dir, domain_id=args.domain_id, loopback=not args.no_loopback)
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    stop = StopSignals()
     started = time.monotonic()
     reason = "?"
     try:
@@ -229,13 +229,15 @@ def run(args: argparse.Namespace) -> int:
             out.print(f"ROS_DOMAIN_ID={group.domain_id}; started {', '.join(names)}"
                       + (f" ({', '.join(nodes)} in one process)" if args.in_process else "")
                       + f"; logs in {group.log_dir}")
-            reason = _supervise(group, nodes, args)
+            stop.polled()  # from here the supervisor looks at the flag: no exception at a random point
+            reason = _supervise(group, nodes, args, stop)
             out.print(f"stopping: {reason}")
     except (KeyboardInterrupt, _Terminated):
         reason = "interrupted"
-        out.print("interrupted: stopping")
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        stop.restore()
+        if reason == "interrupted":
+            out.print(f"interrupted ({stop.requested or 'SIGINT'}): stopping")
         group.stop_all()
     codes = {c.name: c.returncode for c in group.children.values()}
     how = {c.name: c.stopped_by or "exited" for c in group.children.values()}
@@ -249,18 +251,48 @@ def run(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
-def _raise_terminated(signum, frame) -> None:
-    raise _Terminated()
+class StopSignals:
+    """Ctrl-C (SIGINT) and SIGTERM while the puppeteer runs: both are handled explicitly, unblocked and not
+    ignored even when the parent left them so (a shell's background job ignores SIGINT). While the children
+    start, a signal raises `_Terminated` at once; once `polled()`, it only sets `requested`, which the
+    supervisor checks every 0.1 s — an exception raised at a random point of the supervisor's loop could land
+    inside `subprocess` bookkeeping. `restore()` puts the previous handlers back."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.requested = ""  # the signal's name once one came
+        self._raise = True
+        if hasattr(signal, "pthread_sigmask"):
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, self.SIGNALS)
+        self._previous = {sig: signal.signal(sig, self._handle) for sig in self.SIGNALS}
+
+    def _handle(self, signum, frame) -> None:
+        self.requested = signal.Signals(signum).name
+        if self._raise:
+            raise _Terminated()
+
+    def polled(self) -> None:
+        """From now on a signal only sets `requested` (a signal that came before raises here)."""
+        self._raise = False
+        if self.requested:
+            raise _Terminated()
+
+    def restore(self) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
 
 
-def _supervise(group, nodes: Sequence[str], args: argparse.Namespace) -> str:
-    """Wait until the run is over; why it ended."""
+def _supervise(group, nodes: Sequence[str], args: argparse.Namespace, stop: StopSignals) -> str:
+    """Wait until the run is over (or a stop signal came: raises `_Terminated`); why it ended."""
     start = time.monotonic()
     log_name = player_log(group, args.in_process)
     has_player = "mocap_player" in nodes
     finished_at: float | None = None
     while True:
         time.sleep(0.1)
+        if stop.requested:
+            raise _Terminated()
         dead = group.dead()
         if dead:
             return "exited: " + "; ".join(f"{c.name} exited with code {c.returncode} (log {c.log_path}):\n"

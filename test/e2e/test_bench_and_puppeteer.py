@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -55,12 +56,18 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def test_puppeteer_in_process_records_and_stops_on_ctrl_c(tmp_path, tiny_model):
+# exec the puppeteer with SIGINT ignored, as a shell does for a background job (`lwl2 puppeteer &`)
+IGNORING_SIGINT = ("import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); "
+                   "os.execv(sys.executable, [sys.executable, *sys.argv[1:]])")
+
+
+@pytest.mark.parametrize("parent", ["plain", "sigint_ignored"])
+def test_puppeteer_in_process_records_and_stops_on_ctrl_c(tmp_path, tiny_model, parent):
     logs, bag = tmp_path / "logs", tmp_path / "bag"
-    proc = subprocess.Popen([sys.executable, "-m", "lwl2_ros.cli.main", "puppeteer", "--in-process", "--model",
-                             str(tiny_model("theo")), "--log-dir", str(logs), "--record", str(bag), "--json",
-                             "--seconds", "120"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    argv = ["-m", "lwl2_ros.cli.main", "puppeteer", "--in-process", "--model", str(tiny_model("theo")),
+            "--log-dir", str(logs), "--record", str(bag), "--json", "--seconds", "120"]
+    prefix = [sys.executable] + (["-c", IGNORING_SIGINT] if parent == "sigint_ignored" else [])
+    proc = subprocess.Popen(prefix + argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         started = wait_until(lambda: (logs / "suite.log").is_file()
                              and "[collision_guard]" in (logs / "suite.log").read_text(errors="replace")
@@ -73,10 +80,15 @@ def test_puppeteer_in_process_records_and_stops_on_ctrl_c(tmp_path, tiny_model):
         try:
             out, _ = proc.communicate(timeout=30)
         except subprocess.TimeoutExpired:
+            signals = "".join(line for line in open(f"/proc/{proc.pid}/status") if line.startswith("Sig"))
+            spy = shutil.which("py-spy")  # where installed: where the main thread is stuck
+            stack = subprocess.run([spy, "dump", "--pid", str(proc.pid)], check=False, capture_output=True, text=True,
+                                   timeout=30).stdout if spy else "(no py-spy for a stack)"
             proc.kill()
             out, _ = proc.communicate(timeout=10)
             logs_text = {f.name: f.read_text(errors="replace")[-3000:] for f in sorted(logs.glob("*.log"))}
-            pytest.fail(f"the puppeteer did not stop within 30 s of Ctrl-C; its output:\n{out}\nlogs: {logs_text}")
+            pytest.fail(f"the puppeteer did not stop within 30 s of Ctrl-C; its output:\n{out}\n{signals}\n{stack}\n"
+                        f"logs: {logs_text}")
     finally:
         if proc.poll() is None:
             proc.kill()
