@@ -12,6 +12,8 @@ import numpy as np
 from .errors import ConfigError
 from .feasibility import FeasibilityChecker
 
+DEFAULT_ACCELERATION = 40.0  # rad/s², every joint
+
 
 @dataclass(frozen=True)
 class Command:
@@ -36,7 +38,7 @@ class CommandLimiter:
     """
 
     def __init__(self, checker: FeasibilityChecker, q0: np.ndarray, period_s: float | None = None,
-                 velocity_scale: float = 1.0, acceleration: float = 40.0, check: bool = True):
+                 velocity_scale: float = 1.0, acceleration: float = DEFAULT_ACCELERATION, check: bool = True):
         kin = checker.kin
         self.checker = checker
         self.check = check

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .command_stream import Command, CommandLimiter
+from .command_stream import DEFAULT_ACCELERATION, Command, CommandLimiter
 from .errors import ConfigError
 from .feasibility import FeasibilityChecker
 from .features import frame_features, pose_features
@@ -24,6 +24,7 @@ from .pose_graph import PoseGraph
 from .segment_check import LineChecker, steps_needed
 
 Encoder = Callable[[np.ndarray], np.ndarray]  # (B, 15) raw features → (B, z) latent codes
+DEFAULT_LOOKAHEAD_STEPS = 4  # control steps of the straight line checked ahead (measured choice, README)
 
 
 @dataclass(frozen=True)
@@ -44,7 +45,8 @@ class StreamingRetargeter:
 
     def __init__(self, checker: FeasibilityChecker, lookup: Lwl2Lookup, encode: Encoder,
                  graph: PoseGraph | None = None, q0: np.ndarray | None = None, period_s: float | None = None,
-                 velocity_scale: float = 1.0, acceleration: float = 40.0, lookahead_steps: int | None = 4):
+                 velocity_scale: float = 1.0, acceleration: float = DEFAULT_ACCELERATION,
+                 lookahead_steps: int | None = DEFAULT_LOOKAHEAD_STEPS):
         if lookahead_steps is not None and lookahead_steps < 1:
             raise ConfigError(f"lookahead_steps must be >= 1 or None (the whole line), got {lookahead_steps}")
         self.checker, self.lookup, self.encode, self.graph = checker, lookup, encode, graph

@@ -34,10 +34,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 
-from lwl2_ros.core.command_stream import Command
+from lwl2_ros.core.command_stream import DEFAULT_ACCELERATION, Command
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.pose_graph import PoseGraph
-from lwl2_ros.core.streaming import StreamingRetargeter
+from lwl2_ros.core.streaming import DEFAULT_LOOKAHEAD_STEPS, StreamingRetargeter
 
 from .common import (
     ERROR,
@@ -95,10 +95,11 @@ class TransitionPlanner(Node):
             robot_param(),
             period_param(),
             velocity_scale_param("the commands"),
-            Param("acceleration", 40.0, "acceleration limit of every joint [rad/s²]", low=0.1, high=10000.0,
+            Param("acceleration", DEFAULT_ACCELERATION, "acceleration limit of every joint [rad/s²]", low=0.1,
+                  high=10000.0, read_only=True),
+            Param("lookahead_steps", DEFAULT_LOOKAHEAD_STEPS, "control steps of the straight line checked ahead of "
+                  "the robot, checked again before it gets there (0 = the whole line at once)", low=0, high=100000,
                   read_only=True),
-            Param("lookahead_steps", 4, "control steps of the straight line checked ahead of the robot, checked "
-                  "again before it gets there (0 = the whole line at once)", low=0, high=100000, read_only=True),
             Param("model_dir", "", "trained model folder ('' = models/<robot>/lwl2), where the pose graph is looked "
                   "for", read_only=True),
             Param("pose_graph", "", "pose graph file ('' = <model_dir>/pose_graph.npz when present, 'none' = "
