@@ -39,6 +39,10 @@ class FeasibilityChecker:
         self.fcl = FclExactChecker(kin, self.exact) if second_opinion else None
         self._lower, self._upper = kin.lower, kin.upper
 
+    def within_limits(self, q: np.ndarray) -> bool:
+        """The verdict's limits test: every joint within [lower, upper] (no tolerance)."""
+        return bool((q >= self._lower).all() and (q <= self._upper).all())
+
     def is_feasible(self, q: np.ndarray) -> bool:
         """Fast verdict: within limits, capsules at least `margin` apart, exact geometry free."""
         return self.feasible_clearance(q) is not None
@@ -46,7 +50,7 @@ class FeasibilityChecker:
     def feasible_clearance(self, q: np.ndarray) -> float | None:
         """The smallest capsule signed distance [m] of a feasible pose (the `is_feasible` verdict with one
         capsule evaluation), None when it is not feasible."""
-        if not ((q >= self._lower).all() and (q <= self._upper).all()):
+        if not self.within_limits(q):
             return None
         d = self.capsules.min_distance(q)[0]
         if d < self.capsules.margin or self.exact.in_collision(q):

@@ -36,7 +36,6 @@ class StreamFeasibility:
         self.checker = checker
         self.kin = checker.kin
         self.margin = checker.capsules.margin
-        self._lower, self._upper = checker.kin.lower, checker.kin.upper
         self._n_caps = len(checker.capsules.pairs)
         try:
             self.spheres: BoundingSpheres | None = BoundingSpheres(checker.kin, checker.exact)
@@ -52,7 +51,7 @@ class StreamFeasibility:
         """None when q is not feasible (limits, capsules, exact geometry); else a lower bound [m] of its
         smallest capsule signed distance (at least the margin)."""
         self.calls += 1
-        if not ((q >= self._lower).all() and (q <= self._upper).all()):
+        if not self.checker.within_limits(q):
             return None
         if self._bounds is None:
             return self.checker.feasible_clearance(q)
