@@ -277,7 +277,8 @@ def stamp_ns(stamp: Time) -> int:
 
 def frame_stamp(frame) -> tuple[Time, int]:
     """(header stamp, the same in ns) of a parsed CDR message (`cdr.PoseArrayFrame`, `cdr.JointStateFrame`)."""
-    return Time(sec=frame.sec, nanosec=frame.nanosec), frame.sec * 1_000_000_000 + frame.nanosec
+    stamp = Time(sec=frame.sec, nanosec=frame.nanosec)
+    return stamp, stamp_ns(stamp)
 
 
 def to_stamp(ns: int) -> Time:
