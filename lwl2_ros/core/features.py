@@ -16,6 +16,7 @@ The robot uses the same definition with its root at the origin: `robot_features(
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,11 +30,6 @@ FEATURE_NAMES = tuple(f"{v}_{a}" for v in ("hip_neck", "r_upper_arm", "r_forearm
 ROBOT_HEADINGS = ("base", "shoulders")
 
 _HIPS, _RS, _RE, _RH, _LS, _LE, _LH = range(7)  # KEYPOINTS order
-# (5, 7) bone vectors as rows of a keypoint combination: neck (shoulder midpoint) − hips, then the arm bones
-_BONE_MATRIX = np.zeros((5, 7))
-_BONE_MATRIX[0, [_RS, _LS, _HIPS]] = 0.5, 0.5, -1.0
-for _row, (_child, _parent) in enumerate(((_RE, _RS), (_RH, _RE), (_LE, _LS), (_LH, _LE)), start=1):
-    _BONE_MATRIX[_row, [_child, _parent]] = 1.0, -1.0
 _Z = np.array([0.0, 0.0, 1.0])
 
 
@@ -236,18 +232,33 @@ def frame_features(kp: np.ndarray, hip_line: np.ndarray | None = None) -> np.nda
 
     Returns None when the frame is not finite or its heading or a bone is degenerate, so the caller can
     fall back to `pose_features` (which handles those cases) or reject the frame.
+
+    Plain float arithmetic on the 21 (+ 6) coordinates: on one frame a dozen small numpy calls cost more
+    than the arithmetic itself (58 → 24 µs per frame, 329 → 117 µs when the CPU comes back from idle, as
+    it does for every message of a live stream).
     """
-    if not np.isfinite(kp).all() or (hip_line is not None and not np.isfinite(hip_line).all()):
+    (hx, hy, hz), rs, re, rh, ls, le, lh = kp.tolist()
+    coords = [hx, hy, hz, *rs, *re, *rh, *ls, *le, *lh]
+    if hip_line is not None:
+        (ax, ay, az), (bx, by, bz) = hip_line.tolist()  # right hip, left hip
+        coords += (ax, ay, az, bx, by, bz)
+        fx, fy, fz = bx - ax, by - ay, bz - az
+    else:
+        fx, fy, fz = ls[0] - rs[0], ls[1] - rs[1], ls[2] - rs[2]
+    if not all(map(math.isfinite, coords)):
         return None
-    lr = (hip_line[1] - hip_line[0]) if hip_line is not None else (kp[_LS] - kp[_RS])
-    fx, fy, fz = float(lr[0]), float(lr[1]), float(lr[2])
-    norm = (fx * fx + fy * fy) ** 0.5  # |(lr × z)|, horizontal
-    if not norm >= 0.1 * (fx * fx + fy * fy + fz * fz) ** 0.5 or norm == 0.0:
+    norm = math.sqrt(fx * fx + fy * fy)  # |(lr × z)|, horizontal
+    if not norm >= 0.1 * math.sqrt(fx * fx + fy * fy + fz * fz) or norm == 0.0:
         return None
     cx, cy = fy / norm, -fx / norm  # heading x axis; y axis = z × x = (-cy, cx, 0)
-    bones = _BONE_MATRIX @ kp  # (5, 3): neck − hips, then the four arm bones
-    lengths = np.sqrt(np.einsum("ij,ij->i", bones, bones))  # (5,)
-    if not lengths.min() >= 1e-9:
-        return None
-    rot = np.array([[cx, -cy, 0.0], [cy, cx, 0.0], [0.0, 0.0, 1.0]])  # base → heading frame, applied on the right
-    return ((bones / lengths[:, None]) @ rot).reshape(15)
+    bones = (((rs[0] + ls[0]) * 0.5 - hx, (rs[1] + ls[1]) * 0.5 - hy, (rs[2] + ls[2]) * 0.5 - hz),  # neck − hips
+             (re[0] - rs[0], re[1] - rs[1], re[2] - rs[2]), (rh[0] - re[0], rh[1] - re[1], rh[2] - re[2]),
+             (le[0] - ls[0], le[1] - ls[1], le[2] - ls[2]), (lh[0] - le[0], lh[1] - le[1], lh[2] - le[2]))
+    out: list[float] = []
+    for x, y, z in bones:
+        length = math.sqrt(x * x + y * y + z * z)
+        if not length >= 1e-9:
+            return None
+        x, y, z = x / length, y / length, z / length
+        out += (x * cx + y * cy, y * cx - x * cy, z)  # in the heading frame
+    return np.array(out)
