@@ -11,7 +11,9 @@ limits, velocity over one period, capsules, exact URDF geometry) and holds the l
 step is not safe. From the first target on, a command goes out immediately on each new target and then
 every control period (the timer is restarted); a command sent before a period is up moves only as far as
 the velocity limits allow in the time since the last one, so the robot keeps within them however fast
-targets come. Every command carries the header stamp of the latest target.
+targets come. A periodic command is left out when the next target of a regular stream is due within
+`merge_window_s` (120 Hz targets at a 125 Hz control rate: one command per target, not a second one 0.3 ms
+before it). Every command carries the header stamp of the latest target.
 
 Refused input (NaN or missing joints, wrong array lengths, unknown joint names, infeasible targets, stamps
 not after the last target's) is logged and reported on `/diagnostics`; the planner keeps going towards the
@@ -116,6 +118,9 @@ class TransitionPlanner(Node):
                   "without the guard refusing them for want of a pose (again after such a refusal); 0 = always "
                   "(each state message costs a callback; the tracking error on /diagnostics needs them)", low=0.0,
                   high=3600.0, read_only=True),
+            Param("merge_window_s", 0.0015, "leave a periodic command out when the next target is due within this "
+                  "long (its command follows at once): targets at 105–125 Hz then give one command each, not two "
+                  "0.3 ms apart at 120 Hz; 0 = never [s]", low=0.0, high=0.01, read_only=True),
             Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
         ])
         p = self.params
@@ -139,6 +144,9 @@ class TransitionPlanner(Node):
         self._resync_t = 0.0  # when the planner last re-planned from a held command (steady clock)
         self._times: list[float] = []  # planning + tick seconds since the last status
         self._emitted_at: float | None = None  # when the last command went out (monotonic clock)
+        self._target_at: float | None = None  # when the last target was accepted (the same clock)
+        self._target_gap: float | None = None  # the time between the last two accepted targets [s]
+        self.merged = 0  # periodic commands left out because a target was due
         self._now = time.monotonic  # the clock of the command timing (a test can step it)
         self.pub = self.create_publisher(JointState, PLANNED, STREAM_QOS)
         self.create_subscription(JointState, TARGET, self._on_target, STREAM_QOS, raw=True)
@@ -232,6 +240,9 @@ class TransitionPlanner(Node):
             self.report.problem("no_transition", reason)
         self.last_target_ns, self.stamp = ns, stamp
         self.targets += 1
+        now = self._now()
+        self._target_gap = None if self._target_at is None else now - self._target_at
+        self._target_at = now
         self._emit(t0)
         self.timer.reset()  # the next periodic command one full period from now
 
@@ -288,7 +299,19 @@ class TransitionPlanner(Node):
     # ------------------------------------------------------------------ output
     def _tick(self) -> None:
         if self.stream is not None and self.stamp is not None:  # from the first target on
+            if self._target_due():
+                self.merged += 1  # the target's own command goes out when it comes, one period after the last
+                return
             self._emit(time.perf_counter())
+
+    def _target_due(self) -> bool:
+        """Is the next target of a regular stream due within `merge_window_s` (at the last target's time plus
+        the last gap between targets, when that gap is at most two periods)? A late target does not wait:
+        the periodic command after this one goes out."""
+        window, gap, at = self.params["merge_window_s"], self._target_gap, self._target_at
+        if window <= 0 or gap is None or at is None or gap > 2 * self.period or self.estop:
+            return False
+        return 0.0 <= at + gap - self._now() <= window
 
     def _emit(self, t0: float) -> None:
         stream = self.stream
@@ -328,6 +351,7 @@ class TransitionPlanner(Node):
     def _diagnose(self) -> None:
         times, self._times = self._times, []
         values: dict = {"period_ms": self.period * 1e3, "commands": self.commands, "targets": self.targets,
+                        "merged": self.merged,
                         "held": self.held, "guard_holds": self.resyncs,
                         "restarts": self.restarts, "rejected": sum(self.report.counts.values()),
                         "pose_graph_nodes": self.graph.n_nodes if self.graph else 0}

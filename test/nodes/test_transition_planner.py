@@ -42,9 +42,9 @@ def start(ros, q0: np.ndarray, **params) -> TransitionPlanner:
     return planner
 
 
-def start_on_a_test_clock(ros, q0: np.ndarray) -> tuple[TransitionPlanner, PublishLog, list[float]]:
+def start_on_a_test_clock(ros, q0: np.ndarray, **params) -> tuple[TransitionPlanner, PublishLog, list[float]]:
     """`start`, its commands logged, and its command clock stepped by the test (clock[0], seconds)."""
-    planner = start(ros, q0)
+    planner = start(ros, q0, **params)
     log = PublishLog(planner.pub)
     planner.pub = log
     clock = [100.0]
@@ -332,6 +332,49 @@ def test_targets_faster_than_the_control_rate_keep_the_velocity_limits(ros, judg
     assert np.all(steps <= kin.velocity_limit * 0.003 + 1e-9), (steps / kin.velocity_limit).max()
     assert steps.max() > 0.9 * kin.velocity_limit.min() * 0.003  # at full speed on the way
     assert planner.report.counts.get("unsafe_command", 0) == 0  # by the limiter, not by the last-resort check
+
+
+@pytest.mark.parametrize("window", [None, 0.0])
+def test_targets_near_the_control_rate_give_one_command_each(ros, judge, window):
+    """120 Hz targets, 125 Hz control: the periodic command falls 0.33 ms before each target. It is left out
+    (`merge_window_s`, default 1.5 ms), so each target gives one command; with the window at 0, two. Every
+    command moves at most what the limits allow in the time since the one before; when the targets stop,
+    the periodic commands go on after at most one left out. The command clock is stepped by the test."""
+    from rclpy.serialization import serialize_message
+
+    kin = judge.kin
+    params = {} if window is None else {"merge_window_s": window}
+    planner, log, clock = start_on_a_test_clock(ros, kin.neutral(), **params)
+    period, gap = planner.period, 1 / 120
+    target = pose(kin, r_arm_sh_p1=-1.0, l_arm_sh_p1=1.0)
+    raw = [serialize_message(target_msg(planner, target, sec)) for sec in range(10, 40)]
+    sent_at: list[float] = []
+
+    def call(fn, *args) -> None:
+        before = len(log.log)
+        fn(*args)
+        sent_at.extend([clock[0]] * (len(log.log) - before))
+
+    call(planner._on_target, raw[0])
+    for data in raw[1:]:
+        clock[0] += period  # the timer fires one period after the last command ...
+        call(planner._tick)
+        clock[0] += gap - period  # ... 0.33 ms before the next target
+        call(planner._on_target, data)
+    # merged: each target one command, but the first tick goes out (no gap between targets known yet)
+    expected = len(raw) + 1 if window is None else 2 * len(raw) - 1
+    assert len(log.log) == expected
+    assert planner.merged == (len(raw) - 2 if window is None else 0)
+    for _ in range(3):  # the targets stop: periodic commands again
+        clock[0] += period
+        call(planner._tick)
+    assert len(log.log) == expected + (2 if window is None else 3)
+    q = np.array([e[1].position for e in log.log])
+    dt = np.minimum(np.diff(sent_at), period)  # (m - 1,) the limiter takes at most one period per command
+    steps = np.abs(np.diff(q, axis=0))
+    assert np.all(steps <= kin.velocity_limit * dt[:, None] + 1e-9)
+    assert steps.max() > 0.9 * kin.velocity_limit.min() * period * 0.9  # at speed on the way
+    assert planner.report.counts.get("unsafe_command", 0) == 0
 
 
 def test_estop_with_a_deferred_line_check_pending(ros, judge):
