@@ -48,6 +48,7 @@ transition_planner:
     start_tolerance_rad: 0.02
     stamp_reset_s: 1.0
     resync_window_s: 0.05           # repeats of a held command within this time after re-planning: in flight
+    merge_window_s: 0.0015          # leave a periodic command out when the next target is due within this [s]
     diagnostics_period_s: 1.0
 
 collision_guard:
