@@ -78,7 +78,19 @@ def run(args: argparse.Namespace) -> int:
     out = console()
     out.print(f"clip {skel.source}: {skel.n_frames} frames at {skel.fps:.1f} fps × {args.loops}; "
               f"robot {kin.spec.name} ({kin.n} joints)")
-    scored = _offline(args, kin, caps, exact, checker, skel) if args.offline else _nodes(args, kin, skel, out)
+    if args.offline:
+        scored = _offline(args, kin, caps, exact, checker, skel)
+    else:
+        from .puppeteer import StopSignals, _Terminated
+
+        stop = StopSignals()  # Ctrl-C and SIGTERM stop the node processes, also when the parent ignores SIGINT
+        try:
+            scored = _nodes(args, kin, skel, out)
+        except (KeyboardInterrupt, _Terminated):
+            out.print(f"interrupted ({stop.requested or 'SIGINT'}): the node processes were stopped; no report")
+            return 130
+        finally:
+            stop.restore()
     return _report(args, kin, caps, exact, skel, scored, started, out)
 
 

@@ -108,6 +108,35 @@ def test_puppeteer_in_process_records_and_stops_on_ctrl_c(tmp_path, tiny_model, 
     assert len(names) == 13 and positions.shape == (len(times), 13)
 
 
+def test_demo_stops_its_node_processes_on_sigterm_with_sigint_ignored(tmp_path, tiny_model):
+    """`lwl2 demo` started as a background job (SIGINT ignored) and stopped by SIGTERM while its nodes run:
+    it stops every node process, says so and exits with 130 (no report of a cut-off run)."""
+    out_dir = tmp_path / "demo"
+    argv = ["-m", "lwl2_ros.cli.main", "demo", "--out", str(out_dir), "--loops", "5", "--no-gif",
+            "--model", str(tiny_model("theo"))]
+    proc = subprocess.Popen([sys.executable, "-c", IGNORING_SIGINT, *argv], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    log = out_dir / "logs" / "collision_guard.log"
+    try:
+        started = wait_until(lambda: log.is_file() and "guarding" in log.read_text(errors="replace"), 90.0, 0.1)
+        assert started, "the demo's collision guard did not start"
+        time.sleep(1.0)
+        children = _children_of(proc.pid)
+        assert len(children) >= 5 and proc.poll() is None, "the demo should run its node processes"
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(5)
+    assert proc.returncode == 130, out
+    assert "interrupted (SIGTERM)" in out and not (out_dir / "report.md").exists()
+    deadline = time.monotonic() + 5
+    while any(_alive(p) for p in children) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(p) for p in children), "node processes outlived the demo"
+
+
 def test_bench_verdict_needs_an_undisturbed_baseline():
     """A relay chain that lost frames, or a probe that fell behind its schedule while the baseline ran, gives
     no verdict (the ratios then compare against a stalled machine); otherwise the three conditions decide."""
