@@ -73,6 +73,11 @@ class RobotKinematics:
             raise RobotModelError(f"robot {self.spec.name!r} has no frame {name!r}; links: {links}")
         return fid
 
+    @property
+    def pin_q_index(self) -> np.ndarray:
+        """(n,) for each controlled joint (controlled order), its index in Pinocchio's q vector."""
+        return self._perm
+
     def to_pin(self, q: np.ndarray) -> np.ndarray:
         """Controlled-joint order → Pinocchio's q order."""
         if self._identity:

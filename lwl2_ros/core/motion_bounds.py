@@ -36,7 +36,7 @@ def chain_reach(kin: RobotKinematics, frame_ids: Sequence[int], reach0: np.ndarr
     lengthens the chain above it by its travel); ConfigError for other joint types."""
     model = kin.model
     out = np.zeros((len(frame_ids), kin.n))
-    pin_to_ctrl = {int(p): c for c, p in enumerate(kin._perm)}  # Pinocchio idx_q → controlled index
+    pin_to_ctrl = {int(p): c for c, p in enumerate(kin.pin_q_index)}  # Pinocchio idx_q → controlled index
     for k, fid in enumerate(frame_ids):
         reach = float(reach0[k])
         joint = model.frames[int(fid)].parentJoint

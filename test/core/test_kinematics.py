@@ -36,6 +36,15 @@ def test_fk_matches_pybullet(robot_name, models, rng):
             np.testing.assert_allclose(ours, theirs, atol=1e-6)
 
 
+def test_pin_q_index_places_each_controlled_joint(robot_name, models, rng):
+    kin = models(robot_name)[0]
+    q = kin.random_poses(1, rng)[0]
+    qp = kin.to_pin(q)
+    np.testing.assert_array_equal(qp[kin.pin_q_index], q)
+    for c, name in enumerate(kin.joint_names):  # the index is the joint's own slot in Pinocchio's q
+        assert kin.model.joints[kin.model.getJointId(name)].idx_q == kin.pin_q_index[c]
+
+
 def test_fk_many_equals_single(models, rng):
     kin = models("theo")[0]
     qs = kin.random_poses(5, rng)
