@@ -35,7 +35,7 @@ class PoseArrayFrame:
     sec: int
     nanosec: int
     frame_id: str
-    positions: np.ndarray  # (J, 3) float64
+    positions: np.ndarray  # (J, 3) float64 (read-only: a view of the message bytes when they are native-endian)
 
 
 def _align(offset: int, size: int) -> int:
@@ -107,7 +107,7 @@ def read_pose_array(data: bytes) -> PoseArrayFrame:
     if not 0 <= len(body) - (at + count * 56) <= 7:  # the poses, then at most the final padding
         raise NodeInputError(f"PoseArray of {count} poses needs {at + count * 56} bytes, got {len(body)}")
     poses = np.frombuffer(body, dtype=e + "f8", count=count * 7, offset=at).reshape(count, 7)  # (J, 7)
-    return PoseArrayFrame(sec, nanosec, frame_id, poses[:, :3].astype(float))
+    return PoseArrayFrame(sec, nanosec, frame_id, np.asarray(poses[:, :3], dtype=float))  # no copy when native
 
 
 def _header_bytes(sec: int, nanosec: int, frame_id: str) -> bytes:

@@ -7,6 +7,7 @@ Only `lwl2_ros/nodes/` imports rclpy and message packages (DESIGN §2); this mod
 from __future__ import annotations
 
 import array
+import math
 import time
 from collections import Counter, deque
 from collections.abc import Callable, Iterable, Sequence
@@ -394,21 +395,27 @@ class SkeletonMap:
         hips = tuple(hips)
         self.hip_index = (np.array([self.joints.index(h) for h in hips], dtype=int)
                           if len(hips) == 2 and all(h in self.joints for h in hips) else None)  # (2,) or None
+        self._kp_rows = self.kp_index.tolist()
+        self._hip_rows = [] if self.hip_index is None else self.hip_index.tolist()
 
     def read(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """(J, 3) joint positions of a PoseArray → ((7, 3) keypoints, (2, 3) hip line or None);
-        NodeInputError on a wrong pose count or NaN."""
+        NodeInputError on a wrong pose count or NaN. (The rows as floats, then plain indexing: on 7 + 2 rows
+        that is cheaper than numpy's fancy indexing and finiteness tests, per frame of a live stream.)"""
         if len(pts) != len(self.joints):
             raise NodeInputError(f"wrong array length: PoseArray has {len(pts)} poses, the skeleton names "
                                  f"{len(self.joints)} joints")
-        kp = pts[self.kp_index]
-        hips = pts[self.hip_index] if self.hip_index is not None else None
-        if not np.isfinite(kp).all():
-            bad = ~np.isfinite(kp).all(axis=1)
-            raise NodeInputError(f"NaN/missing joints {[KEYPOINTS[i] for i in np.flatnonzero(bad)]} in the frame")
-        if hips is not None and not np.isfinite(hips).all():
-            hips = None  # the hips only set the heading: fall back to the shoulder line
-        return kp, hips
+        rows = pts.tolist()
+        kp = [rows[i] for i in self._kp_rows]
+        bad = [KEYPOINTS[i] for i, p in enumerate(kp) if not all(map(math.isfinite, p))]
+        if bad:
+            raise NodeInputError(f"NaN/missing joints {bad} in the frame")
+        hips = None
+        if self._hip_rows:
+            hips = [rows[i] for i in self._hip_rows]
+            if not all(math.isfinite(c) for p in hips for c in p):
+                hips = None  # the hips only set the heading: fall back to the shoulder line
+        return np.array(kp), None if hips is None else np.array(hips)
 
 
 def pose_array(points: np.ndarray, stamp: Time, frame_id: str = "world") -> PoseArray:

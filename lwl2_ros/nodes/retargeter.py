@@ -113,10 +113,7 @@ class Lwl2Method:
         feats = frame_features(kp, hips)  # (15,) fast single-frame path; None for a degenerate heading
         if feats is None:
             feats = pose_features(kp[None], None if hips is None else hips[None])[0]
-        feats = feats[None]  # (1, 15)
-        z = np.asarray(self.art.encode_human(feats), dtype=float).reshape(-1)  # (z,)
-        if not np.isfinite(z).all():
-            raise RetargetError("encoder returned non-finite values")
+        z = self.art.encode_human(feats[None])[0]  # (z,) float32; the look-up refuses non-finite codes
         found = self.lookup.query(z)
         return found.q, found.k, float(found.min_distance)
 
