@@ -234,7 +234,7 @@ def frame_features(kp: np.ndarray, hip_line: np.ndarray | None = None) -> np.nda
     fall back to `pose_features` (which handles those cases) or reject the frame.
 
     Plain float arithmetic on the 21 (+ 6) coordinates: on one frame a dozen small numpy calls cost more
-    than the arithmetic itself (58 → 24 µs per frame, 329 → 117 µs when the CPU comes back from idle, as
+    than the arithmetic itself (44 → 16 µs per frame, 270 → 90 µs when the CPU comes back from idle, as
     it does for every message of a live stream).
     """
     (hx, hy, hz), rs, re, rh, ls, le, lh = kp.tolist()

@@ -43,6 +43,7 @@ from .common import (
     NodeConfigError,
     Param,
     Params,
+    freeze_startup_objects,
     make_executor,
     pose_array,
     spin_executor,
@@ -264,6 +265,7 @@ def main(args=None):
         node = BenchProbe()
         executor = make_executor()
         executor.add_node(node)
+        freeze_startup_objects()  # as every node process does (spin_nodes): no full-collection pause mid-run
         spin_executor(executor, until=node.done.is_set)
         code = 0 if node.result and "error" not in node.result else 1
     except (KeyboardInterrupt, ExternalShutdownException):

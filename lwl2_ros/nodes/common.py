@@ -567,6 +567,18 @@ def spin_executor(executor, until: Callable[[], bool] | None = None) -> None:
         executor.spin_once(timeout_sec=0.1)
 
 
+def freeze_startup_objects() -> int:
+    """Collect once, then move every object alive (models, message modules, parameters: ~60,000 in a
+    retargeter process) out of the cyclic garbage collector's reach (`gc.freeze`): a full collection then
+    scans only what the stream allocated since, instead of pausing the process ~40 ms (measured on this
+    machine) every minute or so in the middle of a stream. Returns the number of frozen objects."""
+    import gc
+
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()
+
+
 def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] | None = None,
                threads: int = 1) -> None:
     """rclpy.init, build the nodes, spin them on one executor (SingleThreaded, or MultiThreaded with
@@ -588,6 +600,7 @@ def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] 
         for make in makers:
             nodes.append(make())
             executor.add_node(nodes[-1])
+        freeze_startup_objects()
         spin_executor(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
