@@ -75,8 +75,8 @@ class RobotKinematics:
 
     @property
     def pin_q_index(self) -> np.ndarray:
-        """(n,) for each controlled joint (controlled order), its index in Pinocchio's q vector."""
-        return self._perm
+        """(n,) for each controlled joint (controlled order), its index in Pinocchio's q vector (a copy)."""
+        return self._perm.copy()
 
     def to_pin(self, q: np.ndarray) -> np.ndarray:
         """Controlled-joint order → Pinocchio's q order."""
