@@ -81,12 +81,12 @@ def run(args: argparse.Namespace) -> int:
     if args.offline:
         scored = _offline(args, kin, caps, exact, checker, skel)
     else:
-        from .puppeteer import StopSignals, _Terminated
+        from .puppeteer import StopRequested, StopSignals
 
         stop = StopSignals()  # Ctrl-C and SIGTERM stop the node processes, also when the parent ignores SIGINT
         try:
             scored = _nodes(args, kin, skel, out)
-        except (KeyboardInterrupt, _Terminated):
+        except (KeyboardInterrupt, StopRequested):
             out.print(f"interrupted ({stop.requested or 'SIGINT'}): the node processes were stopped; no report")
             return 130
         finally:

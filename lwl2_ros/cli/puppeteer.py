@@ -198,8 +198,8 @@ def player_log(group, in_process: bool) -> str:
     return "suite" if in_process else "mocap_player"
 
 
-class _Terminated(Exception):
-    """SIGTERM to the puppeteer: stop the children cleanly."""
+class StopRequested(Exception):
+    """Ctrl-C or SIGTERM (`StopSignals`): stop the child processes cleanly (the puppeteer and `lwl2 demo`)."""
 
 
 def run(args: argparse.Namespace) -> int:
@@ -232,7 +232,7 @@ def run(args: argparse.Namespace) -> int:
             stop.polled()  # from here the supervisor looks at the flag: no exception at a random point
             reason = _supervise(group, nodes, args, stop)
             out.print(f"stopping: {reason}")
-    except (KeyboardInterrupt, _Terminated):
+    except (KeyboardInterrupt, StopRequested):
         reason = "interrupted"
     finally:
         stop.restore()
@@ -254,7 +254,7 @@ def run(args: argparse.Namespace) -> int:
 class StopSignals:
     """Ctrl-C (SIGINT) and SIGTERM while the puppeteer runs: both are handled explicitly, unblocked and not
     ignored even when the parent left them so (a shell's background job ignores SIGINT). While the children
-    start, a signal raises `_Terminated` at once; once `polled()`, it only sets `requested`, which the
+    start, a signal raises `StopRequested` at once; once `polled()`, it only sets `requested`, which the
     supervisor checks every 0.1 s — an exception raised at a random point of the supervisor's loop could land
     inside `subprocess` bookkeeping. `restore()` puts the previous handlers back."""
 
@@ -270,13 +270,13 @@ class StopSignals:
     def _handle(self, signum, frame) -> None:
         self.requested = signal.Signals(signum).name
         if self._raise:
-            raise _Terminated()
+            raise StopRequested()
 
     def polled(self) -> None:
         """From now on a signal only sets `requested` (a signal that came before raises here)."""
         self._raise = False
         if self.requested:
-            raise _Terminated()
+            raise StopRequested()
 
     def restore(self) -> None:
         for sig, handler in self._previous.items():
@@ -284,7 +284,7 @@ class StopSignals:
 
 
 def _supervise(group, nodes: Sequence[str], args: argparse.Namespace, stop: StopSignals) -> str:
-    """Wait until the run is over (or a stop signal came: raises `_Terminated`); why it ended."""
+    """Wait until the run is over (or a stop signal came: raises `StopRequested`); why it ended."""
     start = time.monotonic()
     log_name = player_log(group, args.in_process)
     has_player = "mocap_player" in nodes
@@ -292,7 +292,7 @@ def _supervise(group, nodes: Sequence[str], args: argparse.Namespace, stop: Stop
     while True:
         time.sleep(0.1)
         if stop.requested:
-            raise _Terminated()
+            raise StopRequested()
         dead = group.dead()
         if dead:
             return "exited: " + "; ".join(f"{c.name} exited with code {c.returncode} (log {c.log_path}):\n"

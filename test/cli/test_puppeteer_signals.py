@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from lwl2_ros.cli.puppeteer import StopSignals, _Terminated
+from lwl2_ros.cli.puppeteer import StopRequested, StopSignals
 
 
 def _deliver(sig: int) -> None:
@@ -20,10 +20,10 @@ def _deliver(sig: int) -> None:
 def test_a_signal_while_starting_raises_and_polled_raises_for_an_earlier_one():
     stop = StopSignals()
     try:
-        with pytest.raises(_Terminated):
+        with pytest.raises(StopRequested):
             _deliver(signal.SIGINT)
         assert stop.requested == "SIGINT"
-        with pytest.raises(_Terminated):
+        with pytest.raises(StopRequested):
             stop.polled()  # the signal came before the supervisor took over
     finally:
         stop.restore()
