@@ -391,12 +391,10 @@ class SkeletonMap:
             raise NodeInputError(f"unknown joint names {unknown} in the keypoint map; skeleton joints: "
                                  f"{list(self.joints)}")
         self.keypoints = {k: kp[k] for k in KEYPOINTS}
-        self.kp_index = np.array([self.joints.index(kp[k]) for k in KEYPOINTS], dtype=int)  # (7,)
+        self.kp_index = [self.joints.index(kp[k]) for k in KEYPOINTS]  # 7 rows of the PoseArray
         hips = tuple(hips)
-        self.hip_index = (np.array([self.joints.index(h) for h in hips], dtype=int)
-                          if len(hips) == 2 and all(h in self.joints for h in hips) else None)  # (2,) or None
-        self._kp_rows = self.kp_index.tolist()
-        self._hip_rows = [] if self.hip_index is None else self.hip_index.tolist()
+        self.hip_index = ([self.joints.index(h) for h in hips]
+                          if len(hips) == 2 and all(h in self.joints for h in hips) else None)  # 2 rows or None
 
     def read(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """(J, 3) joint positions of a PoseArray → ((7, 3) keypoints, (2, 3) hip line or None);
@@ -406,13 +404,13 @@ class SkeletonMap:
             raise NodeInputError(f"wrong array length: PoseArray has {len(pts)} poses, the skeleton names "
                                  f"{len(self.joints)} joints")
         rows = pts.tolist()
-        kp = [rows[i] for i in self._kp_rows]
+        kp = [rows[i] for i in self.kp_index]
         bad = [KEYPOINTS[i] for i, p in enumerate(kp) if not all(map(math.isfinite, p))]
         if bad:
             raise NodeInputError(f"NaN/missing joints {bad} in the frame")
         hips = None
-        if self._hip_rows:
-            hips = [rows[i] for i in self._hip_rows]
+        if self.hip_index is not None:
+            hips = [rows[i] for i in self.hip_index]
             if not all(math.isfinite(c) for p in hips for c in p):
                 hips = None  # the hips only set the heading: fall back to the shoulder line
         return np.array(kp), None if hips is None else np.array(hips)
