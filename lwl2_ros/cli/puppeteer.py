@@ -252,11 +252,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 class StopSignals:
-    """Ctrl-C (SIGINT) and SIGTERM while the puppeteer runs: both are handled explicitly, unblocked and not
-    ignored even when the parent left them so (a shell's background job ignores SIGINT). While the children
-    start, a signal raises `StopRequested` at once; once `polled()`, it only sets `requested`, which the
-    supervisor checks every 0.1 s — an exception raised at a random point of the supervisor's loop could land
-    inside `subprocess` bookkeeping. `restore()` puts the previous handlers back."""
+    """Ctrl-C (SIGINT) and SIGTERM while the puppeteer or `lwl2 demo` runs: both are handled explicitly,
+    unblocked and not ignored even when the parent left them so (a shell's background job ignores SIGINT).
+    While the children start, a signal raises `StopRequested` at once; once `polled()`, it only sets
+    `requested`, which the supervisor checks every 0.1 s — an exception raised at a random point of the
+    supervisor's loop could land inside `subprocess` bookkeeping. `restore()` puts the previous handlers back."""
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
