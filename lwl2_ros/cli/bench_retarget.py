@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import add_lookup_arguments, add_robot_argument, console
+from .common import add_lookup_arguments, add_robot_argument, console, lookup_options
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
 
     robot = Robot.load(args.robot)
     kin = robot.kin
-    runner = MethodRunner(robot, "lwl2", args.models, k_max=args.k_max, knn_eps=args.knn_eps)
+    runner = MethodRunner(robot, "lwl2", args.models, **lookup_options(args))
     builder = TargetBuilder(kin)
     ik = IkRetargeter(kin, robot.caps, robot.exact)
     step_us, ik_us, ks, modes = [], [], [], []
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
               "p99_us": float(np.percentile(step, 99)), "max_us": float(step.max()),
               "mean_us": float(step.mean()), "ik_p50_us": float(np.percentile(ik_us, 50)),
               "ik_p99_us": float(np.percentile(ik_us, 99)),
-              "k_share": {str(k): float(np.mean(np.array(ks) == k)) for k in range(1, runner.lookup.k_max + 1)},
+              "k_share": {str(k): float(np.mean(np.array(ks) == k)) for k in sorted(set(runner.lookup.possible_k))},
               "graph_share": float(np.mean(np.array(modes) == "graph")), "bank": runner.bank.size,
               "latent_dim": runner.bank.latent_dim}
     out = console()

@@ -11,14 +11,35 @@ def add_robot_argument(parser: argparse.ArgumentParser, default: str = "theo") -
 
 
 def add_lookup_arguments(parser: argparse.ArgumentParser) -> None:
-    """`--k-max` and `--knn-eps` of the LWL² look-up (the retargeter node's `k_max` and `knn_eps`)."""
-    from lwl2_ros.core.lwl2_lookup import DEFAULT_K_MAX, DEFAULT_KNN_EPS
+    """`--k-max`, `--knn-eps`, `--fit`, `--k-fit` and `--ridge` of the LWL² look-up (the retargeter node's
+    parameters of the same names)."""
+    from lwl2_ros.core.lwl2_lookup import (
+        DEFAULT_FIT,
+        DEFAULT_K_FIT,
+        DEFAULT_K_MAX,
+        DEFAULT_KNN_EPS,
+        DEFAULT_RIDGE,
+        FITS,
+    )
 
     parser.add_argument("--k-max", type=int, default=DEFAULT_K_MAX,
                         help=f"K: largest number of blended neighbours tried (default {DEFAULT_K_MAX})")
     parser.add_argument("--knn-eps", type=float, default=DEFAULT_KNN_EPS,
                         help="approximate k-NN: neighbours at most (1 + eps) times farther than the exact ones "
                              f"(default {DEFAULT_KNN_EPS:g}; 0 = exact)")
+    parser.add_argument("--fit", choices=FITS, default=DEFAULT_FIT,
+                        help="average: the paper's weighted averages, k = K..1; linear: first a locally weighted "
+                             f"linear fit over --k-fit neighbours (default {DEFAULT_FIT})")
+    parser.add_argument("--k-fit", type=int, default=DEFAULT_K_FIT,
+                        help=f"neighbours of the linear fit (default {DEFAULT_K_FIT})")
+    parser.add_argument("--ridge", type=float, default=DEFAULT_RIDGE,
+                        help=f"slope regularisation of the linear fit (default {DEFAULT_RIDGE:g})")
+
+
+def lookup_options(args: argparse.Namespace) -> dict:
+    """The look-up's keyword arguments from `add_lookup_arguments`' options."""
+    return {"k_max": args.k_max, "knn_eps": args.knn_eps, "fit": args.fit, "k_fit": args.k_fit,
+            "ridge": args.ridge}
 
 
 def console():

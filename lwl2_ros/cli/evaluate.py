@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import add_lookup_arguments, add_robot_argument, console
+from .common import add_lookup_arguments, add_robot_argument, console, lookup_options
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     out = console()
     robot = Robot.load(args.robot)
     kin = robot.kin
-    runners = {m: MethodRunner(robot, m, args.models, k_max=args.k_max, knn_eps=args.knn_eps) for m in methods}
+    runners = {m: MethodRunner(robot, m, args.models, **lookup_options(args)) for m in methods}
     builder = TargetBuilder(kin)
     args.out.mkdir(parents=True, exist_ok=True)
     sim = None

@@ -86,7 +86,7 @@ class MethodRunner:
     """Runs one method on clips (keypoints, hips, targets already computed)."""
 
     def __init__(self, robot: Robot, method: str, models: Path | None = None, graph: bool = True,
-                 k_max: int = DEFAULT_K_MAX, knn_eps: float = DEFAULT_KNN_EPS):
+                 k_max: int = DEFAULT_K_MAX, knn_eps: float = DEFAULT_KNN_EPS, **lookup: object):
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r}; choices: {list(METHODS)}")
         self.robot, self.method = robot, method
@@ -102,7 +102,7 @@ class MethodRunner:
                 self.graph = PoseGraph.load(graph_file)
         if method == "lwl2":
             self.bank = PoseBank(self.art.bank_q.astype(float), self.art.bank_z.astype(float), robot.checker)
-            self.lookup = Lwl2Lookup(self.bank, robot.checker, k_max=k_max, knn_eps=knn_eps)
+            self.lookup = Lwl2Lookup(self.bank, robot.checker, k_max=k_max, knn_eps=knn_eps, **lookup)
 
     def run(self, keypoints: np.ndarray, hips: np.ndarray | None, targets: np.ndarray, fps: float) -> Stream:
         kin = self.robot.kin

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import add_lookup_arguments, add_robot_argument, console
+from .common import add_lookup_arguments, add_robot_argument, console, lookup_options
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         shutil.rmtree(out_dir) if out_dir.is_dir() else out_dir.unlink()
     robot = Robot.load(args.robot)
     kin = robot.kin
-    runner = MethodRunner(robot, args.method, args.models, k_max=args.k_max, knn_eps=args.knn_eps)
+    runner = MethodRunner(robot, args.method, args.models, **lookup_options(args))
     skel = load_clip(args.clip)
     kp, hips = skel.keypoint_positions(), skeleton_hip_line(skel)  # (T, 7, 3), (T, 2, 3) or None
     good = np.all(np.isfinite(kp), axis=(1, 2))

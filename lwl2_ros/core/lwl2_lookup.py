@@ -1,6 +1,12 @@
 """The LWL² lookup (paper §IV-B): k nearest neighbours of a latent code among the pose bank's codes,
 a locally weighted average of their joint poses, and the largest k (K..1) whose pose is feasible.
-k = 1 returns a bank pose, which is feasible by construction, so a feasible answer always exists."""
+k = 1 returns a bank pose, which is feasible by construction, so a feasible answer always exists.
+
+Optionally (`fit="linear"`) the first candidate is a locally weighted *linear* regression over more
+neighbours (`k_fit`): a ridge-regularised affine fit q ≈ q* + B (z' − z) of the neighbours' poses on their
+codes, evaluated at the query (order-1 LWR; the paper's weighted average is order 0). The average cannot
+leave the neighbours' convex hull, the fit can follow the map between them; if its pose (clipped to the
+limits) is infeasible, the paper's K..1 averages follow as before."""
 
 from __future__ import annotations
 
@@ -8,12 +14,17 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dposv
 from scipy.spatial import cKDTree
 
 from .errors import ConfigError, Lwl2Error
 from .feasibility import FeasibilityChecker
 
 KERNELS = ("inverse_distance", "gaussian", "uniform")
+FITS = ("average", "linear")
+DEFAULT_FIT = "average"
+DEFAULT_K_FIT = 24  # neighbours of the linear fit (measured choice, see the README)
+DEFAULT_RIDGE = 0.1
 DEFAULT_K_MAX = 3  # K of the paper
 DEFAULT_KNN_EPS = 1.0  # measured choice, see the README (LWL² retargeting)
 
@@ -30,7 +41,7 @@ class LookupResult:
     k: int
     min_distance: float
     seconds: float
-    neighbours: np.ndarray  # (K,) bank indices, nearest first
+    neighbours: np.ndarray  # (max(K, k_fit),) bank indices, nearest first (k_fit only with the linear fit)
 
 
 class PoseBank:
@@ -52,7 +63,13 @@ class PoseBank:
             bad = [i for i, q in enumerate(poses) if not checker.is_feasible(q)]
             if bad:
                 raise PoseBankError(f"pose bank has {len(bad)} infeasible poses (first: {bad[:5]})")
-        self.poses, self.codes = poses, codes
+        self._set(poses, codes)
+
+    def _set(self, poses: np.ndarray, codes: np.ndarray) -> None:
+        # one row per bank pose, [1, code, pose]: the linear fit gathers its neighbours' codes and poses at once
+        self.rows = np.hstack([np.ones((len(codes), 1)), codes, poses])  # (M, 1 + z + n)
+        z = codes.shape[1]
+        self.codes, self.poses = self.rows[:, 1:1 + z], self.rows[:, 1 + z:]  # (M, z), (M, n) views
         self.tree = cKDTree(codes)
 
     @property
@@ -73,14 +90,13 @@ class PoseBank:
                                f"codes, got {poses.shape} and {codes.shape}")
         keep = np.array([np.all(np.isfinite(c)) and checker.is_feasible(q) for q, c in zip(poses, codes)], bool)
         if keep.any():
-            self.poses = np.vstack([self.poses, poses[keep]])
-            self.codes = np.vstack([self.codes, codes[keep]])
-            self.tree = cKDTree(self.codes)
+            self._set(np.vstack([self.poses, poses[keep]]), np.vstack([self.codes, codes[keep]]))
         return int(keep.sum())
 
 
 class Lwl2Lookup:
-    """k-NN locally weighted regression in latent space with the largest feasible k.
+    """k-NN locally weighted regression in latent space with the largest feasible k: the linear fit over
+    k_fit neighbours when `fit="linear"` and feasible, else the weighted averages for k = K..1.
 
     Args:
         bank: the pose bank.
@@ -93,10 +109,16 @@ class Lwl2Lookup:
             the k-d tree visits many leaves for codes between the bank's clusters; a small eps cuts that
             several-fold while the neighbours found stay near (every bank pose is feasible, so the
             guarantees do not depend on which neighbours are found).
+        fit: "average" (the paper: weighted averages for k = K..1) or "linear" (first the locally
+            weighted linear fit over `k_fit` neighbours, then the averages).
+        k_fit: neighbours of the linear fit (Gaussian weights, h = the farthest one's distance); at most
+            the bank's size.
+        ridge: regularisation of the fit's slope, relative to the summed weights (latent units⁻²).
     """
 
     def __init__(self, bank: PoseBank, checker: FeasibilityChecker, k_max: int = DEFAULT_K_MAX,
-                 kernel: str = "inverse_distance", knn_eps: float = DEFAULT_KNN_EPS):
+                 kernel: str = "inverse_distance", knn_eps: float = DEFAULT_KNN_EPS, fit: str = DEFAULT_FIT,
+                 k_fit: int = DEFAULT_K_FIT, ridge: float = DEFAULT_RIDGE):
         if not 1 <= k_max <= bank.size:
             raise ConfigError(f"k_max must be in [1, {bank.size}], got {k_max}")
         if kernel not in KERNELS:
@@ -106,8 +128,22 @@ class Lwl2Lookup:
         if bank.poses.shape[1] != checker.kin.n:
             raise PoseBankError(f"pose bank has {bank.poses.shape[1]} joints, robot {checker.kin.spec.name!r} "
                                f"has {checker.kin.n}")
+        if fit not in FITS:
+            raise ConfigError(f"unknown fit {fit!r}; choices: {list(FITS)}")
+        if fit == "linear" and k_fit < 2:
+            raise ConfigError(f"k_fit must be at least 2, got {k_fit}")
+        if not (np.isfinite(ridge) and ridge > 0):
+            raise ConfigError(f"ridge must be a finite value > 0, got {ridge}")
         self.bank, self.checker, self.k_max, self.kernel = bank, checker, k_max, kernel
         self.knn_eps = float(knn_eps)
+        self.k_fit = min(int(k_fit), bank.size)  # a bank smaller than k_fit fits all its poses
+        self.fit = fit if self.k_fit >= 2 else "average"  # (a one-pose bank has nothing to fit)
+        self.ridge = float(ridge)
+        self._k_query = max(k_max, self.k_fit) if fit == "linear" else k_max
+        self._e0 = np.eye(bank.latent_dim + 1)[0]  # (d + 1,)
+        self._query1 = np.zeros(bank.latent_dim + 1)  # (d + 1,): [0, z], reused
+        self._ridge_unit = np.diag(np.r_[0.0, np.ones(bank.latent_dim)])  # (d + 1, d + 1): the slope's diagonal
+        self._lower, self._upper = checker.kin.lower, checker.kin.upper
 
     def weights(self, dist: np.ndarray) -> np.ndarray:
         """(k,) normalised weights from (k,) latent distances, nearest first."""
@@ -120,16 +156,49 @@ class Lwl2Lookup:
             w = 1.0 / (dist + 1e-9)
         return w / w.sum()
 
+    def linear_fit(self, z: np.ndarray, dist: np.ndarray, idx: np.ndarray) -> np.ndarray | None:
+        """The locally weighted linear regression of the neighbours' poses on their codes at z, clipped to
+        the joint limits: (n,), or None if the fit's system is not positive definite (it always is with
+        ridge > 0; checked anyway). dist, idx: (k,) neighbours of z, nearest first.
+
+        Weighted ridge least squares of q_i ≈ c + B (z_i − z) (Gaussian weights, h = the farthest distance,
+        so every weight is ≥ e^−½; the slope B penalised by ridge · Σw); the answer is the intercept c, i.e.
+        g @ q_i with the fit's equivalent weights g = W X A⁻¹ e₀: one small Cholesky solve (LAPACK dposv, a
+        fifth of `np.linalg.solve`'s call overhead) instead of one per joint."""
+        self._query1[1:] = z
+        rows = self.bank.rows[idx]  # (k, 1 + d + n)
+        d1 = len(self._query1)
+        x = rows[:, :d1] - self._query1  # (k, d + 1): [1, z_i − z]
+        w = np.exp(dist * dist * (-0.5 / (float(dist[-1]) ** 2 + 1e-18)))  # (k,)
+        xw = x.T * w  # (d + 1, k)
+        a = xw @ x  # (d + 1, d + 1); a[0, 0] = Σw
+        a += self._ridge_unit * (self.ridge * a[0, 0])
+        _, u, info = dposv(a, self._e0, overwrite_a=True)  # u = A⁻¹ e₀, (d + 1,)
+        if info:
+            return None
+        q = (u @ xw) @ rows[:, d1:]  # (n,): equivalent weights (k,) times the poses
+        return np.minimum(np.maximum(q, self._lower), self._upper)
+
+    @property
+    def possible_k(self) -> tuple[int, ...]:
+        """The k a result can report, largest first: k_fit (with the linear fit), then K..1."""
+        return ((self.k_fit,) if self.fit == "linear" else ()) + tuple(range(self.k_max, 0, -1))
+
     def query(self, z: np.ndarray) -> LookupResult:
-        """The blended pose of the largest feasible k for latent code z (z,)."""
+        """The pose of the largest feasible k for latent code z (z,): the linear fit, or a blend."""
         t0 = time.perf_counter()
         z = np.asarray(z, dtype=float).reshape(-1)
         if z.shape != (self.bank.latent_dim,) or not np.isfinite(z).all():
             raise PoseBankError(f"latent code must be {self.bank.latent_dim} finite values, got {z}")
-        dist, idx = self.bank.tree.query(z, k=self.k_max, eps=self.knn_eps)
-        if self.k_max == 1:  # (scalars then)
+        dist, idx = self.bank.tree.query(z, k=self._k_query, eps=self.knn_eps)
+        if self._k_query == 1:  # (scalars then)
             dist, idx = np.atleast_1d(dist), np.atleast_1d(idx)
-        poses = self.bank.poses[idx]  # (K, n)
+        if self.fit == "linear":
+            q = self.linear_fit(z, dist[:self.k_fit], idx[:self.k_fit])
+            clearance = None if q is None else self.checker.feasible_clearance(q)
+            if clearance is not None:
+                return LookupResult(q, self.k_fit, clearance, time.perf_counter() - t0, idx)
+        poses = self.bank.poses[idx[:self.k_max]]  # (K, n)
         for k in range(self.k_max, 1, -1):
             q = self.weights(dist[:k]) @ poses[:k]
             clearance = self.checker.feasible_clearance(q)

@@ -3,7 +3,8 @@
 The header stamp of each target is the skeleton's stamp; the names are the robot's controlled joints.
 Methods (parameter `method`):
 - `lwl2`: 15-D features → the exported mocap encoder (onnxruntime) → LWL² look-up in the pose bank
-  (largest feasible k ≤ `k_max`). The model folder is `model_dir` (default `models/<robot>/lwl2`,
+  (`fit` linear: the locally weighted linear fit over `k_fit` neighbours when feasible; then, as with
+  `fit` average, the largest feasible k ≤ `k_max`). The model folder is `model_dir` (default `models/<robot>/lwl2`,
   relative paths resolved against the package's models folders). With `fallback_to_ik` a missing model
   falls back to `ik` (and says so).
 - `ik`: the IK retargeter on the targets of DESIGN §4 (no model needed; the evaluation baseline),
@@ -30,7 +31,7 @@ from std_msgs.msg import String
 
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.features import frame_features, pose_features
-from lwl2_ros.core.lwl2_lookup import DEFAULT_K_MAX, DEFAULT_KNN_EPS
+from lwl2_ros.core.lwl2_lookup import DEFAULT_FIT, DEFAULT_K_FIT, DEFAULT_K_MAX, DEFAULT_KNN_EPS, DEFAULT_RIDGE, FITS
 from lwl2_ros.core.skeleton import KEYPOINTS
 
 from .cdr import read_pose_array
@@ -100,14 +101,15 @@ class Lwl2Method:
 
     name = "lwl2"
 
-    def __init__(self, models: RobotModels, folder: Path, k_max: int, kernel: str, knn_eps: float):
+    def __init__(self, models: RobotModels, folder: Path, k_max: int, kernel: str, knn_eps: float,
+                 fit: str, k_fit: int, ridge: float):
         from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
         from lwl2_ros.io.model_artifacts import load_model_folder
 
         self.art = load_model_folder(folder, robot=models.kin)
         self.bank = PoseBank(self.art.bank_q, self.art.bank_z, models.checker)
         self.lookup = Lwl2Lookup(self.bank, models.checker, k_max=min(k_max, self.bank.size), kernel=kernel,
-                                  knn_eps=knn_eps)
+                                  knn_eps=knn_eps, fit=fit, k_fit=min(k_fit, self.bank.size), ridge=ridge)
 
     def __call__(self, kp: np.ndarray, hips: np.ndarray | None) -> tuple[np.ndarray, int, float]:
         feats = frame_features(kp, hips)  # (15,) fast single-frame path; None for a degenerate heading
@@ -149,6 +151,12 @@ class Retargeter(Node):
                                                                                "uniform"), read_only=True),
             Param("knn_eps", DEFAULT_KNN_EPS, "approximate k-NN: neighbours at most (1 + eps) times farther than "
                   "the exact ones (0 = exact)", low=0.0, high=10.0, read_only=True),
+            Param("fit", DEFAULT_FIT, "average: the paper's weighted averages (k = K..1); linear: first a "
+                  "locally weighted linear fit over k_fit neighbours, then the averages", choices=FITS,
+                  read_only=True),
+            Param("k_fit", DEFAULT_K_FIT, "neighbours of the linear fit", low=2, high=256, read_only=True),
+            Param("ridge", DEFAULT_RIDGE, "slope regularisation of the linear fit", low=1e-9, high=1e3,
+                  read_only=True),
             Param("skeleton.joints", [], "joint names of the PoseArray, in order ([] = from /mocap/skeleton_info)",
                   kind="string_array", check=_unique),
             Param("skeleton.keypoints", [], f"joint names of the keypoints {list(KEYPOINTS)} ([] = from the info, "
@@ -184,7 +192,8 @@ class Retargeter(Node):
             return IkMethod(self.models)
         folder = model_folder(p["model_dir"], self.models.kin.spec.folder)
         try:
-            return Lwl2Method(self.models, folder, p["k_max"], p["kernel"], p["knn_eps"])
+            return Lwl2Method(self.models, folder, p["k_max"], p["kernel"], p["knn_eps"], p["fit"], p["k_fit"],
+                              p["ridge"])
         except Lwl2Error as err:
             if not p["fallback_to_ik"]:
                 raise NodeConfigError(f"retargeter: cannot load the lwl2 model: {err}") from None

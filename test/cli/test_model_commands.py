@@ -48,8 +48,13 @@ def test_graph_build_then_evaluate_and_bench(models, tmp_path, capsys):
 
     # the look-up's K and k-NN approximation from the command line: K = 1 is the plain table look-up
     assert main(["bench", "retarget", "--robot", "theo", "--models", str(models), "--clips", "walk",
-                 "--repeat", "1", "--k-max", "1", "--knn-eps", "0", "--json"]) == 0
+                 "--repeat", "1", "--k-max", "1", "--knn-eps", "0", "--fit", "average", "--json"]) == 0
     assert last_json(capsys)["k_share"] == {"1": 1.0}
+    # the linear fit over 8 neighbours first, the averages (here only k = 1) when it is infeasible
+    assert main(["bench", "retarget", "--robot", "theo", "--models", str(models), "--clips", "walk",
+                 "--repeat", "1", "--k-max", "1", "--fit", "linear", "--k-fit", "8", "--json"]) == 0
+    share = last_json(capsys)["k_share"]
+    assert set(share) == {"1", "8"} and sum(share.values()) == pytest.approx(1.0)
     assert main(["evaluate", "--robot", "theo", "--methods", "lwl2", "--clips", "walk", "--models", str(models),
                  "--out", str(tmp_path / "eval"), "--no-sim", "--k-max", "0"]) == 1
     assert "k_max must be in [1," in capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""LWL² lookup over a pose bank: self-query, largest feasible k, bank growth, bad input."""
+"""LWL² lookup over a pose bank: self-query, largest feasible k, the linear fit, bank growth, bad input."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ def bank_and_checker(models):
 
 def test_self_query_returns_the_bank_pose(bank_and_checker):
     bank, checker = bank_and_checker
-    lookup = Lwl2Lookup(bank, checker, k_max=1)
+    lookup = Lwl2Lookup(bank, checker, k_max=1, fit="average")
     for i in (0, 7, 100):
         res = lookup.query(bank.codes[i])
         assert res.k == 1 and res.neighbours[0] == i
@@ -31,7 +31,7 @@ def test_self_query_returns_the_bank_pose(bank_and_checker):
 
 def test_result_is_always_feasible_with_the_largest_feasible_k(bank_and_checker, rng):
     bank, checker = bank_and_checker
-    lookup = Lwl2Lookup(bank, checker, k_max=3)
+    lookup = Lwl2Lookup(bank, checker, k_max=3, fit="average")
     ks = []
     for z in rng.normal(size=(200, 3)):
         res = lookup.query(z)
@@ -60,8 +60,8 @@ def test_weights_and_kernels(bank_and_checker):
 
 def test_neighbours_exact_at_eps_0_and_within_the_eps_factor_otherwise(bank_and_checker, rng):
     bank, checker = bank_and_checker
-    exact = Lwl2Lookup(bank, checker, knn_eps=0.0)
-    loose = Lwl2Lookup(bank, checker, knn_eps=1.0)
+    exact = Lwl2Lookup(bank, checker, knn_eps=0.0, fit="average")
+    loose = Lwl2Lookup(bank, checker, knn_eps=1.0, fit="average")
     for z in rng.normal(size=(100, 3)) * 1.5:
         true = np.sort(np.linalg.norm(bank.codes - z, axis=1))[:3]  # brute force
         res = exact.query(z)
@@ -82,7 +82,7 @@ def test_add_poses_refuses_infeasible(bank_and_checker):
     before = bank.size
     added = bank.add_poses(np.vstack([kin.neutral(), crossed]), np.array([[9.0, 9, 9], [8.0, 8, 8]]), checker)
     assert added == 1 and bank.size == before + 1
-    res = Lwl2Lookup(bank, checker, k_max=1).query(np.array([9.0, 9, 9]))
+    res = Lwl2Lookup(bank, checker, k_max=1, fit="average").query(np.array([9.0, 9, 9]))
     np.testing.assert_array_equal(res.q, kin.neutral())
 
 
@@ -95,3 +95,53 @@ def test_bad_input(bank_and_checker):
         lookup.query(np.zeros(5))
     with pytest.raises(PoseBankError, match="joints"):
         PoseBank(np.zeros((3, 4)), np.zeros((3, 2)), checker)
+
+
+def test_linear_fit_recovers_an_affine_map_that_the_average_cannot(models, rng):
+    kin, caps, exact = models("theo")
+    checker = FeasibilityChecker(kin, caps, exact)
+    codes = rng.uniform(-1, 1, size=(400, 3))  # (M, 3)
+    slope = rng.normal(scale=0.05, size=(3, kin.n))  # (3, n): small moves around the neutral pose
+    poses = kin.neutral() + codes @ slope  # (M, n), poses exactly affine in the codes
+    lookup = Lwl2Lookup(PoseBank(poses, codes), checker, fit="linear", k_fit=12, ridge=1e-9)
+    for z in rng.uniform(-0.8, 0.8, size=(20, 3)):
+        dist, idx = lookup.bank.tree.query(z, k=12)
+        truth = kin.neutral() + z @ slope
+        np.testing.assert_allclose(lookup.linear_fit(z, dist, idx), truth, atol=1e-6)
+    z = np.array([0.99, 0.99, 0.99])  # a corner: the neighbours lie on one side of it
+    dist, idx = lookup.bank.tree.query(z, k=12)
+    truth = kin.neutral() + z @ slope
+    fit_err = np.abs(lookup.linear_fit(z, dist, idx) - truth).max()
+    avg_err = np.abs(lookup.weights(dist[:3]) @ poses[idx[:3]] - truth).max()
+    assert fit_err < 1e-6 < avg_err
+    res = lookup.query(z)
+    if checker.feasible_clearance(truth) is not None:
+        assert res.k == 12
+        np.testing.assert_allclose(res.q, truth, atol=1e-6)
+
+
+def test_linear_fit_falls_back_to_the_averages_and_stays_feasible(bank_and_checker, rng):
+    bank, checker = bank_and_checker  # random codes: the fit extrapolates wildly, often infeasibly
+    lookup = Lwl2Lookup(bank, checker, k_max=3, fit="linear", k_fit=8, ridge=1e-6)
+    ks = []
+    for z in rng.normal(size=(150, 3)):
+        res = lookup.query(z)
+        assert checker.is_feasible(res.q) and res.min_distance >= 0
+        ks.append(res.k)
+        assert res.k in (8, 3, 2, 1)
+        if res.k != 8:  # the fit was infeasible, then the paper's averages
+            dist = np.linalg.norm(bank.codes[res.neighbours] - z, axis=1)
+            fitted = lookup.linear_fit(z, dist, res.neighbours)
+            assert fitted is None or not checker.is_feasible(fitted)
+    assert 8 in ks and any(k < 8 for k in ks)
+
+
+def test_linear_fit_options_are_checked(bank_and_checker):
+    bank, checker = bank_and_checker
+    with pytest.raises(ConfigError, match="unknown fit"):
+        Lwl2Lookup(bank, checker, fit="quadratic")
+    with pytest.raises(ConfigError, match="k_fit"):
+        Lwl2Lookup(bank, checker, fit="linear", k_fit=1)
+    for ridge in (0.0, float("nan")):
+        with pytest.raises(ConfigError, match="ridge"):
+            Lwl2Lookup(bank, checker, fit="linear", ridge=ridge)

@@ -38,7 +38,7 @@ def test_stream_a_clip(setup):
     ticks_per_frame = int(round(1 / (skel.fps * stream.limiter.period)))
     for t in range(len(kp)):
         frame = stream.on_frame(kp[t], hips[t])
-        assert frame.accepted and 1 <= frame.k <= 3
+        assert frame.accepted and frame.k in stream.lookup.possible_k
         for _ in range(ticks_per_frame):
             cmd = stream.tick()
             assert checker.is_feasible(cmd.q)

@@ -38,5 +38,5 @@ def test_shipped_graph_and_lookup(robot_name, models):
     z = art.encode_human(pose_features(skel.keypoint_positions()[::10], skeleton_hip_line(skel)[::10]))
     for code in z:
         found = lookup.query(code)
-        assert 1 <= found.k <= 3 and checker.is_feasible(found.q)
+        assert found.k in lookup.possible_k and checker.is_feasible(found.q)
         assert np.all(np.isfinite(found.q))

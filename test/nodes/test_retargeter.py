@@ -102,5 +102,5 @@ def test_lwl2_method_reports_k(ros, walk, tiny_model):
         assert node.models.checker.is_feasible(np.array(t.position))
     assert ros.spin_until(lambda: "k" in last_values(diags, NAME))
     values = last_values(diags, NAME)
-    assert values["method"] == "lwl2" and 1 <= int(values["k"]) <= 3
+    assert values["method"] == "lwl2" and int(values["k"]) in node.method.lookup.possible_k
     assert float(values["min_clearance_mm"]) >= 0 and float(values["latency_p50_ms"]) > 0
