@@ -32,6 +32,9 @@ retargeter:
     k_max: 3
     kernel: inverse_distance        # inverse_distance, gaussian or uniform
     knn_eps: 1.0                    # approximate k-NN (0 = exact); see the README
+    fit: linear                     # linear: locally weighted linear fit first; average: the paper's blends only
+    k_fit: 24                       # neighbours of the linear fit
+    ridge: 0.1                      # slope regularisation of the linear fit
     skeleton.hip_joints: [r_hip, l_hip]
     stamp_reset_s: 1.0
     diagnostics_period_s: 1.0

@@ -22,7 +22,7 @@ from .feasibility import FeasibilityChecker
 
 KERNELS = ("inverse_distance", "gaussian", "uniform")
 FITS = ("average", "linear")
-DEFAULT_FIT = "average"
+DEFAULT_FIT = "linear"  # measured choice, see the README (LWL² retargeting)
 DEFAULT_K_FIT = 24  # neighbours of the linear fit (measured choice, see the README)
 DEFAULT_RIDGE = 0.1
 DEFAULT_K_MAX = 3  # K of the paper
