@@ -45,6 +45,7 @@ ESTOP = "/lwl2/estop"
 CAPSULES = "/lwl2/capsules"
 DIAGNOSTICS = "/diagnostics"
 CLOCK = "/clock"
+RECORDER_STATUS = "/lwl2/recorder/status"
 
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
@@ -149,8 +150,10 @@ class Params:
         self.values: dict[str, Any] = {s.name: _plain(s.default) for s in specs}
         node.add_on_set_parameters_callback(self._on_set)
         node.add_post_set_parameters_callback(self._post_set)
+        self._declaring = True  # the cross-check waits for every value (overrides of later ones included)
         for spec in specs:
             self._declare(spec)
+        self._declaring = False
         reason = cross_check(dict(self.values)) if cross_check else None
         if reason:
             raise NodeConfigError(f"node {node.get_name()}: {reason}")
@@ -176,7 +179,7 @@ class Params:
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
             proposed[p.name] = _plain(p.value)
-        if self.cross_check is not None and all(p.name in self.values for p in params):
+        if self.cross_check is not None and not self._declaring and all(p.name in self.values for p in params):
             reason = self.cross_check(proposed)
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
