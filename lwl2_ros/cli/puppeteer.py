@@ -117,8 +117,13 @@ def chain_parameters(nodes: Sequence[str], robot: str, *, model: Path | str | No
         if Path(src).exists():
             src = str(Path(src).resolve())
         per["mocap_player"].update({"source": src, "loop": bool(loop), "rate": float(rate),
-                                    "wait_for_subscribers": 1 if "retargeter" in per else 0,
+                                    "wait_for_subscribers": sum(n in per for n in ("retargeter", "recorder")),
                                     "wait_timeout_s": 120.0})
+        if "recorder" in per:  # the recorder's own side must have matched the chain's streams too
+            streams = {"/mocap/skeleton": "mocap_player", "/lwl2/target": "retargeter",
+                       "/joint_commands": "collision_guard",
+                       "/joint_states": "pybullet_sim" if "pybullet_sim" in per else "robot_driver"}
+            per["mocap_player"]["wait_for_recorder"] = [t for t, node in streams.items() if node in per]
     if "recorder" in per:
         if record is None:
             from lwl2_ros.core.errors import ConfigError

@@ -12,7 +12,9 @@ Parameter `source` is one of:
   `/mocap/skeleton_info` JSON (schema `lwl2_ros.skeleton_info`, as in io/bags.py) names them.
 
 Frames are published from a worker thread that sleeps until each frame is due; the executor keeps the
-parameter services alive. `rate` can be changed while playing.
+parameter services alive. `rate` can be changed while playing. Before the first frame it can wait for
+`wait_for_subscribers` matched subscribers and for a recorder that says (on `/lwl2/recorder/status`) it
+receives the topics in `wait_for_recorder`, then `match_settle_s`.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from .common import (
     CLOCK,
     LATCHED_QOS,
     OK,
+    RECORDER_STATUS,
     SKELETON,
     STREAM_QOS,
     WARN,
@@ -107,8 +110,10 @@ class MocapPlayer(Node):
             Param("start_delay_s", 0.0, "wait this long before the first frame [s]", low=0.0, high=3600.0),
             Param("wait_for_subscribers", 0, "wait until this many subscribers are matched (0 = do not wait)",
                   low=0, high=64),
-            Param("wait_timeout_s", 10.0, "give up waiting for subscribers after this long [s]", low=0.0,
-                  high=3600.0),
+            Param("wait_for_recorder", [], "wait until a recorder reports on /lwl2/recorder/status that its own "
+                  "subscriptions matched these topics ([] = do not wait)", kind="string_array"),
+            Param("wait_timeout_s", 10.0, "give up waiting for subscribers (and the recorder) after this long [s]",
+                  low=0.0, high=3600.0),
             Param("match_settle_s", 1.0, "after the subscribers matched, wait this long before the first frame: "
                   "discovery is two-sided, and a subscriber that has not yet matched the player on its side misses "
                   "the first frames [s]", low=0.0, high=60.0),
@@ -119,6 +124,9 @@ class MocapPlayer(Node):
         self.pub = self.create_publisher(PoseArray, p["topic"], STREAM_QOS)
         self.info_pub = self.create_publisher(String, p["topic"] + "_info", LATCHED_QOS)
         self.clock_pub = self.create_publisher(Clock, CLOCK, STREAM_QOS)
+        self.recorded: set[str] = set()  # topics a recorder receives (its /lwl2/recorder/status)
+        if p["wait_for_recorder"]:
+            self.create_subscription(String, RECORDER_STATUS, self._on_recorder_status, LATCHED_QOS)
         self.sent = 0
         self.loops = 0
         self.state = "starting"
@@ -175,6 +183,13 @@ class MocapPlayer(Node):
             first = t_ns if first is None else first
             yield t_ns - first, raw
 
+    def _on_recorder_status(self, msg: String) -> None:
+        try:
+            matched = json.loads(msg.data).get("matched", [])
+            self.recorded = {str(t) for t in matched}
+        except (ValueError, AttributeError, TypeError) as err:
+            self.report.problem("recorder", f"unreadable recorder status ({err}): {msg.data[:80]!r}")
+
     # ------------------------------------------------------------------ playback
     def _run(self) -> None:
         try:
@@ -195,7 +210,15 @@ class MocapPlayer(Node):
         if want and self.pub.get_subscription_count() < want:
             self.report.problem("subscribers", f"only {self.pub.get_subscription_count()} of {want} subscribers "
                                 f"after {p['wait_timeout_s']} s: playing anyway")
-        if want:
+        recorded = set(p["wait_for_recorder"])
+        while recorded - self.recorded and time.monotonic() < deadline:
+            self.state = f"waiting for the recorder to match {sorted(recorded - self.recorded)}"
+            if self._stop.wait(0.05):
+                return
+        if recorded - self.recorded:
+            self.report.problem("recorder", f"the recorder has not matched {sorted(recorded - self.recorded)} "
+                                f"after {p['wait_timeout_s']} s: playing anyway")
+        if want or recorded:
             self._stop.wait(p["match_settle_s"])
 
     def _play(self) -> None:

@@ -5,21 +5,30 @@ folder to create (it must not exist). Messages are taken as CDR bytes (raw subsc
 deserialisation) and stamped with their receive time. Latched topics (`/robot_description`,
 `/lwl2/estop`, `*_info`) are subscribed transient local, so their last message is recorded too.
 The bag is closed on shutdown (SIGINT), which writes its metadata.yaml.
+
+Discovery is two-sided: a publisher can count the recorder as matched before the recorder's own
+subscription has matched the publisher, and the messages in between are lost to the recording. The
+recorder therefore says on `/lwl2/recorder/status` (std_msgs/String, latched, JSON `{"output": ...,
+"matched": [topics with a publisher matched on its side]}`) which topics it really receives, and
+`mocap_player` (parameter `wait_for_recorder`) waits for that before its first frame.
 """
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
 
 from .common import (
     COMMANDS,
     DESCRIPTION,
     ESTOP,
     LATCHED_QOS,
+    RECORDER_STATUS,
     SKELETON,
     SKELETON_INFO,
     STATES,
@@ -28,6 +37,7 @@ from .common import (
     Param,
     Params,
     spin_nodes,
+    steady_clock,
 )
 from .relay import message_class, message_class_error
 
@@ -67,10 +77,22 @@ class Recorder(Node):
         except BagError as err:
             raise NodeConfigError(f"recorder: {err}") from None
         self.counts = {t: 0 for t in p["topics"]}
-        for topic, msgtype in zip(p["topics"], p["types"]):
-            self.create_subscription(message_class(msgtype), topic, self._writer(topic),
-                                     LATCHED_QOS if _latched(topic) else DEEP_QOS, raw=True)
+        self.subscriptions_by_topic = {
+            topic: self.create_subscription(message_class(msgtype), topic, self._writer(topic),
+                                            LATCHED_QOS if _latched(topic) else DEEP_QOS, raw=True)
+            for topic, msgtype in zip(p["topics"], p["types"])}
+        self.status_pub = self.create_publisher(String, RECORDER_STATUS, LATCHED_QOS)
+        self.matched: list[str] | None = None
+        self._publish_status()
+        self.create_timer(0.1, self._publish_status, clock=steady_clock())
         self.get_logger().info(f"recording {', '.join(p['topics'])} to {p['output']}")
+
+    def _publish_status(self) -> None:
+        """The topics whose publishers this recorder's subscriptions have matched, when that changes."""
+        matched = [t for t, sub in self.subscriptions_by_topic.items() if sub.get_publisher_count() > 0]
+        if matched != self.matched:
+            self.matched = matched
+            self.status_pub.publish(String(data=json.dumps({"output": self.params["output"], "matched": matched})))
 
     def _writer(self, topic: str):
         def write(raw: bytes) -> None:

@@ -30,8 +30,8 @@ def test_demo_through_the_nodes(tmp_path, capsys, tiny_model):
     for name in ("tracking_and_clearance.png", "robot_and_human.png", "robot_and_human.gif"):
         assert (out / name).stat().st_size > 1000
     counts = {t.topic: t.count for t in bag_info(out / "recording").topics}
-    # the recorder may join a few frames late (DDS discovery under load), never hears more than were played
-    assert 30 <= counts["/mocap/skeleton"] <= 65 and counts["/joint_states"] > 50 and counts["/lwl2/target"] > 0
+    # the player waited until the recorder's own subscriptions had matched: every frame played is recorded
+    assert counts["/mocap/skeleton"] == 65 and counts["/joint_states"] > 50 and counts["/lwl2/target"] > 0
     names, times, positions, _ = read_joint_state_bag(out / "recording", "/joint_commands")
     assert len(names) == 13 and len(times) == data["frames"] + data["pre_roll_commands"]
     assert (out / "logs" / "retargeter.log").is_file()

@@ -12,8 +12,9 @@ from geometry_msgs.msg import PoseArray
 from std_msgs.msg import String
 
 from lwl2_ros.core.skeleton import KEYPOINTS
-from lwl2_ros.nodes.common import LATCHED_QOS, NodeConfigError, stamp_ns
+from lwl2_ros.nodes.common import LATCHED_QOS, RECORDER_STATUS, NodeConfigError, stamp_ns
 from lwl2_ros.nodes.mocap_player import MocapPlayer, clip_skeleton
+from lwl2_ros.nodes.recorder import Recorder
 
 
 def points(msg: PoseArray) -> np.ndarray:
@@ -53,6 +54,25 @@ def test_replays_a_bag_restamped(ros, tmp_path):
     stamps = np.array([stamp_ns(f.header.stamp) for f in frames])
     assert np.all(np.diff(stamps) > 0) and abs(stamps[-1] - time.time_ns()) < 5e9  # publish time, not 0
     assert json.loads(info[0].data)["joints"] == list(skel.names)
+
+
+def test_waits_for_the_recorder_to_match_and_every_frame_is_recorded(ros, tmp_path):
+    from lwl2_ros.io.bags import bag_info
+
+    skel = clip_skeleton("walk", list(KEYPOINTS), True)
+    player = ros.make(MocapPlayer, source="walk", loop=False, rate=2.0, wait_for_recorder=["/mocap/skeleton"],
+                      wait_timeout_s=20.0, match_settle_s=0.2)
+    frames = ros.collect(PoseArray, "/mocap/skeleton")
+    ros.spin_until(lambda: False, timeout=1.0)  # no recorder yet: the player waits
+    assert player.state.startswith("waiting for the recorder") and player.sent == 0 and not frames
+    recorder = ros.make(Recorder, output=str(tmp_path / "rec"), topics=["/mocap/skeleton"],
+                        types=["geometry_msgs/msg/PoseArray"])
+    status = ros.collect(String, RECORDER_STATUS, LATCHED_QOS)
+    assert ros.spin_until(lambda: player.state == "finished", timeout=15.0)
+    assert ros.spin_until(lambda: recorder.counts["/mocap/skeleton"] == skel.n_frames, timeout=2.0)
+    assert json.loads(status[-1].data)["matched"] == ["/mocap/skeleton"]
+    recorder.close()
+    assert {t.topic: t.count for t in bag_info(tmp_path / "rec").topics}["/mocap/skeleton"] == skel.n_frames
 
 
 def test_a_bad_source_is_refused(ros):
