@@ -38,10 +38,20 @@ class FeasibilityChecker:
         self.exact = exact or CoalExactChecker(kin, self.capsules.urdf)
         self.fcl = FclExactChecker(kin, self.exact) if second_opinion else None
         self._lower, self._upper = kin.lower, kin.upper
+        self._limits = list(zip(kin.lower.tolist(), kin.upper.tolist()))  # [(lower, upper)] as floats
 
     def within_limits(self, q: np.ndarray) -> bool:
-        """The verdict's limits test: every joint within [lower, upper] (no tolerance)."""
-        return bool((q >= self._lower).all() and (q <= self._upper).all())
+        """The verdict's limits test: every joint within [lower, upper] (no tolerance; NaN is outside).
+
+        Plain float comparisons: a dozen of them cost less than four numpy calls, most of all right after
+        the CPU idled (see the README on the cold penalty)."""
+        values = q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
+        if len(values) != len(self._limits):
+            return False
+        for x, (lo, hi) in zip(values, self._limits):
+            if not lo <= x <= hi:
+                return False
+        return True
 
     def is_feasible(self, q: np.ndarray) -> bool:
         """Fast verdict: within limits, capsules at least `margin` apart, exact geometry free."""

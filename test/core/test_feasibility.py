@@ -43,3 +43,17 @@ def test_bad_shapes_are_reported_not_raised(models):
     bad = kin.neutral()
     bad[2] = np.nan
     assert not feas.check(bad).ok
+
+
+def test_within_limits_matches_the_array_comparison(models, rng):
+    kin, caps, exact = models("theo")
+    checker = FeasibilityChecker(kin, caps, exact)
+    span = kin.upper - kin.lower
+    qs = kin.lower + rng.uniform(-0.05, 1.05, size=(3000, kin.n)) * span  # (3000, n), some just outside
+    qs[::7, 3] = kin.upper[3]  # exactly on a limit: inside
+    qs[::11, 5] = kin.lower[5]
+    qs[::13, 2] = np.nan  # NaN: outside
+    for q in qs:
+        assert checker.within_limits(q) == bool(np.all(q >= kin.lower) and np.all(q <= kin.upper))
+    assert checker.within_limits(list(kin.neutral())) and not checker.within_limits(kin.neutral()[:-1])
+    assert any(checker.within_limits(q) for q in qs) and not all(checker.within_limits(q) for q in qs)
