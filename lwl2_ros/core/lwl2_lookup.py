@@ -139,7 +139,7 @@ class Lwl2Lookup:
         self.k_fit = min(int(k_fit), bank.size)  # a bank smaller than k_fit fits all its poses
         self.fit = fit if self.k_fit >= 2 else "average"  # (a one-pose bank has nothing to fit)
         self.ridge = float(ridge)
-        self._k_query = max(k_max, self.k_fit) if fit == "linear" else k_max
+        self._k_query = max(k_max, self.k_fit) if self.fit == "linear" else k_max
         self._e0 = np.eye(bank.latent_dim + 1)[0]  # (d + 1,)
         self._query1 = np.zeros(bank.latent_dim + 1)  # (d + 1,): [0, z], reused
         self._ridge_unit = np.diag(np.r_[0.0, np.ones(bank.latent_dim)])  # (d + 1, d + 1): the slope's diagonal

@@ -111,7 +111,7 @@ class MocapPlayer(Node):
             Param("wait_for_subscribers", 0, "wait until this many subscribers are matched (0 = do not wait)",
                   low=0, high=64),
             Param("wait_for_recorder", [], "wait until a recorder reports on /lwl2/recorder/status that its own "
-                  "subscriptions matched these topics ([] = do not wait)", kind="string_array"),
+                  "subscriptions matched these topics ([] = do not wait)", kind="string_array", read_only=True),
             Param("wait_timeout_s", 10.0, "give up waiting for subscribers (and the recorder) after this long [s]",
                   low=0.0, high=3600.0),
             Param("match_settle_s", 1.0, "after the subscribers matched, wait this long before the first frame: "
