@@ -490,19 +490,21 @@ class StepGate:
     def __init__(self, names: Sequence[str], vmax: np.ndarray, period: float, max_periods: float = 2.0,
                  tolerance: float = 1e-9, jitter_s: float = 0.004):
         self.names, self.vmax = tuple(names), np.asarray(vmax, dtype=float)  # (n,)
+        self._vmax = self.vmax.tolist()  # the per-command test runs on floats (a dozen numpy calls cost more)
         self.period, self.max_periods, self.tolerance = float(period), float(max_periods), float(tolerance)
         self.jitter = float(jitter_s)
         self.q: np.ndarray | None = None  # (n,) the last accepted command
+        self._q: list[float] = []  # the same as floats
         self.t = 0.0  # its time [s] (steady clock)
-        self._history: deque[tuple[float, np.ndarray]] = deque()  # accepted (time, q), from the one in force a
-        # period ago on
+        self._history: deque[tuple[float, list[float]]] = deque()  # accepted (time, q as floats), from the one
+        # in force a period ago on
 
-    def limit(self, now: float) -> np.ndarray:
-        """(n,) the largest joint steps from the last accepted command allowed at time `now`."""
-        dt = min(max(now - self.t, self.period), self.max_periods * self.period)
-        return self.vmax * dt + self.tolerance
+    def _dt(self, now: float) -> float:
+        """The time the step from the last accepted command may take at `now`: clamped to [1, max_periods]
+        periods."""
+        return min(max(now - self.t, self.period), self.max_periods * self.period)
 
-    def _in_force(self, now: float) -> tuple[float, np.ndarray] | None:
+    def _in_force(self, now: float) -> tuple[float, list[float]] | None:
         """(time, q) of the command that was in force one period before `now` (None: no command yet)."""
         h = self._history
         while len(h) >= 2 and h[1][0] <= now - self.period:
@@ -513,23 +515,29 @@ class StepGate:
         """Why `q` moves too fast (empty: fine, or no command yet)."""
         if self.q is None:
             return []
-        limit = self.limit(now)
-        step = np.abs(q - self.q)
-        out = [f"velocity limit: {self.names[i]} moves {step[i]:.4f} rad, at most {limit[i]:.4f} in "
-               f"{(now - self.t) * 1e3:.1f} ms" for i in np.flatnonzero(step > limit)]
+        values = q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
+        dt, tol = self._dt(now), self.tolerance
         t_ref, q_ref = self._in_force(now)
-        if t_ref < self.t:  # commands since: together they must keep within the limits too
-            elapsed = now - t_ref
-            window = self.vmax * (min(elapsed, 2 * self.period) + self.jitter) + self.tolerance
-            moved = np.abs(q - q_ref)
-            out += [f"velocity limit: {self.names[i]} moves {moved[i]:.4f} rad in {elapsed * 1e3:.1f} ms over "
-                    f"several commands, at most {window[i]:.4f}" for i in np.flatnonzero(moved > window)
-                    if step[i] <= limit[i]]
-        return out
+        several = t_ref < self.t  # commands since the one in force a period ago: together within limits too
+        span = min(now - t_ref, 2 * self.period) + self.jitter
+        out: list[str] = []
+        late: list[str] = []
+        for i, (x, last, ref, v) in enumerate(zip(values, self._q, q_ref, self._vmax)):
+            step, limit = abs(x - last), v * dt + tol
+            if not step <= limit:  # (NaN is a violation)
+                out.append(f"velocity limit: {self.names[i]} moves {step:.4f} rad, at most {limit:.4f} in "
+                           f"{(now - self.t) * 1e3:.1f} ms")
+            elif several and not abs(x - ref) <= v * span + tol:
+                late.append(f"velocity limit: {self.names[i]} moves {abs(x - ref):.4f} rad in "
+                            f"{(now - t_ref) * 1e3:.1f} ms over several commands, at most {v * span + tol:.4f}")
+        if len(values) != len(self._q):
+            out.append(f"velocity limit: {len(values)} joint values, the stream has {len(self._q)}")
+        return out + late
 
     def accept(self, q: np.ndarray, now: float) -> None:
         self.q, self.t = np.array(q, dtype=float), float(now)
-        self._history.append((self.t, self.q))
+        self._q = self.q.tolist()
+        self._history.append((self.t, self._q))
         self._in_force(now)  # (trims the history)
 
 

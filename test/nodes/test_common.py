@@ -1,5 +1,5 @@
-"""nodes/common.py helpers: the real-time velocity gate (StepGate), freezing start-up objects, and the
-parameters' cross-check over start-up overrides."""
+"""nodes/common.py helpers: the real-time velocity gate (StepGate, against its rule in numpy), freezing
+start-up objects, and the parameters' cross-check over start-up overrides."""
 
 from __future__ import annotations
 
@@ -64,6 +64,48 @@ def test_a_burst_after_a_pause_is_bounded():
     assert accepted == 2  # at most two periods (plus the jitter allowance) in one burst
     assert np.all(total <= VMAX * (2 * PERIOD + g.jitter) + 1e-12)
 
+
+
+def _reference_violations(g: StepGate, history: list, q: np.ndarray, now: float) -> list[str]:
+    """The gate's rule in numpy (its earlier implementation): the float version must agree."""
+    if g.q is None:
+        return []
+    dt = min(max(now - g.t, g.period), g.max_periods * g.period)
+    limit = g.vmax * dt + g.tolerance
+    step = np.abs(q - g.q)
+    out = [f"velocity limit: {g.names[i]} moves {step[i]:.4f} rad, at most {limit[i]:.4f} in "
+           f"{(now - g.t) * 1e3:.1f} ms" for i in np.flatnonzero(step > limit)]
+    past = [h for h in history if h[0] <= now - g.period]
+    t_ref, q_ref = past[-1] if past else history[0]
+    if t_ref < g.t:
+        window = g.vmax * (min(now - t_ref, 2 * g.period) + g.jitter) + g.tolerance
+        moved = np.abs(q - q_ref)
+        out += [f"velocity limit: {g.names[i]} moves {moved[i]:.4f} rad in {(now - t_ref) * 1e3:.1f} ms over "
+                f"several commands, at most {window[i]:.4f}" for i in np.flatnonzero(moved > window)
+                if step[i] <= limit[i]]
+    return out
+
+
+def test_the_float_gate_agrees_with_the_array_rule(rng):
+    vmax = rng.uniform(1.0, 4.0, 13)
+    g = StepGate(tuple(f"j{i}" for i in range(13)), vmax, PERIOD, max_periods=1.0)
+    q, t, history, refused = np.zeros(13), 0.0, [], 0
+    g.accept(q, t)
+    history.append((t, q.copy()))
+    for _ in range(3000):
+        t += rng.choice([0.001, PERIOD / 2, PERIOD, 3 * PERIOD])
+        cand = q + rng.uniform(-1.3, 1.3, 13) * vmax * PERIOD
+        why = g.violations(cand, t)
+        assert why == _reference_violations(g, history, cand, t)
+        if why:
+            refused += 1
+        else:
+            g.accept(cand, t)
+            q = cand
+            history.append((t, cand.copy()))
+    assert 100 < refused < 2900
+    assert g.violations(np.full(13, np.nan), t + PERIOD)  # NaN is never within a limit
+    assert "joint values" in g.violations(np.zeros(12), t + PERIOD)[-1]  # nor a wrong length
 
 def test_freeze_startup_objects_takes_the_live_objects_out_of_the_collector():
     import gc
