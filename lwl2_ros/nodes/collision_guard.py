@@ -114,6 +114,7 @@ class CollisionGuard(Node):
         self.period = self.models.period(p["control_period_s"])
         self.joints = JointMap(kin.joint_names)
         self.vmax = kin.velocity_limit * p["velocity_scale"]  # (n,)
+        self._vfield_limit = (self.vmax * (1 + 1e-6) + 1e-9).tolist()  # the velocity field's bound, as floats
         self.gate = StepGate(kin.joint_names, self.vmax, self.period, p["max_step_periods"], jitter_s=p["jitter_s"])
         self.report = Reporter(self, hardware_id=kin.spec.name)
         self.measured: np.ndarray | None = None
@@ -207,10 +208,9 @@ class CollisionGuard(Node):
                 reasons += [f"start jump: {self.joints.names[i]} is {abs(q[i] - self.measured[i]):.3f} rad from "
                             f"{STATES} (max {tol[i]:.3f})" for i in far]
         reasons += self.gate.violations(q, now)
-        if v is not None:
-            fast = np.flatnonzero(np.abs(v) > self.vmax * (1 + 1e-6) + 1e-9)
-            reasons += [f"velocity limit: {self.joints.names[i]} velocity {v[i]:.3f} rad/s (max "
-                        f"{self.vmax[i]:.3f})" for i in fast]
+        if v is not None:  # (floats: cheaper than a few numpy calls per command; NaN is refused)
+            reasons += [f"velocity limit: {self.joints.names[i]} velocity {x:.3f} rad/s (max {self.vmax[i]:.3f})"
+                        for i, (x, lim) in enumerate(zip(v.tolist(), self._vfield_limit)) if not abs(x) <= lim]
         return reasons
 
     def _reject(self, kind: str, message: str, level: bytes = WARN, stamp: Time | None = None) -> None:

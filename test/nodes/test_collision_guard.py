@@ -105,6 +105,25 @@ def test_refuses_colliding_and_too_fast_commands(ros):
         assert checker.is_feasible(np.array(msg.position))
 
 
+def test_refuses_a_command_whose_velocity_field_is_too_fast_or_nan(ros):
+    rig = Rig(ros, np.zeros(13))
+    q0 = rig.kin.neutral()
+    rig.states.publish(rig.guard.joints.msg(q0))
+    assert ros.spin_until(lambda: np.allclose(rig.guard.measured, q0))
+    rig.send(q0)
+    assert len(rig.out) == 1
+    vmax = rig.kin.velocity_limit
+    for bad, why in ((2.0 * vmax[4], f"velocity limit: {rig.kin.joint_names[4]} velocity 13.000 rad/s"),
+                     (float("nan"), "rejected_malformed=1")):  # NaN: refused already when read
+        v = np.zeros(13)
+        v[4] = bad
+        rig.sec += 1
+        rig.send(None, msg=rig.guard.joints.msg(q0, v, stamp=to_stamp(rig.sec * 10**9)))
+        assert ros.spin_until(lambda why=why: why in diagnostics_text(rig.diags)), why
+        np.testing.assert_array_equal(rig.out[-1].velocity, np.zeros(13))  # the held command, not this one
+    assert rig.guard.rejected == 2
+
+
 def test_refuses_an_out_of_limit_command(ros):
     i = 1
     near = np.zeros(13)
