@@ -131,6 +131,8 @@ class TransitionPlanner(Node):
         self.report = Reporter(self, hardware_id=kin.spec.name)
         self.graph = load_graph(p["pose_graph"], p["model_dir"], self.models)
         self.step_limit = kin.velocity_limit * p["velocity_scale"] * self.period + 1e-12  # (n,)
+        # the last-line check of each command, as floats: (lower, upper, step limit) per joint
+        self._sanity = list(zip((kin.lower - 1e-9).tolist(), (kin.upper + 1e-9).tolist(), self.step_limit.tolist()))
         self.stream: StreamingRetargeter | None = None
         self.measured: np.ndarray | None = None  # (n,) latest /joint_states
         self.last_sent: np.ndarray | None = None  # (n,) the last command published
@@ -313,6 +315,18 @@ class TransitionPlanner(Node):
             return False
         return 0.0 <= at + gap - self._now() <= window
 
+    def _sane(self, q: np.ndarray, dt: float) -> bool:
+        """The last line before a command goes out: n finite values within the limits (1e-9 tolerance) and
+        within the velocity limits' step for dt from the last command sent (plain floats: a dozen numpy calls
+        per command would cost more)."""
+        if q.shape != (self.joints.n,):
+            return False
+        scale = dt / self.period
+        for x, last, (lo, hi, step) in zip(q.tolist(), self.last_sent.tolist(), self._sanity):
+            if not (lo <= x <= hi and abs(x - last) <= step * scale + 1e-12):  # (NaN fails every comparison)
+                return False
+        return True
+
     def _emit(self, t0: float) -> None:
         stream = self.stream
         now = self._now()
@@ -328,9 +342,7 @@ class TransitionPlanner(Node):
             if cmd.reason:
                 self.report.problem("held", f"unsafe step refused, holding: {cmd.reason}")
         q, v = cmd.q, cmd.v
-        kin = self.models.kin
-        if (q.shape != (self.joints.n,) or not np.isfinite(q).all() or not kin.within_limits(q)
-                or (np.abs(q - self.last_sent) > self.step_limit * (dt / self.period) + 1e-12).any()):  # never
+        if not self._sane(q, dt):  # never
             self.report.problem("unsafe_command", "the limiter produced an unsafe command: holding", level=ERROR)
             q, v = self.last_sent, np.zeros(self.joints.n)
         self.pub.publish(self.joints.cdr(q, v, stamp=self.stamp))

@@ -398,3 +398,23 @@ def test_estop_with_a_deferred_line_check_pending(ros, judge):
     planner._on_target(serialize_message(target_msg(planner, target, 13)))
     assert planner.stream.mode == "direct"
     np.testing.assert_array_equal(planner.stream.target, target)
+
+
+def test_the_last_line_check_agrees_with_the_array_rule(ros, rng):
+    planner = ros.make(TransitionPlanner, robot="theo", pose_graph="none")
+    kin, period = planner.models.kin, planner.period
+    verdicts = []
+    for _ in range(2000):
+        last = kin.lower + rng.uniform(0.1, 0.9, kin.n) * (kin.upper - kin.lower)
+        dt = float(rng.choice([period, period / 2, 0.001]))
+        q = last + rng.uniform(-1.0, 1.0, kin.n) * planner.step_limit * (dt / period) * 1.02  # some too far
+        if rng.uniform() < 0.2:
+            i = rng.integers(kin.n)
+            q[i] = kin.upper[i] + 1e-6 if rng.uniform() < 0.5 else np.nan
+        planner.last_sent = last
+        expected = bool(np.isfinite(q).all() and kin.within_limits(q)
+                        and not (np.abs(q - last) > planner.step_limit * (dt / period) + 1e-12).any())
+        assert planner._sane(q, dt) == expected
+        verdicts.append(expected)
+    assert 100 < sum(verdicts) < 1900
+    assert not planner._sane(np.zeros(kin.n - 1), period)
