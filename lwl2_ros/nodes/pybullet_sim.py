@@ -61,7 +61,8 @@ class PyBulletSim(Node):
             Param("real_time", True, "step the physics to keep up with the wall clock (else a fixed number of "
                   "steps per publish period)", read_only=True),
             Param("max_steps_per_tick", 4, "real_time: at most this many physics steps per publish period (a "
-                  "sim that falls behind slows down instead of starving the executor)", low=1, high=1000),
+                  "sim that falls behind drops the rest of its backlog instead of starving the executor; counted "
+                  "as dropped_physics_steps on /diagnostics)", low=1, high=1000),
             Param("position_gain", 0.5, "PyBullet position motor gain (kp)", low=0.001, high=10.0),
             Param("velocity_gain", 1.0, "PyBullet position motor velocity gain (kd)", low=0.0, high=10.0),
             Param("max_force", 500.0, "largest motor force/torque [N m]", low=0.1, high=1e5),
@@ -101,6 +102,7 @@ class PyBulletSim(Node):
         self.link_pairs = self.models.exact.link_pairs
         self.estop = False
         self.commands = self.steps = self.contact_checks = self.contact_hits = 0
+        self.dropped_steps = 0  # physics steps skipped to catch up with real time (the robot stood still)
         self.contacts: list[tuple[str, str]] = []
         self._t0, self._last_contact = time.monotonic(), 0.0
         self.pub = self.create_publisher(JointState, STATES, STREAM_QOS)
@@ -162,7 +164,9 @@ class PyBulletSim(Node):
             if p["real_time"]:
                 due = int((now - self._t0) / p["time_step_s"]) - self.steps
                 n = min(max(due, 0), p["max_steps_per_tick"])
-                self.steps += due - n  # too far behind (e.g. a debugger): drop the backlog
+                if due > n:  # too far behind (a busy CPU, a debugger): drop the backlog, and count it
+                    self.steps += due - n
+                    self.dropped_steps += due - n
             else:
                 n = max(1, int(round(p["publish_period_s"] / p["time_step_s"])))
             for _ in range(n):
@@ -185,7 +189,8 @@ class PyBulletSim(Node):
 
     def _diagnose(self) -> None:
         q = self.positions()[: self.joints.n]
-        values = {"commands": self.commands, "physics_steps": self.steps, "contact_checks": self.contact_checks,
+        values = {"commands": self.commands, "physics_steps": self.steps, "dropped_physics_steps": self.dropped_steps,
+                  "contact_checks": self.contact_checks,
                   "contact_checks_with_contact": self.contact_hits, "contacts_now": len(self.contacts),
                   "tracking_error_rad": float(np.max(np.abs(q - self.target))), "estop": self.estop}
         values.update({f"rejected_{k}": n for k, n in self.report.counts.items() if k != "self_contact"})

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from node_harness import ARMS_CROSSED, diagnostics_text
+from node_harness import ARMS_CROSSED, diagnostics_text, last_values
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
@@ -68,3 +68,13 @@ def test_counts_self_contacts(ros):
     assert ros.spin_until(lambda: "self_contact" in diagnostics_text(diags) and sim.contact_hits > 0)
     assert ros.spin_until(lambda: any(st.message == "self-contact" for arr in diags for st in arr.status))
     assert "contacts_now=" in diagnostics_text(diags)
+
+
+def test_a_sim_behind_real_time_counts_the_physics_steps_it_drops(ros):
+    # 20 ms between ticks at a 1 ms physics step, one step per tick: 19 of every 20 are dropped
+    sim = ros.make(PyBulletSim, robot="theo", diagnostics_period_s=0.2, time_step_s=0.001,
+                   publish_period_s=0.02, max_steps_per_tick=1)
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    assert ros.spin_until(lambda: int(last_values(diags, "lwl2_ros/pybullet_sim").get("dropped_physics_steps", 0))
+                          > 50, timeout=5.0)
+    assert 0.8 < sim.dropped_steps / sim.steps < 1.0  # steps counts simulated and dropped ones
