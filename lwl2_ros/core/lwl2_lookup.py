@@ -143,7 +143,6 @@ class Lwl2Lookup:
         self._e0 = np.eye(bank.latent_dim + 1)[0]  # (d + 1,)
         self._query1 = np.zeros(bank.latent_dim + 1)  # (d + 1,): [0, z], reused
         self._ridge_unit = np.diag(np.r_[0.0, np.ones(bank.latent_dim)])  # (d + 1, d + 1): the slope's diagonal
-        self._lower, self._upper = checker.kin.lower, checker.kin.upper
 
     def weights(self, dist: np.ndarray) -> np.ndarray:
         """(k,) normalised weights from (k,) latent distances, nearest first."""
@@ -177,7 +176,7 @@ class Lwl2Lookup:
         if info:
             return None
         q = (u @ xw) @ rows[:, d1:]  # (n,): equivalent weights (k,) times the poses
-        return np.minimum(np.maximum(q, self._lower), self._upper)
+        return self.checker.kin.clip(q)
 
     @property
     def possible_k(self) -> tuple[int, ...]:
