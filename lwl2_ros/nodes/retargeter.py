@@ -109,7 +109,7 @@ class Lwl2Method:
         self.art = load_model_folder(folder, robot=models.kin)
         self.bank = PoseBank(self.art.bank_q, self.art.bank_z, models.checker)
         self.lookup = Lwl2Lookup(self.bank, models.checker, k_max=min(k_max, self.bank.size), kernel=kernel,
-                                  knn_eps=knn_eps, fit=fit, k_fit=min(k_fit, self.bank.size), ridge=ridge)
+                                  knn_eps=knn_eps, fit=fit, k_fit=k_fit, ridge=ridge)
 
     def __call__(self, kp: np.ndarray, hips: np.ndarray | None) -> tuple[np.ndarray, int, float]:
         feats = frame_features(kp, hips)  # (15,) fast single-frame path; None for a degenerate heading
