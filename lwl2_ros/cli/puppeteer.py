@@ -146,13 +146,12 @@ def node_params_files(robot: str, overrides: Path | None) -> list[Path]:
 def start_chain(group, nodes: Sequence[str], per_node: Mapping[str, Mapping[str, object]], robot: str,
                 in_process: bool = False, ready_timeout_s: float = 90.0) -> list[str]:
     """Start `nodes` in `group`: downstream first, wait until each is ready (its log line), the player last;
-    or one `suite` process (plus the recorder). The process names started. ProcessError when a node dies or
-    is not ready within `ready_timeout_s`."""
+    or one `suite` process (plus the recorder). `per_node`: the run's parameters as `chain_parameters` gives
+    them (the player's waits for its subscribers and the recorder included). The process names started.
+    ProcessError when a node dies or is not ready within `ready_timeout_s`."""
     from .processes import write_params_file
 
     per_node = {n: dict(v) for n, v in per_node.items()}
-    if "mocap_player" in per_node and "wait_for_subscribers" not in per_node["mocap_player"]:
-        per_node["mocap_player"]["wait_for_subscribers"] = sum(n in nodes for n in ("retargeter", "recorder"))
     if in_process and "mocap_player" in per_node:
         per_node["mocap_player"].setdefault("start_delay_s", 1.0)  # the planner starts at the first joint states
     overrides = write_params_file(group.log_dir / "params.yaml", per_node)
