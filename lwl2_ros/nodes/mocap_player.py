@@ -198,24 +198,32 @@ class MocapPlayer(Node):
             self.state = f"failed: {err}"
             self.report.problem("playback", f"playback stopped: {type(err).__name__}: {err}")
 
+    def _wait_until(self, done, describe, deadline: float) -> bool:
+        """Poll `done()` every 50 ms until it holds or `deadline` (monotonic) passes, `describe()` as the state
+        meanwhile; whether it holds (False as well when the node stops)."""
+        while not done() and time.monotonic() < deadline:
+            self.state = describe()
+            if self._stop.wait(0.05):
+                return False
+        return done()
+
     def _wait_to_start(self) -> None:
         p = self.params
         if self._stop.wait(p["start_delay_s"]):
             return
         want, deadline = p["wait_for_subscribers"], time.monotonic() + p["wait_timeout_s"]
-        while want and self.pub.get_subscription_count() < want and time.monotonic() < deadline:
-            self.state = f"waiting for {want} subscriber(s)"
-            if self._stop.wait(0.05):
+        if want and not self._wait_until(lambda: self.pub.get_subscription_count() >= want,
+                                         lambda: f"waiting for {want} subscriber(s)", deadline):
+            if self._stop.is_set():
                 return
-        if want and self.pub.get_subscription_count() < want:
             self.report.problem("subscribers", f"only {self.pub.get_subscription_count()} of {want} subscribers "
                                 f"after {p['wait_timeout_s']} s: playing anyway")
         recorded = set(p["wait_for_recorder"])
-        while recorded - self.recorded and time.monotonic() < deadline:
-            self.state = f"waiting for the recorder to match {sorted(recorded - self.recorded)}"
-            if self._stop.wait(0.05):
+        if recorded and not self._wait_until(
+                lambda: not recorded - self.recorded,
+                lambda: f"waiting for the recorder to match {sorted(recorded - self.recorded)}", deadline):
+            if self._stop.is_set():
                 return
-        if recorded - self.recorded:
             self.report.problem("recorder", f"the recorder has not matched {sorted(recorded - self.recorded)} "
                                 f"after {p['wait_timeout_s']} s: playing anyway")
         if want or recorded:
