@@ -35,6 +35,8 @@ retargeter:
     fit: linear                     # linear: locally weighted linear fit first; average: the paper's blends only
     k_fit: 24                       # neighbours of the linear fit
     ridge: 0.1                      # slope regularisation of the linear fit
+    refine_iterations: 1            # Gauss-Newton steps towards the joint-of-interest targets (0 = off)
+    refine_posture: 0.1             # pull of the refinement back to the LWL² pose
     skeleton.hip_joints: [r_hip, l_hip]
     stamp_reset_s: 1.0
     diagnostics_period_s: 1.0

@@ -1,5 +1,5 @@
 """`lwl2 bench retarget`: per-frame compute of the full streaming step (features, ONNX encode, k-NN,
-largest feasible k, transition check and one checked command) on real clips, with the IK retargeter
+largest feasible k, refinement, transition check and one checked command) on real clips, with the IK retargeter
 on the same frames beside it."""
 
 from __future__ import annotations
@@ -37,12 +37,13 @@ def run(args: argparse.Namespace) -> int:
     runner = MethodRunner(robot, "lwl2", args.models, **lookup_options(args))
     builder = TargetBuilder(kin)
     ik = IkRetargeter(kin, robot.caps, robot.exact)
-    step_us, ik_us, ks, modes = [], [], [], []
+    step_us, ik_us, ks, modes, refined = [], [], [], [], []
     for _ in range(max(1, args.repeat)):
         for clip in args.clips or ("walk", "punch", "dance_b", "jump"):
             skel = load_clip(clip)
             kp, hips = skel.keypoint_positions(), skeleton_hip_line(skel)
-            stream = StreamingRetargeter(robot.checker, runner.lookup, runner.art.encode_human, runner.graph)
+            stream = StreamingRetargeter(robot.checker, runner.lookup, runner.art.encode_human, runner.graph,
+                                         refiner=runner.refiner)
             q_ik = kin.neutral()
             targets = builder.targets(kp, hips)
             for t in range(len(kp)):
@@ -52,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
                 step_us.append((time.perf_counter() - t0) * 1e6)
                 ks.append(frame.k)
                 modes.append(frame.mode)
+                refined.append(frame.refined)
                 t0 = time.perf_counter()
                 q_ik = ik.solve(targets[t], q_ik)
                 ik_us.append((time.perf_counter() - t0) * 1e6)
@@ -61,12 +63,14 @@ def run(args: argparse.Namespace) -> int:
               "mean_us": float(step.mean()), "ik_p50_us": float(np.percentile(ik_us, 50)),
               "ik_p99_us": float(np.percentile(ik_us, 99)),
               "k_share": {str(k): float(np.mean(np.array(ks) == k)) for k in sorted(set(runner.lookup.possible_k))},
-              "graph_share": float(np.mean(np.array(modes) == "graph")), "bank": runner.bank.size,
+              "graph_share": float(np.mean(np.array(modes) == "graph")), "refined_share": float(np.mean(refined)),
+              "refine_iterations": runner.refiner.iterations, "bank": runner.bank.size,
               "latent_dim": runner.bank.latent_dim}
     out = console()
     out.print(f"{kin.spec.name}: {len(step)} frames; streaming step p50 {result['p50_us']:.0f} µs, "
               f"p99 {result['p99_us']:.0f} µs, max {result['max_us']:.0f} µs; IK p50 {result['ik_p50_us']:.0f} µs "
-              f"({result['ik_p50_us'] / result['p50_us']:.1f}× ours); k used {result['k_share']}; "
+              f"({result['ik_p50_us'] / result['p50_us']:.1f}× ours); k used {result['k_share']}; refined "
+              f"{result['refined_share']:.0%} ({runner.refiner.iterations} steps); "
               f"bank {runner.bank.size} poses, latent {runner.bank.latent_dim}-D")
     if args.json:
         print_json(result)

@@ -11,8 +11,9 @@ def add_robot_argument(parser: argparse.ArgumentParser, default: str = "theo") -
 
 
 def add_lookup_arguments(parser: argparse.ArgumentParser) -> None:
-    """`--k-max`, `--knn-eps`, `--fit`, `--k-fit` and `--ridge` of the LWL² look-up (the retargeter node's
-    parameters of the same names)."""
+    """`--k-max`, `--knn-eps`, `--fit`, `--k-fit` and `--ridge` of the LWL² look-up and `--refine`,
+    `--refine-posture` of the refinement after it (the retargeter node's parameters of the same names)."""
+    from lwl2_ros.core.joi_refine import DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
     from lwl2_ros.core.lwl2_lookup import (
         DEFAULT_FIT,
         DEFAULT_K_FIT,
@@ -34,12 +35,19 @@ def add_lookup_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"neighbours of the linear fit (default {DEFAULT_K_FIT})")
     parser.add_argument("--ridge", type=float, default=DEFAULT_RIDGE,
                         help=f"slope regularisation of the linear fit (default {DEFAULT_RIDGE:g})")
+    parser.add_argument("--refine", type=int, default=DEFAULT_REFINE_ITERATIONS, metavar="N",
+                        help="Gauss-Newton steps of the LWL² pose towards the frame's joint-of-interest targets, "
+                             f"kept when feasible (default {DEFAULT_REFINE_ITERATIONS}; 0 = the look-up alone)")
+    parser.add_argument("--refine-posture", type=float, default=DEFAULT_REFINE_POSTURE, metavar="W",
+                        help="weight pulling the refinement back to the LWL² pose "
+                             f"(default {DEFAULT_REFINE_POSTURE:g})")
 
 
 def lookup_options(args: argparse.Namespace) -> dict:
-    """The look-up's keyword arguments from `add_lookup_arguments`' options."""
+    """The look-up's and the refinement's keyword arguments (`MethodRunner`) from `add_lookup_arguments`'
+    options."""
     return {"k_max": args.k_max, "knn_eps": args.knn_eps, "fit": args.fit, "k_fit": args.k_fit,
-            "ridge": args.ridge}
+            "ridge": args.ridge, "refine_iterations": args.refine, "refine_posture": args.refine_posture}
 
 
 def console():

@@ -1,8 +1,9 @@
 """The retargeting methods that `lwl2 evaluate` and `lwl2 bench retarget` compare on the same clips.
 
 Each turns a clip into a command stream at the control rate:
-- `lwl2`: the streaming retargeter (ONNX encoder → LWL² lookup with the largest feasible k →
-  straight-line or pose-graph transitions → limited, checked commands);
+- `lwl2`: the streaming retargeter (ONNX encoder → LWL² lookup with the largest feasible k → refinement
+  towards the frame's joint-of-interest targets, kept when feasible → straight-line or pose-graph
+  transitions → limited, checked commands);
 - `decoder`: the WAE's own decoder output P_r(Q_h(x)) (no k-NN, no checks);
 - `ale`: the ALE baseline's decoder output (no checks);
 - `ik`: the IK retargeter (per frame, made collision-free by `resolve`).
@@ -25,6 +26,7 @@ from lwl2_ros.core.exact_collision import CoalExactChecker
 from lwl2_ros.core.feasibility import FeasibilityChecker
 from lwl2_ros.core.features import pose_features
 from lwl2_ros.core.ik import IkRetargeter
+from lwl2_ros.core.joi_refine import DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE, JoiRefiner
 from lwl2_ros.core.kinematics import RobotKinematics
 from lwl2_ros.core.lwl2_lookup import DEFAULT_K_MAX, DEFAULT_KNN_EPS, Lwl2Lookup, PoseBank
 from lwl2_ros.core.pose_graph import PoseGraph
@@ -86,7 +88,9 @@ class MethodRunner:
     """Runs one method on clips (keypoints, hips, targets already computed)."""
 
     def __init__(self, robot: Robot, method: str, models: Path | None = None, graph: bool = True,
-                 k_max: int = DEFAULT_K_MAX, knn_eps: float = DEFAULT_KNN_EPS, **lookup: object):
+                 k_max: int = DEFAULT_K_MAX, knn_eps: float = DEFAULT_KNN_EPS,
+                 refine_iterations: int = DEFAULT_REFINE_ITERATIONS, refine_posture: float = DEFAULT_REFINE_POSTURE,
+                 **lookup: object):
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r}; choices: {list(METHODS)}")
         self.robot, self.method = robot, method
@@ -103,6 +107,7 @@ class MethodRunner:
         if method == "lwl2":
             self.bank = PoseBank(self.art.bank_q.astype(float), self.art.bank_z.astype(float), robot.checker)
             self.lookup = Lwl2Lookup(self.bank, robot.checker, k_max=k_max, knn_eps=knn_eps, **lookup)
+            self.refiner = JoiRefiner(robot.checker, refine_iterations, refine_posture)
 
     def run(self, keypoints: np.ndarray, hips: np.ndarray | None, targets: np.ndarray, fps: float) -> Stream:
         kin = self.robot.kin
@@ -125,7 +130,8 @@ class MethodRunner:
             return Stream(_limited(self.robot, poses, frame_of_tick, check=False), frame_of_tick, seconds)
         first = pose_features(keypoints[:1], None if hips is None else hips[:1])
         start = self.lookup.query(self.art.encode_human(first)[0]).q  # begin at the first frame's pose
-        stream = StreamingRetargeter(self.robot.checker, self.lookup, self.art.encode_human, self.graph, q0=start)
+        stream = StreamingRetargeter(self.robot.checker, self.lookup, self.art.encode_human, self.graph, q0=start,
+                                     refiner=self.refiner)
         commands = np.empty((len(frame_of_tick), kin.n))
         last, held = -1, 0
         for k, f in enumerate(frame_of_tick):

@@ -1,6 +1,7 @@
 """The streaming retargeter: skeleton frames in, joint commands out at the control rate.
 
-Per frame: 15-D features → encoder → latent code → LWL² lookup (largest feasible k) → target. Per
+Per frame: 15-D features → encoder → latent code → LWL² lookup (largest feasible k) → optionally a
+few refinement steps towards the frame's joint-of-interest targets (kept only when feasible) → target. Per
 new target: if the straight line from the current command is free, go there; else map both ends to
 their nearest pose-graph nodes, follow the shortest path, then the last straight line. Per control
 tick: the velocity/acceleration limiter steps towards the next waypoint and checks the command. A bad
@@ -19,6 +20,7 @@ from .command_stream import DEFAULT_ACCELERATION, Command, CommandLimiter
 from .errors import ConfigError
 from .feasibility import FeasibilityChecker
 from .features import frame_features, pose_features
+from .joi_refine import JoiRefiner
 from .lwl2_lookup import Lwl2Lookup
 from .pose_graph import PoseGraph
 from .segment_check import LineChecker, steps_needed
@@ -37,19 +39,21 @@ class FrameResult:
     min_distance: float
     mode: str  # "direct", "graph", "hold"
     reason: str
-    seconds: float  # encode + lookup + transition planning
+    seconds: float  # encode + lookup + refinement + transition planning
+    refined: bool = False  # the target is the refined LWL² pose (else the look-up's own)
 
 
 class StreamingRetargeter:
-    """LWL² targets + transition logic + limited, checked commands."""
+    """LWL² targets (refined by `refiner` when given) + transition logic + limited, checked commands."""
 
     def __init__(self, checker: FeasibilityChecker, lookup: Lwl2Lookup, encode: Encoder,
                  graph: PoseGraph | None = None, q0: np.ndarray | None = None, period_s: float | None = None,
                  velocity_scale: float = 1.0, acceleration: float = DEFAULT_ACCELERATION,
-                 lookahead_steps: int | None = DEFAULT_LOOKAHEAD_STEPS):
+                 lookahead_steps: int | None = DEFAULT_LOOKAHEAD_STEPS, refiner: JoiRefiner | None = None):
         if lookahead_steps is not None and lookahead_steps < 1:
             raise ConfigError(f"lookahead_steps must be >= 1 or None (the whole line), got {lookahead_steps}")
         self.checker, self.lookup, self.encode, self.graph = checker, lookup, encode, graph
+        self.refiner = refiner
         self.lookahead = lookahead_steps
         self._since_check = 0.0  # control periods of motion since the straight line ahead was last checked
         self._target_clearance: float | None = None
@@ -88,8 +92,11 @@ class StreamingRetargeter:
             return FrameResult(False, None, 0, float("nan"), self.mode, "encoder returned non-finite values",
                                time.perf_counter() - t0)
         found = self.lookup.query(z)
-        reason = self.set_target(found.q, found.min_distance - self.checker.capsules.margin)
-        return FrameResult(True, found.q, found.k, found.min_distance, self.mode, reason, time.perf_counter() - t0)
+        q, clearance, refined = found.q, found.min_distance, False
+        if self.refiner is not None:
+            q, clearance, refined = self.refiner.refine_frame(q, clearance, kp, hips)
+        reason = self.set_target(q, clearance - self.checker.capsules.margin)
+        return FrameResult(True, q, found.k, clearance, self.mode, reason, time.perf_counter() - t0, refined)
 
     def set_target(self, target: np.ndarray, clearance: float | None = None, defer: bool = False) -> str:
         """Plan the transition from the current command to a feasible target (its capsule clearance

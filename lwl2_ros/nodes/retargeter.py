@@ -4,8 +4,10 @@ The header stamp of each target is the skeleton's stamp; the names are the robot
 Methods (parameter `method`):
 - `lwl2`: 15-D features → the exported mocap encoder (onnxruntime) → LWL² look-up in the pose bank
   (`fit` linear: the locally weighted linear fit over `k_fit` neighbours when feasible; then, as with
-  `fit` average, the largest feasible k ≤ `k_max`). The model folder is `model_dir` (default `models/<robot>/lwl2`,
-  relative paths resolved against the package's models folders). With `fallback_to_ik` a missing model
+  `fit` average, the largest feasible k ≤ `k_max`) → `refine_iterations` Gauss–Newton steps towards the
+  frame's joint-of-interest targets (DESIGN §4), kept only when the refined pose is feasible. The model
+  folder is `model_dir` (default `models/<robot>/lwl2`, relative paths resolved against the package's
+  models folders). With `fallback_to_ik` a missing model
   falls back to `ik` (and says so).
 - `ik`: the IK retargeter on the targets of DESIGN §4 (no model needed; the evaluation baseline),
   warm-started from the previous target, pushed out of collision by `resolve` when needed.
@@ -31,6 +33,7 @@ from std_msgs.msg import String
 
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.features import frame_features, pose_features
+from lwl2_ros.core.joi_refine import DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
 from lwl2_ros.core.lwl2_lookup import DEFAULT_FIT, DEFAULT_K_FIT, DEFAULT_K_MAX, DEFAULT_KNN_EPS, DEFAULT_RIDGE, FITS
 from lwl2_ros.core.skeleton import KEYPOINTS
 
@@ -102,7 +105,8 @@ class Lwl2Method:
     name = "lwl2"
 
     def __init__(self, models: RobotModels, folder: Path, k_max: int, kernel: str, knn_eps: float,
-                 fit: str, k_fit: int, ridge: float):
+                 fit: str, k_fit: int, ridge: float, refine_iterations: int, refine_posture: float):
+        from lwl2_ros.core.joi_refine import JoiRefiner
         from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
         from lwl2_ros.io.model_artifacts import load_model_folder
 
@@ -110,6 +114,7 @@ class Lwl2Method:
         self.bank = PoseBank(self.art.bank_q, self.art.bank_z, models.checker)
         self.lookup = Lwl2Lookup(self.bank, models.checker, k_max=min(k_max, self.bank.size), kernel=kernel,
                                   knn_eps=knn_eps, fit=fit, k_fit=k_fit, ridge=ridge)
+        self.refiner = JoiRefiner(models.checker, refine_iterations, refine_posture)
 
     def __call__(self, kp: np.ndarray, hips: np.ndarray | None) -> tuple[np.ndarray, int, float]:
         feats = frame_features(kp, hips)  # (15,) fast single-frame path; None for a degenerate heading
@@ -117,7 +122,8 @@ class Lwl2Method:
             feats = pose_features(kp[None], None if hips is None else hips[None])[0]
         z = self.art.encode_human(feats[None])[0]  # (z,) float32; the look-up refuses non-finite codes
         found = self.lookup.query(z)
-        return found.q, found.k, float(found.min_distance)
+        q, clearance, _ = self.refiner.refine_frame(found.q, float(found.min_distance), kp, hips)
+        return q, found.k, clearance
 
 
 def model_folder(value: str, robot_folder: Path) -> Path:
@@ -157,6 +163,11 @@ class Retargeter(Node):
             Param("k_fit", DEFAULT_K_FIT, "neighbours of the linear fit", low=2, high=256, read_only=True),
             Param("ridge", DEFAULT_RIDGE, "slope regularisation of the linear fit", low=1e-9, high=1e3,
                   read_only=True),
+            Param("refine_iterations", DEFAULT_REFINE_ITERATIONS, "Gauss-Newton steps of the LWL² pose towards "
+                  "the frame's joint-of-interest targets, kept when feasible (0 = the look-up alone)", low=0,
+                  high=20, read_only=True),
+            Param("refine_posture", DEFAULT_REFINE_POSTURE, "weight pulling the refinement back to the LWL² "
+                  "pose", low=0.0, high=1e3, read_only=True),
             Param("skeleton.joints", [], "joint names of the PoseArray, in order ([] = from /mocap/skeleton_info)",
                   kind="string_array", check=_unique),
             Param("skeleton.keypoints", [], f"joint names of the keypoints {list(KEYPOINTS)} ([] = from the info, "
@@ -193,7 +204,7 @@ class Retargeter(Node):
         folder = model_folder(p["model_dir"], self.models.kin.spec.folder)
         try:
             return Lwl2Method(self.models, folder, p["k_max"], p["kernel"], p["knn_eps"], p["fit"], p["k_fit"],
-                              p["ridge"])
+                              p["ridge"], p["refine_iterations"], p["refine_posture"])
         except Lwl2Error as err:
             if not p["fallback_to_ik"]:
                 raise NodeConfigError(f"retargeter: cannot load the lwl2 model: {err}") from None

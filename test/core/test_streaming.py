@@ -169,3 +169,32 @@ def test_lookahead_must_be_positive(setup):
     with pytest.raises(ConfigError, match="lookahead_steps"):
         StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f, lookahead_steps=0)
 
+
+
+def test_refined_targets_track_better_and_stay_feasible(setup):
+    """With a refiner the targets are the refined poses when feasible: closer to the frame's joint-of-interest
+    targets than the look-up's own, and every target and command is still feasible."""
+    from lwl2_ros.core.joi_refine import JoiRefiner
+    from lwl2_ros.core.targets import TargetBuilder
+
+    kin, checker, bank = setup
+    skel = load_clip("punch")
+    kp = skel.keypoint_positions()[::4]
+    hips = skel.positions[::4][:, [skel.names.index("r_hip"), skel.names.index("l_hip")]]
+    goals = TargetBuilder(kin).targets(kp, hips)  # (T, 6, 3)
+    errors = {}
+    for iterations in (0, 2):
+        stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f,
+                                     refiner=JoiRefiner(checker, iterations, posture=0.01))
+        err, refined = [], []
+        for t in range(len(kp)):
+            frame = stream.on_frame(kp[t], hips[t])
+            assert frame.accepted and checker.is_feasible(frame.target)
+            assert frame.min_distance == pytest.approx(checker.capsules.min_distance(frame.target)[0])
+            refined.append(frame.refined)
+            err.append(np.linalg.norm(kin.joi_positions(frame.target) - goals[t], axis=1).mean())
+            for _ in range(3):
+                assert checker.is_feasible(stream.tick().q)
+        errors[iterations] = float(np.mean(err))
+        assert any(refined) == (iterations > 0)
+    assert errors[2] < 0.8 * errors[0]

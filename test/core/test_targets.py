@@ -42,3 +42,31 @@ def test_bad_keypoints(models):
     kp[2, 3, 0] = np.nan
     with pytest.raises(SkeletonError, match=r"frames \[2\]"):
         builder.targets(kp)
+
+
+def test_frame_targets_match_targets(robot_name, models, rng):
+    """The float fast path equals the batch version on noisy frames with and without hips, and on real clips;
+    degenerate or NaN frames give None."""
+    from lwl2_ros.core.features import skeleton_hip_line
+    from lwl2_ros.io.mocap import load_clip
+
+    builder = TargetBuilder(models(robot_name)[0])
+    kp = robot_like_human(builder.kin)[0] + rng.normal(0.0, 0.15, (500, 7, 3))  # (500, 7, 3)
+    hips = kp[:, :1] + [[0.0, -0.1, 0.0], [0.0, 0.1, 0.0]] + rng.normal(0.0, 0.05, (500, 2, 3))
+    skel = load_clip("dance_a")
+    cases = [(kp, None), (kp, hips), (skel.keypoint_positions(), skeleton_hip_line(skel))]
+    for points, hip_line in cases:
+        batch = builder.targets(points, hip_line)  # (T, 6, 3)
+        for t in range(len(points)):
+            fast = builder.frame_targets(points[t], None if hip_line is None else hip_line[t])
+            assert fast is not None
+            np.testing.assert_allclose(fast, batch[t], atol=1e-12)
+    vertical = kp[0].copy()
+    vertical[4] = vertical[1] + [0.0, 0.0, 0.3]  # the shoulder line straight up: a degenerate heading
+    assert builder.frame_targets(vertical) is None
+    bent = kp[0].copy()
+    bent[2] = bent[1]  # a zero-length upper arm
+    assert builder.frame_targets(bent) is None
+    bad = kp[0].copy()
+    bad[6, 1] = np.nan
+    assert builder.frame_targets(bad) is None and builder.frame_targets(kp[0], np.full((2, 3), np.nan)) is None

@@ -104,3 +104,33 @@ def test_lwl2_method_reports_k(ros, walk, tiny_model):
     values = last_values(diags, NAME)
     assert values["method"] == "lwl2" and int(values["k"]) in node.method.lookup.possible_k
     assert float(values["min_clearance_mm"]) >= 0 and float(values["latency_p50_ms"]) > 0
+
+
+def test_lwl2_refinement_moves_targets_onto_the_joints_of_interest(ros, walk, tiny_model):
+    """refine_iterations / refine_posture reach the method; the published targets are feasible and closer to
+    the frames' joint-of-interest targets than the look-up's own poses."""
+    from lwl2_ros.core.features import pose_features
+    from lwl2_ros.core.targets import TargetBuilder
+
+    node = ros.make(Retargeter, robot="theo", method="lwl2", model_dir=str(tiny_model("theo")),
+                    fallback_to_ik=False, skeleton__joints=list(walk.names), refine_iterations=3,
+                    refine_posture=0.01)
+    method = node.method
+    assert (method.refiner.iterations, method.refiner.posture) == (3, 0.01)
+    targets = ros.collect(JointState, "/lwl2/target")
+    pub = ros.publisher(PoseArray, "/mocap/skeleton")
+    assert ros.wait_matched(pub)
+    for i in range(10):
+        pub.publish(frame(walk, i, 50 + i))
+    assert ros.spin_until(lambda: len(targets) == 10)
+    kin, builder = node.models.kin, TargetBuilder(node.models.kin)
+    refined, looked_up = [], []
+    for i, t in enumerate(targets):
+        q = np.array(t.position)
+        assert node.models.checker.is_feasible(q)
+        kp, hips = node.map.read(walk.positions[i])
+        goal = builder.targets(kp[None], None if hips is None else hips[None])[0]
+        own = method.lookup.query(method.art.encode_human(pose_features(kp[None], hips[None]))[0]).q
+        refined.append(np.linalg.norm(kin.joi_positions(q) - goal, axis=1).mean())
+        looked_up.append(np.linalg.norm(kin.joi_positions(own) - goal, axis=1).mean())
+    assert np.mean(refined) < 0.9 * np.mean(looked_up)

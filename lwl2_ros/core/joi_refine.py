@@ -1,0 +1,103 @@
+"""Refinement of a retargeted pose towards the frame's joint-of-interest targets (DESIGN §4): a few
+damped Gauss–Newton steps on the weighted JOI position error, pulled back towards the starting pose
+(the LWL² answer) by a posture term, clipped to the joint limits.
+
+LWL² maps human poses to robot poses the autoencoder has seen; for mocap unlike its training data the
+answer is a nearby, human-like, feasible pose whose hands may be some centimetres off. The refinement
+keeps that pose's redundancy (the posture term) and moves the joints of interest onto the targets.
+`refine_frame` checks the refined pose (limits, capsules, exact geometry) and keeps the unrefined one when
+it is infeasible.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg.lapack import dposv
+
+from .errors import ConfigError
+from .feasibility import FeasibilityChecker
+from .robot_spec import JOI_NAMES
+from .targets import TargetBuilder
+
+DEFAULT_REFINE_ITERATIONS = 1  # measured choice, see the README (LWL² retargeting)
+DEFAULT_REFINE_POSTURE = 0.1
+JOI_WEIGHTS = (0.5, 1.0, 1.0, 0.5, 1.0, 1.0)  # r_shoulder, r_elbow, r_hand, l_shoulder, l_elbow, l_hand
+DAMPING = 1e-3
+MAX_STEP_RAD = 0.4  # largest joint change of one step
+
+
+class JoiRefiner:
+    """`iterations` damped Gauss–Newton steps of the joints of interest towards their targets.
+
+    Args:
+        checker: the robot's feasibility check (its kinematics' Pinocchio data is used as scratch space).
+        iterations: steps per call (0 = return the pose unchanged).
+        posture: weight of ‖q − q_start‖² against the weighted squared JOI error [m²/rad²]; larger keeps
+            more of the starting pose.
+    """
+
+    def __init__(self, checker: FeasibilityChecker, iterations: int = DEFAULT_REFINE_ITERATIONS,
+                 posture: float = DEFAULT_REFINE_POSTURE):
+        if int(iterations) != iterations or iterations < 0:
+            raise ConfigError(f"refine iterations must be an integer >= 0, got {iterations}")
+        if not (np.isfinite(posture) and posture >= 0):
+            raise ConfigError(f"refine posture weight must be a finite value >= 0, got {posture}")
+        kin = checker.kin
+        self.checker, self.kin, self.iterations, self.posture = checker, kin, int(iterations), float(posture)
+        self.targets = TargetBuilder(kin)
+        self._ids = [kin.joi_frames[name] for name in JOI_NAMES]
+        self._lower, self._upper = kin.to_pin(kin.lower).copy(), kin.to_pin(kin.upper).copy()  # (n,) Pinocchio order
+        self._sqrt_w = np.repeat(np.sqrt(np.asarray(JOI_WEIGHTS)), 3)  # (18,)
+        self._diag = (DAMPING + self.posture) * np.eye(kin.n)  # (n, n), Pinocchio order (same size)
+        self._jac = np.empty((18, kin.n))  # Pinocchio column order
+        self._pos = np.empty(18)
+
+    def refine(self, q: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """(n,) pose within the limits, `iterations` steps from q (n,) towards targets (6, 3) in the robot's
+        base frame (`TargetBuilder` order: JOI_NAMES)."""
+        kin = self.kin
+        model, data, jac, pos, sw = kin.model, kin.data, self._jac, self._pos, self._sqrt_w
+        goal = np.asarray(targets, dtype=float).reshape(18)
+        start = np.clip(kin.to_pin(np.asarray(q, dtype=float)), self._lower, self._upper)  # (n,) Pinocchio order
+        qp = start.copy()
+        for _ in range(self.iterations):
+            pin.computeJointJacobians(model, data, qp)
+            pin.updateFramePlacements(model, data)
+            for r, fid in enumerate(self._ids):
+                jac[3 * r: 3 * r + 3] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+                pos[3 * r: 3 * r + 3] = data.oMf[fid].translation
+            a = jac * sw[:, None]  # (18, n)
+            rhs = a.T @ ((goal - pos) * sw) + self.posture * (start - qp)  # (n,)
+            _, dq, info = dposv(a.T @ a + self._diag, rhs, overwrite_a=True, overwrite_b=True)
+            if info:  # (positive definite by the damping; checked anyway)
+                break
+            biggest = float(np.abs(dq).max())
+            if biggest > MAX_STEP_RAD:
+                dq *= MAX_STEP_RAD / biggest
+            qp = np.clip(qp + dq, self._lower, self._upper)
+        return kin.from_pin(qp)
+
+
+    def refine_feasible(self, q: np.ndarray, clearance: float, targets: np.ndarray) -> tuple[np.ndarray, float, bool]:
+        """The feasible pose q (n,), of capsule clearance `clearance`, refined towards targets (6, 3):
+        (pose, its clearance, refined?). The refined pose is returned only when it is feasible (limits,
+        capsules, exact geometry); otherwise q itself."""
+        if not self.iterations:
+            return q, clearance, False
+        better = self.refine(q, targets)
+        c = self.checker.feasible_clearance(better)
+        return (q, clearance, False) if c is None else (better, c, True)
+
+    def refine_frame(self, q: np.ndarray, clearance: float, keypoints: np.ndarray,
+                     hip_line: np.ndarray | None = None) -> tuple[np.ndarray, float, bool]:
+        """`refine_feasible` towards the targets of one skeleton frame ((7, 3) keypoints, optional (2, 3)
+        hips; `TargetBuilder`)."""
+        if not self.iterations:
+            return q, clearance, False
+        goal = self.targets.frame_targets(keypoints, hip_line)  # (6, 3); None: a degenerate frame
+        if goal is None:
+            goal = self.targets.targets(keypoints[None], None if hip_line is None else hip_line[None])[0]
+            if not np.isfinite(goal).all():
+                return q, clearance, False
+        return self.refine_feasible(q, clearance, goal)
