@@ -284,7 +284,8 @@ def _report(args, kin, caps, exact, skel, s: Scored, started: float, out) -> int
     rows = [("capsules", capsule_hits), ("exact geometry (coal)", coal_hits), ("exact geometry (python-fcl)", fcl_hits),
             ("PyBullet self-contacts", pybullet_hits), ("joint limits", limit_hits), ("velocity limits", speed_hits)]
     rate = (len(commands) - 1) / s.times[-1] if len(commands) > 1 and s.times[-1] > 0 else 0.0
-    method_text = {"lwl2": "LWL² (encoder, k-NN over the pose bank, largest feasible k)",
+    method_text = {"lwl2": "LWL² (encoder, k-NN over the pose bank, largest feasible k, refined towards the "
+                           "joint-of-interest targets when feasible)",
                    "ik": "IK retargeter (no trained model)"}[s.method]
     lines = [f"# lwl2 demo: {kin.spec.name} following `{Path(skel.source).name}`", "",
              f"- clip: {skel.source} ({skel.n_frames} frames at {skel.fps:.1f} fps, played {args.loops}×, "

@@ -1,9 +1,10 @@
 """`lwl2 retarget CLIP --robot R -o OUT`: offline retargeting of a BVH file, DeepMimic clip or mocap bag to a
 rosbag2 of sensor_msgs/JointState commands at the robot's control rate, plus the same commands as CSV.
 
-The command stream is the streaming retargeter's (LWL² lookup with the largest feasible k, straight-line or
-pose-graph transitions, velocity/acceleration limits), so every command was checked for limits and
-self-collision by capsules and the exact URDF geometry before it was written.
+The command stream is the streaming retargeter's (LWL² lookup with the largest feasible k, refined towards
+the joint-of-interest targets when feasible, straight-line or pose-graph transitions, velocity/acceleration
+limits), so every command was checked for limits and self-collision by capsules and the exact URDF geometry
+before it was written.
 """
 
 from __future__ import annotations
