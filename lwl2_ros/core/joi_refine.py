@@ -33,8 +33,8 @@ class JoiRefiner:
     Args:
         checker: the robot's feasibility check (its kinematics' Pinocchio data is used as scratch space).
         iterations: steps per call (0 = return the pose unchanged).
-        posture: weight of ‖q − q_start‖² against the weighted squared JOI error [m²/rad²]; larger keeps
-            more of the starting pose.
+        posture: weight of ‖q − q_start‖² (q_start: the pose given to `refine`) against the weighted
+            squared JOI error [m²/rad²]; larger keeps more of the starting pose.
     """
 
     def __init__(self, checker: FeasibilityChecker, iterations: int = DEFAULT_REFINE_ITERATIONS,
@@ -77,7 +77,6 @@ class JoiRefiner:
                 dq *= MAX_STEP_RAD / biggest
             qp = np.clip(qp + dq, self._lower, self._upper)
         return kin.from_pin(qp)
-
 
     def refine_feasible(self, q: np.ndarray, clearance: float, targets: np.ndarray) -> tuple[np.ndarray, float, bool]:
         """The feasible pose q (n,), of capsule clearance `clearance`, refined towards targets (6, 3):
