@@ -5,11 +5,14 @@ damped Gauss–Newton steps on the weighted JOI position error, pulled back towa
 LWL² maps human poses to robot poses the autoencoder has seen; for mocap unlike its training data the
 answer is a nearby, human-like, feasible pose whose hands may be some centimetres off. The refinement
 keeps that pose's redundancy (the posture term) and moves the joints of interest onto the targets.
-`refine_frame` checks the refined pose (limits, capsules, exact geometry) and keeps the unrefined one when
-it is infeasible.
+`for_frame` gives the refinement towards one skeleton frame's targets for `Lwl2Lookup.query(refine=...)`,
+which checks the refined pose (limits, capsules, exact geometry) and keeps the unrefined one when it is
+infeasible.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -78,25 +81,15 @@ class JoiRefiner:
             qp = np.clip(qp + dq, self._lower, self._upper)
         return kin.from_pin(qp)
 
-    def refine_feasible(self, q: np.ndarray, clearance: float, targets: np.ndarray) -> tuple[np.ndarray, float, bool]:
-        """The feasible pose q (n,), of capsule clearance `clearance`, refined towards targets (6, 3):
-        (pose, its clearance, refined?). The refined pose is returned only when it is feasible (limits,
-        capsules, exact geometry); otherwise q itself."""
+    def for_frame(self, keypoints: np.ndarray,
+                  hip_line: np.ndarray | None = None) -> Callable[[np.ndarray], np.ndarray] | None:
+        """The refinement q ↦ refine(q, targets) towards one skeleton frame's targets ((7, 3) keypoints,
+        optional (2, 3) hips; `TargetBuilder`), or None with no iterations or a frame without finite targets."""
         if not self.iterations:
-            return q, clearance, False
-        better = self.refine(q, targets)
-        c = self.checker.feasible_clearance(better)
-        return (q, clearance, False) if c is None else (better, c, True)
-
-    def refine_frame(self, q: np.ndarray, clearance: float, keypoints: np.ndarray,
-                     hip_line: np.ndarray | None = None) -> tuple[np.ndarray, float, bool]:
-        """`refine_feasible` towards the targets of one skeleton frame ((7, 3) keypoints, optional (2, 3)
-        hips; `TargetBuilder`)."""
-        if not self.iterations:
-            return q, clearance, False
+            return None
         goal = self.targets.frame_targets(keypoints, hip_line)  # (6, 3); None: a degenerate frame
         if goal is None:
             goal = self.targets.targets(keypoints[None], None if hip_line is None else hip_line[None])[0]
             if not np.isfinite(goal).all():
-                return q, clearance, False
-        return self.refine_feasible(q, clearance, goal)
+                return None
+        return lambda q: self.refine(q, goal)

@@ -6,11 +6,17 @@ Optionally (`fit="linear"`) the first candidate is a locally weighted *linear* r
 neighbours (`k_fit`): a ridge-regularised affine fit q ≈ q* + B (z' − z) of the neighbours' poses on their
 codes, evaluated at the query (order-1 LWR; the paper's weighted average is order 0). The average cannot
 leave the neighbours' convex hull, the fit can follow the map between them; if its pose (clipped to the
-limits) is infeasible, the paper's K..1 averages follow as before."""
+limits) is infeasible, the paper's K..1 averages follow as before.
+
+`query(z, refine=...)` takes a refinement of the answer (e.g. `JoiRefiner` steps towards the frame's
+joint-of-interest targets): the linear fit is refined and its refinement checked first (one feasibility
+check per frame when that is feasible); when it is not, the fit itself, then the averages as before, and
+an average found feasible is refined in turn (kept when feasible)."""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +48,10 @@ class LookupResult:
     min_distance: float
     seconds: float
     neighbours: np.ndarray  # (max(K, k_fit),) bank indices, nearest first (k_fit only with the linear fit)
+    refined: bool = False  # q is the refinement of the k-candidate (`query(refine=...)`)
+
+
+Refinement = Callable[[np.ndarray], np.ndarray]  # (n,) feasible or not → (n,) within limits
 
 
 class PoseBank:
@@ -183,8 +193,9 @@ class Lwl2Lookup:
         """The k a result can report, largest first: k_fit (with the linear fit), then K..1."""
         return ((self.k_fit,) if self.fit == "linear" else ()) + tuple(range(self.k_max, 0, -1))
 
-    def query(self, z: np.ndarray) -> LookupResult:
-        """The pose of the largest feasible k for latent code z (z,): the linear fit, or a blend."""
+    def query(self, z: np.ndarray, refine: Refinement | None = None) -> LookupResult:
+        """The pose of the largest feasible k for latent code z (z,): the linear fit, or a blend; with
+        `refine`, its refinement when that is feasible (see the module docstring)."""
         t0 = time.perf_counter()
         z = np.asarray(z, dtype=float).reshape(-1)
         if z.shape != (self.bank.latent_dim,) or not np.isfinite(z).all():
@@ -192,16 +203,33 @@ class Lwl2Lookup:
         dist, idx = self.bank.tree.query(z, k=self._k_query, eps=self.knn_eps)
         if self._k_query == 1:  # (scalars then)
             dist, idx = np.atleast_1d(dist), np.atleast_1d(idx)
+        check = self.checker.feasible_clearance
         if self.fit == "linear":
             q = self.linear_fit(z, dist[:self.k_fit], idx[:self.k_fit])
-            clearance = None if q is None else self.checker.feasible_clearance(q)
-            if clearance is not None:
-                return LookupResult(q, self.k_fit, clearance, time.perf_counter() - t0, idx)
+            if q is not None:
+                if refine is not None:
+                    better = refine(q)
+                    clearance = check(better)
+                    if clearance is not None:
+                        return LookupResult(better, self.k_fit, clearance, time.perf_counter() - t0, idx, True)
+                clearance = check(q)  # the fit itself (no refinement, or an infeasible one)
+                if clearance is not None:
+                    return LookupResult(q, self.k_fit, clearance, time.perf_counter() - t0, idx)
         poses = self.bank.poses[idx[:self.k_max]]  # (K, n)
         for k in range(self.k_max, 1, -1):
             q = self.weights(dist[:k]) @ poses[:k]
-            clearance = self.checker.feasible_clearance(q)
+            clearance = check(q)
             if clearance is not None:
-                return LookupResult(q, k, clearance, time.perf_counter() - t0, idx)
+                return self._result(q, k, clearance, refine, t0, idx)
         q = poses[0].copy()  # k = 1: a bank pose
-        return LookupResult(q, 1, self.checker.capsules.min_distance(q)[0], time.perf_counter() - t0, idx)
+        return self._result(q, 1, self.checker.capsules.min_distance(q)[0], refine, t0, idx)
+
+    def _result(self, q: np.ndarray, k: int, clearance: float, refine: Refinement | None, t0: float,
+                idx: np.ndarray) -> LookupResult:
+        """The feasible pose q of k, or its refinement when that is feasible."""
+        if refine is not None:
+            better = refine(q)
+            c = self.checker.feasible_clearance(better)
+            if c is not None:
+                return LookupResult(better, k, c, time.perf_counter() - t0, idx, True)
+        return LookupResult(q, k, clearance, time.perf_counter() - t0, idx)

@@ -91,12 +91,10 @@ class StreamingRetargeter:
         if not np.isfinite(z).all():
             return FrameResult(False, None, 0, float("nan"), self.mode, "encoder returned non-finite values",
                                time.perf_counter() - t0)
-        found = self.lookup.query(z)
-        q, clearance, refined = found.q, found.min_distance, False
-        if self.refiner is not None:
-            q, clearance, refined = self.refiner.refine_frame(q, clearance, kp, hips)
-        reason = self.set_target(q, clearance - self.checker.capsules.margin)
-        return FrameResult(True, q, found.k, clearance, self.mode, reason, time.perf_counter() - t0, refined)
+        found = self.lookup.query(z, None if self.refiner is None else self.refiner.for_frame(kp, hips))
+        reason = self.set_target(found.q, found.min_distance - self.checker.capsules.margin)
+        return FrameResult(True, found.q, found.k, found.min_distance, self.mode, reason, time.perf_counter() - t0,
+                           found.refined)
 
     def set_target(self, target: np.ndarray, clearance: float | None = None, defer: bool = False) -> str:
         """Plan the transition from the current command to a feasible target (its capsule clearance

@@ -121,9 +121,8 @@ class Lwl2Method:
         if feats is None:
             feats = pose_features(kp[None], None if hips is None else hips[None])[0]
         z = self.art.encode_human(feats[None])[0]  # (z,) float32; the look-up refuses non-finite codes
-        found = self.lookup.query(z)
-        q, clearance, _ = self.refiner.refine_frame(found.q, float(found.min_distance), kp, hips)
-        return q, found.k, clearance
+        found = self.lookup.query(z, self.refiner.for_frame(kp, hips))
+        return found.q, found.k, float(found.min_distance)
 
 
 def model_folder(value: str, robot_folder: Path) -> Path:

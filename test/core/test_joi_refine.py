@@ -1,5 +1,5 @@
 """Refinement towards joint-of-interest targets: it converges on reachable targets, stays within the
-limits, the posture term keeps the starting pose, and only feasible refinements are kept."""
+limits, the posture term keeps the starting pose; `for_frame` refines towards a skeleton frame's targets."""
 
 from __future__ import annotations
 
@@ -41,8 +41,6 @@ def test_limits_and_zero_iterations(checker, rng):
         assert np.all(q >= kin.lower) and np.all(q <= kin.upper)
     outside = kin.upper + 0.5
     np.testing.assert_array_equal(JoiRefiner(checker, 0).refine(outside, far), kin.upper)
-    q0 = kin.neutral()
-    assert JoiRefiner(checker, 0).refine_feasible(q0, 0.05, far) == (q0, 0.05, False)
 
 
 def test_posture_keeps_the_starting_pose(checker, rng):
@@ -53,27 +51,24 @@ def test_posture_keeps_the_starting_pose(checker, rng):
     assert moves[0] > moves[1] > moves[2] > 0
 
 
-def test_only_feasible_refinements_are_kept(checker, rng):
+def test_for_frame_refines_towards_the_frames_targets(checker):
+    from lwl2_ros.core.features import skeleton_hip_line
+    from lwl2_ros.io.mocap import load_clip
+
     kin = checker.kin
-    refiner = JoiRefiner(checker, 3, posture=0.0)
-    kept = refused = 0
-    while not (kept and refused):
-        q0 = kin.random_poses(1, rng)[0]
-        c0 = checker.feasible_clearance(q0)
-        if c0 is None:
-            continue
-        goal_pose = kin.random_poses(1, rng)[0]
-        q, c, refined = refiner.refine_feasible(q0, c0, kin.joi_positions(goal_pose))
-        candidate = refiner.refine(q0, kin.joi_positions(goal_pose))
-        if refined:
-            kept += 1
-            np.testing.assert_array_equal(q, candidate)
-            assert c == checker.feasible_clearance(candidate)
-        else:
-            refused += 1
-            assert checker.feasible_clearance(candidate) is None
-            assert q is q0 and c == c0
-        assert checker.is_feasible(q)
+    skel = load_clip("punch")
+    kp, hips = skel.keypoint_positions(), skeleton_hip_line(skel)
+    refiner = JoiRefiner(checker, 2, posture=0.01)
+    q0 = kin.neutral()
+    for t in range(0, len(kp), 8):
+        goal = refiner.targets.targets(kp[t:t + 1], hips[t:t + 1])[0]
+        step = refiner.for_frame(kp[t], hips[t])
+        np.testing.assert_allclose(step(q0), refiner.refine(q0, goal), atol=1e-9)
+        assert _error(kin, step(q0), goal) < _error(kin, q0, goal)
+    assert JoiRefiner(checker, 0).for_frame(kp[0], hips[0]) is None
+    bad = kp[0].copy()
+    bad[2] = bad[1]  # a zero-length upper arm: no finite targets
+    assert refiner.for_frame(bad) is None
 
 
 def test_bad_settings(checker):

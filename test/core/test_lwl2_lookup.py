@@ -145,3 +145,35 @@ def test_linear_fit_options_are_checked(bank_and_checker):
     for ridge in (0.0, float("nan")):
         with pytest.raises(ConfigError, match="ridge"):
             Lwl2Lookup(bank, checker, fit="linear", ridge=ridge)
+
+
+@pytest.mark.parametrize("fit", ["linear", "average"])
+def test_a_refinement_is_kept_only_when_feasible(bank_and_checker, rng, fit):
+    """query(refine=...): every answer feasible; an unrefined answer is the look-up's own; a refined one is
+    the refinement of the look-up's own answer, or of the linear fit when only its refinement is feasible."""
+    from lwl2_ros.core.joi_refine import JoiRefiner
+
+    bank, checker = bank_and_checker
+    kin = checker.kin
+    lookup = Lwl2Lookup(bank, checker, fit=fit)
+    refiner = JoiRefiner(checker, 3, posture=0.0)
+    kept = 0
+    for z in rng.normal(size=(120, 3)):
+        goal = kin.joi_positions(kin.random_poses(1, rng)[0])  # (6, 3): often far, so refusals happen
+        plain = lookup.query(z)
+        res = lookup.query(z, lambda q, goal=goal: refiner.refine(q, goal))
+        assert checker.is_feasible(res.q)
+        assert res.min_distance == pytest.approx(checker.capsules.min_distance(res.q)[0])
+        if res.refined:
+            kept += 1
+            assert (np.allclose(res.q, refiner.refine(plain.q, goal), atol=1e-12)
+                    or (fit == "linear" and res.k == lookup.k_fit and plain.k != lookup.k_fit))
+        else:
+            assert res.k == plain.k
+            np.testing.assert_array_equal(res.q, plain.q)
+    assert 0 < kept < 120
+    colliding = next(q for q in kin.random_poses(500, rng) if checker.feasible_clearance(q) is None)
+    for z in rng.normal(size=(20, 3)):
+        res, plain = lookup.query(z, lambda q: colliding.copy()), lookup.query(z)
+        assert not res.refined and res.k == plain.k
+        np.testing.assert_array_equal(res.q, plain.q)
