@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
             targets = builder.targets(kp, hips)
             for t in range(len(kp)):
                 t0 = time.perf_counter()
-                frame = stream.on_frame(kp[t], None if hips is None else hips[t])
+                frame = stream.on_frame(kp[t], None if hips is None else hips[t], 1.0 / skel.fps if t else None)
                 stream.tick()
                 step_us.append((time.perf_counter() - t0) * 1e6)
                 ks.append(frame.k)

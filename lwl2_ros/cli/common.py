@@ -12,8 +12,9 @@ def add_robot_argument(parser: argparse.ArgumentParser, default: str = "theo") -
 
 def add_lookup_arguments(parser: argparse.ArgumentParser) -> None:
     """`--k-max`, `--knn-eps`, `--fit`, `--k-fit` and `--ridge` of the LWL² look-up and `--refine`,
-    `--refine-posture` of the refinement after it (the retargeter node's parameters of the same names)."""
-    from lwl2_ros.core.joi_refine import DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
+    `--refine-posture`, `--refine-box` of the refinement after it (the retargeter node's parameters of the
+    same names, with `refine_` for `refine`)."""
+    from lwl2_ros.core.joi_refine import DEFAULT_REFINE_BOX, DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
     from lwl2_ros.core.lwl2_lookup import (
         DEFAULT_FIT,
         DEFAULT_K_FIT,
@@ -41,13 +42,17 @@ def add_lookup_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--refine-posture", type=float, default=DEFAULT_REFINE_POSTURE, metavar="W",
                         help="weight pulling the refinement back to the LWL² pose "
                              f"(default {DEFAULT_REFINE_POSTURE:g})")
+    parser.add_argument("--refine-box", type=float, default=DEFAULT_REFINE_BOX, metavar="F",
+                        help="the refined target stays within F x velocity limits x frame interval of the last "
+                             f"target (default {DEFAULT_REFINE_BOX:g}; 0 = no bound)")
 
 
 def lookup_options(args: argparse.Namespace) -> dict:
     """The look-up's and the refinement's keyword arguments (`MethodRunner`) from `add_lookup_arguments`'
     options."""
     return {"k_max": args.k_max, "knn_eps": args.knn_eps, "fit": args.fit, "k_fit": args.k_fit,
-            "ridge": args.ridge, "refine_iterations": args.refine, "refine_posture": args.refine_posture}
+            "ridge": args.ridge, "refine_iterations": args.refine, "refine_posture": args.refine_posture,
+            "refine_box": args.refine_box}
 
 
 def console():

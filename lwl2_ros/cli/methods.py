@@ -26,7 +26,12 @@ from lwl2_ros.core.exact_collision import CoalExactChecker
 from lwl2_ros.core.feasibility import FeasibilityChecker
 from lwl2_ros.core.features import pose_features
 from lwl2_ros.core.ik import IkRetargeter
-from lwl2_ros.core.joi_refine import DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE, JoiRefiner
+from lwl2_ros.core.joi_refine import (
+    DEFAULT_REFINE_BOX,
+    DEFAULT_REFINE_ITERATIONS,
+    DEFAULT_REFINE_POSTURE,
+    JoiRefiner,
+)
 from lwl2_ros.core.kinematics import RobotKinematics
 from lwl2_ros.core.lwl2_lookup import DEFAULT_K_MAX, DEFAULT_KNN_EPS, Lwl2Lookup, PoseBank
 from lwl2_ros.core.pose_graph import PoseGraph
@@ -90,7 +95,7 @@ class MethodRunner:
     def __init__(self, robot: Robot, method: str, models: Path | None = None, graph: bool = True,
                  k_max: int = DEFAULT_K_MAX, knn_eps: float = DEFAULT_KNN_EPS,
                  refine_iterations: int = DEFAULT_REFINE_ITERATIONS, refine_posture: float = DEFAULT_REFINE_POSTURE,
-                 **lookup: object):
+                 refine_box: float = DEFAULT_REFINE_BOX, **lookup: object):
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r}; choices: {list(METHODS)}")
         self.robot, self.method = robot, method
@@ -107,7 +112,7 @@ class MethodRunner:
         if method == "lwl2":
             self.bank = PoseBank(self.art.bank_q.astype(float), self.art.bank_z.astype(float), robot.checker)
             self.lookup = Lwl2Lookup(self.bank, robot.checker, k_max=k_max, knn_eps=knn_eps, **lookup)
-            self.refiner = JoiRefiner(robot.checker, refine_iterations, refine_posture)
+            self.refiner = JoiRefiner(robot.checker, refine_iterations, refine_posture, refine_box)
 
     def run(self, keypoints: np.ndarray, hips: np.ndarray | None, targets: np.ndarray, fps: float) -> Stream:
         kin = self.robot.kin
@@ -137,7 +142,7 @@ class MethodRunner:
         for k, f in enumerate(frame_of_tick):
             if f != last:
                 t0 = time.perf_counter()
-                stream.on_frame(keypoints[f], None if hips is None else hips[f])
+                stream.on_frame(keypoints[f], None if hips is None else hips[f], None if last < 0 else (f - last) / fps)
                 seconds[f] = time.perf_counter() - t0
                 last = f
             cmd = stream.tick()

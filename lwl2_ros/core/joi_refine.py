@@ -25,6 +25,7 @@ from .targets import TargetBuilder
 
 DEFAULT_REFINE_ITERATIONS = 1  # measured choice, see the README (LWL² retargeting)
 DEFAULT_REFINE_POSTURE = 0.1
+DEFAULT_REFINE_BOX = 0.8  # × velocity limits × frame interval (measured choice, see the README)
 JOI_WEIGHTS = (0.5, 1.0, 1.0, 0.5, 1.0, 1.0)  # r_shoulder, r_elbow, r_hand, l_shoulder, l_elbow, l_hand
 DAMPING = 1e-3
 MAX_STEP_RAD = 0.4  # largest joint change of one step
@@ -38,16 +39,21 @@ class JoiRefiner:
         iterations: steps per call (0 = return the pose unchanged).
         posture: weight of ‖q − q_start‖² (q_start: the pose given to `refine`) against the weighted
             squared JOI error [m²/rad²]; larger keeps more of the starting pose.
+        box: in `for_frame` with the previous target, each joint stays within box × its velocity limit × the
+            time since that target's frame of it (0 = no bound).
     """
 
     def __init__(self, checker: FeasibilityChecker, iterations: int = DEFAULT_REFINE_ITERATIONS,
-                 posture: float = DEFAULT_REFINE_POSTURE):
+                 posture: float = DEFAULT_REFINE_POSTURE, box: float = DEFAULT_REFINE_BOX):
         if int(iterations) != iterations or iterations < 0:
             raise ConfigError(f"refine iterations must be an integer >= 0, got {iterations}")
         if not (np.isfinite(posture) and posture >= 0):
             raise ConfigError(f"refine posture weight must be a finite value >= 0, got {posture}")
+        if not (np.isfinite(box) and box >= 0):
+            raise ConfigError(f"refine box must be a finite value >= 0 (0 = no bound), got {box}")
         kin = checker.kin
         self.checker, self.kin, self.iterations, self.posture = checker, kin, int(iterations), float(posture)
+        self.box = float(box)
         self.targets = TargetBuilder(kin)
         self._ids = [kin.joi_frames[name] for name in JOI_NAMES]
         self._lower, self._upper = kin.to_pin(kin.lower).copy(), kin.to_pin(kin.upper).copy()  # (n,) Pinocchio order
@@ -56,13 +62,17 @@ class JoiRefiner:
         self._jac = np.empty((18, kin.n))  # Pinocchio column order
         self._pos = np.empty(18)
 
-    def refine(self, q: np.ndarray, targets: np.ndarray) -> np.ndarray:
-        """(n,) pose within the limits, `iterations` steps from q (n,) towards targets (6, 3) in the robot's
-        base frame (`TargetBuilder` order: JOI_NAMES)."""
+    def refine(self, q: np.ndarray, targets: np.ndarray, lower: np.ndarray | None = None,
+               upper: np.ndarray | None = None) -> np.ndarray:
+        """(n,) pose within the limits (and within [lower, upper] (n,) when given), `iterations` steps from q
+        (n,) (clipped into those bounds) towards targets (6, 3) in the robot's base frame (`TargetBuilder`
+        order: JOI_NAMES)."""
         kin = self.kin
+        lo = self._lower if lower is None else kin.to_pin(np.asarray(lower, dtype=float))  # (n,) Pinocchio order
+        hi = self._upper if upper is None else kin.to_pin(np.asarray(upper, dtype=float))
         model, data, jac, pos, sw = kin.model, kin.data, self._jac, self._pos, self._sqrt_w
         goal = np.asarray(targets, dtype=float).reshape(18)
-        start = np.clip(kin.to_pin(np.asarray(q, dtype=float)), self._lower, self._upper)  # (n,) Pinocchio order
+        start = np.clip(kin.to_pin(np.asarray(q, dtype=float)), lo, hi)  # (n,) Pinocchio order
         qp = start.copy()
         for _ in range(self.iterations):
             pin.computeJointJacobians(model, data, qp)  # (with the joint placements)
@@ -77,13 +87,17 @@ class JoiRefiner:
             biggest = float(np.abs(dq).max())
             if biggest > MAX_STEP_RAD:
                 dq *= MAX_STEP_RAD / biggest
-            qp = np.clip(qp + dq, self._lower, self._upper)
+            qp = np.clip(qp + dq, lo, hi)
         return kin.from_pin(qp)
 
-    def for_frame(self, keypoints: np.ndarray,
-                  hip_line: np.ndarray | None = None) -> Callable[[np.ndarray], np.ndarray] | None:
+    def for_frame(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None, near: np.ndarray | None = None,
+                  dt: float | None = None) -> Callable[[np.ndarray], np.ndarray] | None:
         """The refinement q ↦ refine(q, targets) towards one skeleton frame's targets ((7, 3) keypoints,
-        optional (2, 3) hips; `TargetBuilder`), or None with no iterations or a frame without finite targets."""
+        optional (2, 3) hips; `TargetBuilder`), or None with no iterations or a frame without finite targets.
+
+        With `near` (n,), the previous target, and `dt`, the seconds since its frame, the refined pose stays
+        within box × velocity limits × dt of near: the targets then form a sequence the robot can follow,
+        as the IK baseline's per-frame solutions do (README, *LWL² retargeting*)."""
         if not self.iterations:
             return None
         goal = self.targets.frame_targets(keypoints, hip_line)  # (6, 3); None: a degenerate frame
@@ -91,4 +105,10 @@ class JoiRefiner:
             goal = self.targets.targets(keypoints[None], None if hip_line is None else hip_line[None])[0]
             if not np.isfinite(goal).all():
                 return None
-        return lambda q: self.refine(q, goal)
+        if near is None or dt is None or not self.box or not dt > 0:
+            return lambda q: self.refine(q, goal)
+        kin = self.kin
+        reach = kin.velocity_limit * (self.box * float(dt))  # (n,)
+        upper = np.minimum(kin.upper, near + reach)  # (n,)
+        lower = np.minimum(np.maximum(kin.lower, near - reach), upper)
+        return lambda q: self.refine(q, goal, lower, upper)

@@ -71,8 +71,10 @@ class StreamingRetargeter:
     def q(self) -> np.ndarray:
         return self.limiter.q
 
-    def on_frame(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None) -> FrameResult:
-        """Retarget one skeleton frame ((7, 3) keypoints, optional (2, 3) hips) to a new target."""
+    def on_frame(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None,
+                 dt: float | None = None) -> FrameResult:
+        """Retarget one skeleton frame ((7, 3) keypoints, optional (2, 3) hips) to a new target; `dt`, the
+        seconds since the last frame, keeps the refined target within reach of the last one (`JoiRefiner`)."""
         t0 = time.perf_counter()
         kp = np.asarray(keypoints, dtype=float)
         if kp.shape != (7, 3) or not np.isfinite(kp).all() or (
@@ -91,7 +93,8 @@ class StreamingRetargeter:
         if not np.isfinite(z).all():
             return FrameResult(False, None, 0, float("nan"), self.mode, "encoder returned non-finite values",
                                time.perf_counter() - t0)
-        found = self.lookup.query(z, None if self.refiner is None else self.refiner.for_frame(kp, hips))
+        refine = None if self.refiner is None else self.refiner.for_frame(kp, hips, self.target, dt)
+        found = self.lookup.query(z, refine)
         reason = self.set_target(found.q, found.min_distance - self.checker.capsules.margin)
         return FrameResult(True, found.q, found.k, found.min_distance, self.mode, reason, time.perf_counter() - t0,
                            found.refined)

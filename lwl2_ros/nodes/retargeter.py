@@ -33,7 +33,7 @@ from std_msgs.msg import String
 
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.features import frame_features, pose_features
-from lwl2_ros.core.joi_refine import DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
+from lwl2_ros.core.joi_refine import DEFAULT_REFINE_BOX, DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
 from lwl2_ros.core.lwl2_lookup import DEFAULT_FIT, DEFAULT_K_FIT, DEFAULT_K_MAX, DEFAULT_KNN_EPS, DEFAULT_RIDGE, FITS
 from lwl2_ros.core.skeleton import KEYPOINTS
 
@@ -82,8 +82,9 @@ class IkMethod:
         self.ik = IkRetargeter(models.kin, models.caps, models.exact)
         self.q_prev = models.kin.neutral()
 
-    def __call__(self, kp: np.ndarray, hips: np.ndarray | None) -> tuple[np.ndarray, int, float]:
-        """(q (n,), k (0: not a look-up), capsule clearance [m]) of (7, 3) keypoints and (2, 3) hips."""
+    def __call__(self, kp: np.ndarray, hips: np.ndarray | None, dt: float | None) -> tuple[np.ndarray, int, float]:
+        """(q (n,), k (0: not a look-up), capsule clearance [m]) of (7, 3) keypoints and (2, 3) hips (`dt`
+        unused: the IK is warm-started from the last solution)."""
         from lwl2_ros.core.resolve import resolve
 
         m = self.models
@@ -105,7 +106,8 @@ class Lwl2Method:
     name = "lwl2"
 
     def __init__(self, models: RobotModels, folder: Path, k_max: int, kernel: str, knn_eps: float,
-                 fit: str, k_fit: int, ridge: float, refine_iterations: int, refine_posture: float):
+                 fit: str, k_fit: int, ridge: float, refine_iterations: int, refine_posture: float,
+                 refine_box: float):
         from lwl2_ros.core.joi_refine import JoiRefiner
         from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
         from lwl2_ros.io.model_artifacts import load_model_folder
@@ -114,14 +116,17 @@ class Lwl2Method:
         self.bank = PoseBank(self.art.bank_q, self.art.bank_z, models.checker)
         self.lookup = Lwl2Lookup(self.bank, models.checker, k_max=min(k_max, self.bank.size), kernel=kernel,
                                   knn_eps=knn_eps, fit=fit, k_fit=k_fit, ridge=ridge)
-        self.refiner = JoiRefiner(models.checker, refine_iterations, refine_posture)
+        self.refiner = JoiRefiner(models.checker, refine_iterations, refine_posture, refine_box)
+        self.last_q: np.ndarray | None = None  # the last target, which the next refined one stays near
 
-    def __call__(self, kp: np.ndarray, hips: np.ndarray | None) -> tuple[np.ndarray, int, float]:
+    def __call__(self, kp: np.ndarray, hips: np.ndarray | None, dt: float | None) -> tuple[np.ndarray, int, float]:
+        """The target of one frame; `dt` [s] since the last target's frame (None: a new stream)."""
         feats = frame_features(kp, hips)  # (15,) fast single-frame path; None for a degenerate heading
         if feats is None:
             feats = pose_features(kp[None], None if hips is None else hips[None])[0]
         z = self.art.encode_human(feats[None])[0]  # (z,) float32; the look-up refuses non-finite codes
-        found = self.lookup.query(z, self.refiner.for_frame(kp, hips))
+        found = self.lookup.query(z, self.refiner.for_frame(kp, hips, None if dt is None else self.last_q, dt))
+        self.last_q = found.q
         return found.q, found.k, float(found.min_distance)
 
 
@@ -167,6 +172,9 @@ class Retargeter(Node):
                   high=20, read_only=True),
             Param("refine_posture", DEFAULT_REFINE_POSTURE, "weight pulling the refinement back to the LWL² "
                   "pose", low=0.0, high=1e3, read_only=True),
+            Param("refine_box", DEFAULT_REFINE_BOX, "the refined target stays within refine_box x velocity "
+                  "limits x the time since the last target's frame of it (0 = no bound)", low=0.0, high=100.0,
+                  read_only=True),
             Param("skeleton.joints", [], "joint names of the PoseArray, in order ([] = from /mocap/skeleton_info)",
                   kind="string_array", check=_unique),
             Param("skeleton.keypoints", [], f"joint names of the keypoints {list(KEYPOINTS)} ([] = from the info, "
@@ -203,7 +211,7 @@ class Retargeter(Node):
         folder = model_folder(p["model_dir"], self.models.kin.spec.folder)
         try:
             return Lwl2Method(self.models, folder, p["k_max"], p["kernel"], p["knn_eps"], p["fit"], p["k_fit"],
-                              p["ridge"], p["refine_iterations"], p["refine_posture"])
+                              p["ridge"], p["refine_iterations"], p["refine_posture"], p["refine_box"])
         except Lwl2Error as err:
             if not p["fallback_to_ik"]:
                 raise NodeConfigError(f"retargeter: cannot load the lwl2 model: {err}") from None
@@ -260,17 +268,19 @@ class Retargeter(Node):
         if self.map is None:
             self.report.problem("joint_names", self.map_error or "no skeleton joint names yet")
             return
+        dt = None if self.last_ns is None else (ns - self.last_ns) / 1e9  # since the last target's frame
         if self.last_ns is not None and ns <= self.last_ns:
             reset = self.params["stamp_reset_s"]
             if reset > 0 and self.last_ns - ns > reset * 1e9:
                 self.get_logger().info("skeleton stamps jumped back: a new stream")
+                dt = None
             else:
                 self.report.problem("out_of_order", f"stamp {ns / 1e9:.6f} s is not after the last accepted "
                                     f"{self.last_ns / 1e9:.6f} s: frame dropped")
                 return
         try:
             kp, hips = self.map.read(frame.positions)
-            q, k, clearance = self.method(kp, hips)
+            q, k, clearance = self.method(kp, hips, dt)
         except (NodeInputError, Lwl2Error) as err:
             self.report.problem("bad_frame", f"{err}: no target (the last one is kept)")
             return

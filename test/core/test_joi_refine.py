@@ -71,6 +71,31 @@ def test_for_frame_refines_towards_the_frames_targets(checker):
     assert refiner.for_frame(bad) is None
 
 
+def test_for_frame_stays_within_reach_of_the_last_target(checker, rng):
+    """With the previous target and the frame interval, every refinement stays within box × velocity limits ×
+    dt of it (and within the limits); without them, or with box 0, it is the unbounded refinement."""
+    from lwl2_ros.core.features import skeleton_hip_line
+    from lwl2_ros.io.mocap import load_clip
+
+    kin = checker.kin
+    skel = load_clip("dance_a")
+    kp, hips = skel.keypoint_positions(), skeleton_hip_line(skel)
+    for box in (0.5, 1.0):
+        refiner = JoiRefiner(checker, 2, posture=0.01, box=box)
+        near = kin.neutral()
+        for t in range(0, len(kp), 5):
+            q = kin.clip(near + rng.normal(0.0, 0.5, kin.n))  # a look-up answer, maybe far from near
+            step = refiner.for_frame(kp[t], hips[t], near, 1.0 / 30)
+            out = step(q)
+            assert np.all(np.abs(out - near) <= box * kin.velocity_limit / 30 + 1e-12)
+            assert np.all(out >= kin.lower) and np.all(out <= kin.upper)
+            free = refiner.for_frame(kp[t], hips[t])(q)
+            np.testing.assert_array_equal(refiner.for_frame(kp[t], hips[t], near, None)(q), free)
+            np.testing.assert_array_equal(JoiRefiner(checker, 2, 0.01, box=0.0).for_frame(kp[t], hips[t], near,
+                                                                                          1.0 / 30)(q), free)
+            near = out
+
+
 def test_bad_settings(checker):
     with pytest.raises(ConfigError, match="iterations"):
         JoiRefiner(checker, -1)
@@ -78,3 +103,5 @@ def test_bad_settings(checker):
         JoiRefiner(checker, 1.5)
     with pytest.raises(ConfigError, match="posture"):
         JoiRefiner(checker, 1, posture=float("nan"))
+    with pytest.raises(ConfigError, match="box"):
+        JoiRefiner(checker, 1, box=-1.0)

@@ -183,12 +183,16 @@ def test_refined_targets_track_better_and_stay_feasible(setup):
     hips = skel.positions[::4][:, [skel.names.index("r_hip"), skel.names.index("l_hip")]]
     goals = TargetBuilder(kin).targets(kp, hips)  # (T, 6, 3)
     errors = {}
+    dt = 4 / skel.fps
     for iterations in (0, 2):
         stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f,
                                      refiner=JoiRefiner(checker, iterations, posture=0.01))
         err, refined = [], []
         for t in range(len(kp)):
-            frame = stream.on_frame(kp[t], hips[t])
+            last = stream.target
+            frame = stream.on_frame(kp[t], hips[t], dt if t else None)
+            if frame.refined and last is not None:  # within reach of the last target
+                assert np.all(np.abs(frame.target - last) <= kin.velocity_limit * dt + 1e-12)
             assert frame.accepted and checker.is_feasible(frame.target)
             assert frame.min_distance == pytest.approx(checker.capsules.min_distance(frame.target)[0])
             refined.append(frame.refined)

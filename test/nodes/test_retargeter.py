@@ -107,8 +107,8 @@ def test_lwl2_method_reports_k(ros, walk, tiny_model):
 
 
 def test_lwl2_refinement_moves_targets_onto_the_joints_of_interest(ros, walk, tiny_model):
-    """refine_iterations / refine_posture reach the method; the published targets are feasible and closer to
-    the frames' joint-of-interest targets than the look-up's own poses."""
+    """refine_iterations / refine_posture reach the method; the published targets are feasible, each within
+    reach of the last, and closer to the frames' joint-of-interest targets than the look-up's own poses."""
     from lwl2_ros.core.features import pose_features
     from lwl2_ros.core.targets import TargetBuilder
 
@@ -120,10 +120,11 @@ def test_lwl2_refinement_moves_targets_onto_the_joints_of_interest(ros, walk, ti
     targets = ros.collect(JointState, "/lwl2/target")
     pub = ros.publisher(PoseArray, "/mocap/skeleton")
     assert ros.wait_matched(pub)
-    for i in range(10):
-        pub.publish(frame(walk, i, 50 + i))
+    for i in range(10):  # 30 Hz stamps: each target within reach of the last one (refine_box 1)
+        pub.publish(pose_array(walk.positions[i], to_stamp(50 * 10**9 + i * 10**9 // 30)))
     assert ros.spin_until(lambda: len(targets) == 10)
     kin, builder = node.models.kin, TargetBuilder(node.models.kin)
+    reach = kin.velocity_limit * (10**9 // 30 + 1) / 1e9  # (n,)
     refined, looked_up = [], []
     for i, t in enumerate(targets):
         q = np.array(t.position)
@@ -131,6 +132,8 @@ def test_lwl2_refinement_moves_targets_onto_the_joints_of_interest(ros, walk, ti
         kp, hips = node.map.read(walk.positions[i])
         goal = builder.targets(kp[None], None if hips is None else hips[None])[0]
         own = method.lookup.query(method.art.encode_human(pose_features(kp[None], hips[None]))[0]).q
+        if i and not np.allclose(q, own, atol=1e-9):  # a refined target: within reach of the last one
+            assert np.all(np.abs(q - np.array(targets[i - 1].position)) <= reach + 1e-9)
         refined.append(np.linalg.norm(kin.joi_positions(q) - goal, axis=1).mean())
         looked_up.append(np.linalg.norm(kin.joi_positions(own) - goal, axis=1).mean())
     assert np.mean(refined) < 0.9 * np.mean(looked_up)
