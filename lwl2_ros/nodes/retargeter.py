@@ -5,10 +5,10 @@ Methods (parameter `method`):
 - `lwl2`: 15-D features → the exported mocap encoder (onnxruntime) → LWL² look-up in the pose bank
   (`fit` linear: the locally weighted linear fit over `k_fit` neighbours when feasible; then, as with
   `fit` average, the largest feasible k ≤ `k_max`) → `refine_iterations` Gauss–Newton steps towards the
-  frame's joint-of-interest targets (DESIGN §4), kept only when the refined pose is feasible. The model
-  folder is `model_dir` (default `models/<robot>/lwl2`, relative paths resolved against the package's
-  models folders). With `fallback_to_ik` a missing model
-  falls back to `ik` (and says so).
+  frame's joint-of-interest targets (DESIGN §4), within `refine_box` × velocity limits × the stamp
+  interval of the last target, kept only when the refined pose is feasible. The model folder is
+  `model_dir` (default `models/<robot>/lwl2`, relative paths resolved against the package's models
+  folders). With `fallback_to_ik` a missing model falls back to `ik` (and says so).
 - `ik`: the IK retargeter on the targets of DESIGN §4 (no model needed; the evaluation baseline),
   warm-started from the previous target, pushed out of collision by `resolve` when needed.
 
