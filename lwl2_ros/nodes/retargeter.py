@@ -81,6 +81,7 @@ class IkMethod:
         self.builder = TargetBuilder(models.kin)
         self.ik = IkRetargeter(models.kin, models.caps, models.exact)
         self.q_prev = models.kin.neutral()
+        self.last_refined = False  # (no refinement step: the IK is the method)
 
     def __call__(self, kp: np.ndarray, hips: np.ndarray | None, dt: float | None) -> tuple[np.ndarray, int, float]:
         """(q (n,), k (0: not a look-up), capsule clearance [m]) of (7, 3) keypoints and (2, 3) hips (`dt`
@@ -118,6 +119,7 @@ class Lwl2Method:
                                   knn_eps=knn_eps, fit=fit, k_fit=k_fit, ridge=ridge)
         self.refiner = JoiRefiner(models.checker, refine_iterations, refine_posture, refine_box)
         self.last_q: np.ndarray | None = None  # the last target, which the next refined one stays near
+        self.last_refined = False  # the last target is the refined look-up answer
 
     def __call__(self, kp: np.ndarray, hips: np.ndarray | None, dt: float | None) -> tuple[np.ndarray, int, float]:
         """The target of one frame; `dt` [s] since the last target's frame (None: a new stream)."""
@@ -126,7 +128,7 @@ class Lwl2Method:
             feats = pose_features(kp[None], None if hips is None else hips[None])[0]
         z = self.art.encode_human(feats[None])[0]  # (z,) float32; the look-up refuses non-finite codes
         found = self.lookup.query(z, self.refiner.for_frame(kp, hips, None if dt is None else self.last_q, dt))
-        self.last_q = found.q
+        self.last_q, self.last_refined = found.q, found.refined
         return found.q, found.k, float(found.min_distance)
 
 
@@ -196,7 +198,8 @@ class Retargeter(Node):
         self._remap()
         self.last_ns: int | None = None
         self.frames = self.targets = 0
-        self._window: list[tuple[float, int, float]] = []  # (latency s, k, clearance m) since the last status
+        self._window: list[tuple[float, int, float, bool]] = []  # (latency s, k, clearance m, refined) since the
+        # last status
         self.pub = self.create_publisher(JointState, TARGET, STREAM_QOS)
         self.create_subscription(String, SKELETON_INFO, self._on_info, LATCHED_QOS)
         # raw: the CDR bytes are read straight into numpy (cdr.py), without building a Pose object per joint
@@ -293,7 +296,7 @@ class Retargeter(Node):
         self.last_ns = ns
         self.pub.publish(self.joints.cdr(q, stamp=stamp, frame_id=frame_id))  # serialized: no message built
         self.targets += 1
-        self._window.append((time.perf_counter() - t0, k, clearance))
+        self._window.append((time.perf_counter() - t0, k, clearance, self.method.last_refined))
 
     def _diagnose(self) -> None:
         w, self._window = self._window, []
@@ -305,6 +308,7 @@ class Retargeter(Node):
             values.update({"latency_p50_ms": float(np.median(lat)), "latency_max_ms": float(lat.max()),
                            "k": w[-1][1], "k_mean": float(np.mean([x[1] for x in w])),
                            "min_clearance_mm": float(min(x[2] for x in w) * 1e3),
+                           "refined_share": float(np.mean([x[3] for x in w])),
                            "clearance_mm": float(w[-1][2] * 1e3)})
         message = "retargeting" if w else ("waiting for skeleton frames" if self.map else
                                            (self.map_error or "no joint names"))

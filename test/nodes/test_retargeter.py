@@ -114,10 +114,11 @@ def test_lwl2_refinement_moves_targets_onto_the_joints_of_interest(ros, walk, ti
 
     node = ros.make(Retargeter, robot="theo", method="lwl2", model_dir=str(tiny_model("theo")),
                     fallback_to_ik=False, skeleton__joints=list(walk.names), refine_iterations=3,
-                    refine_posture=0.01)
+                    refine_posture=0.01, diagnostics_period_s=0.2)
     method = node.method
     assert (method.refiner.iterations, method.refiner.posture) == (3, 0.01)
     targets = ros.collect(JointState, "/lwl2/target")
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
     pub = ros.publisher(PoseArray, "/mocap/skeleton")
     assert ros.wait_matched(pub)
     for i in range(10):  # 30 Hz stamps: each target within reach of the last one (refine_box 1)
@@ -137,3 +138,5 @@ def test_lwl2_refinement_moves_targets_onto_the_joints_of_interest(ros, walk, ti
         refined.append(np.linalg.norm(kin.joi_positions(q) - goal, axis=1).mean())
         looked_up.append(np.linalg.norm(kin.joi_positions(own) - goal, axis=1).mean())
     assert np.mean(refined) < 0.9 * np.mean(looked_up)
+    assert ros.spin_until(lambda: "refined_share" in last_values(diags, NAME))
+    assert 0.0 < float(last_values(diags, NAME)["refined_share"]) <= 1.0  # the status counts refined targets
