@@ -74,7 +74,7 @@ class StreamingRetargeter:
     def on_frame(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None,
                  dt: float | None = None) -> FrameResult:
         """Retarget one skeleton frame ((7, 3) keypoints, optional (2, 3) hips) to a new target; `dt`, the
-        seconds since the last frame, keeps the refined target within reach of the last one (`JoiRefiner`)."""
+        seconds since the current target's frame, keeps the refined target within reach of it (`JoiRefiner`)."""
         t0 = time.perf_counter()
         kp = np.asarray(keypoints, dtype=float)
         if kp.shape != (7, 3) or not np.isfinite(kp).all() or (

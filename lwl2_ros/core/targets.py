@@ -82,8 +82,9 @@ class TargetBuilder:
         """Fast single-frame `targets` for streaming: (7, 3) keypoints (+ optional (2, 3) hips) → (6, 3).
 
         Plain float arithmetic (as `frame_features`): on one frame the batch version's numpy calls cost
-        ~20 times more. Returns None when the frame is not finite or its heading, torso or a bone is
-        degenerate; `targets` handles those cases (a degenerate heading) or gives NaN (a zero-length bone).
+        tens of times more (16 µs against ~0.7 ms, README). Returns None when the frame is not finite or its
+        heading, torso or a bone is degenerate; `targets` handles those cases (a degenerate heading) or gives
+        NaN (a zero-length bone).
         """
         (hx, hy, hz), rs, re, rh, ls, le, lh = keypoints.tolist()
         if hip_line is not None:
