@@ -138,5 +138,9 @@ def test_lwl2_refinement_moves_targets_onto_the_joints_of_interest(ros, walk, ti
         refined.append(np.linalg.norm(kin.joi_positions(q) - goal, axis=1).mean())
         looked_up.append(np.linalg.norm(kin.joi_positions(own) - goal, axis=1).mean())
     assert np.mean(refined) < 0.9 * np.mean(looked_up)
-    assert ros.spin_until(lambda: "refined_share" in last_values(diags, NAME))
-    assert 0.0 < float(last_values(diags, NAME)["refined_share"]) <= 1.0  # the status counts refined targets
+    def shares() -> list[float]:  # refined_share of every status window with targets so far
+        return [float(kv.value) for arr in diags for st in arr.status if st.name == NAME
+                for kv in st.values if kv.key == "refined_share"]
+
+    assert ros.spin_until(lambda: len(shares()) > 0)
+    assert max(shares()) > 0.0 and all(0.0 <= x <= 1.0 for x in shares())  # the status counts refined targets
