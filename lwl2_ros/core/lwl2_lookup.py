@@ -207,11 +207,9 @@ class Lwl2Lookup:
         if self.fit == "linear":
             q = self.linear_fit(z, dist[:self.k_fit], idx[:self.k_fit])
             if q is not None:
-                if refine is not None:
-                    better = refine(q)
-                    clearance = check(better)
-                    if clearance is not None:
-                        return LookupResult(better, self.k_fit, clearance, time.perf_counter() - t0, idx, True)
+                refined = None if refine is None else self._refined(q, self.k_fit, refine, t0, idx)
+                if refined is not None:
+                    return refined
                 clearance = check(q)  # the fit itself (no refinement, or an infeasible one)
                 if clearance is not None:
                     return LookupResult(q, self.k_fit, clearance, time.perf_counter() - t0, idx)
@@ -227,9 +225,11 @@ class Lwl2Lookup:
     def _result(self, q: np.ndarray, k: int, clearance: float, refine: Refinement | None, t0: float,
                 idx: np.ndarray) -> LookupResult:
         """The feasible pose q of k, or its refinement when that is feasible."""
-        if refine is not None:
-            better = refine(q)
-            c = self.checker.feasible_clearance(better)
-            if c is not None:
-                return LookupResult(better, k, c, time.perf_counter() - t0, idx, True)
-        return LookupResult(q, k, clearance, time.perf_counter() - t0, idx)
+        refined = None if refine is None else self._refined(q, k, refine, t0, idx)
+        return refined if refined is not None else LookupResult(q, k, clearance, time.perf_counter() - t0, idx)
+
+    def _refined(self, q: np.ndarray, k: int, refine: Refinement, t0: float, idx: np.ndarray) -> LookupResult | None:
+        """The refinement of the k-candidate q when it is feasible, else None."""
+        better = refine(q)
+        clearance = self.checker.feasible_clearance(better)
+        return None if clearance is None else LookupResult(better, k, clearance, time.perf_counter() - t0, idx, True)
