@@ -127,7 +127,7 @@ class Lwl2Method:
         if feats is None:
             feats = pose_features(kp[None], None if hips is None else hips[None])[0]
         z = self.art.encode_human(feats[None])[0]  # (z,) float32; the look-up refuses non-finite codes
-        found = self.lookup.query(z, self.refiner.for_frame(kp, hips, None if dt is None else self.last_q, dt))
+        found = self.lookup.query(z, self.refiner.for_frame(kp, hips, self.last_q, dt))  # (dt None: no bound)
         self.last_q, self.last_refined = found.q, found.refined
         return found.q, found.k, float(found.min_distance)
 
