@@ -20,15 +20,17 @@ from scipy.linalg.lapack import dposv
 
 from .errors import ConfigError
 from .feasibility import FeasibilityChecker
+from .ik import IkConfig
 from .robot_spec import JOI_NAMES
 from .targets import TargetBuilder
 
 DEFAULT_REFINE_ITERATIONS = 1  # measured choice, see the README (LWL² retargeting)
 DEFAULT_REFINE_POSTURE = 0.1
 DEFAULT_REFINE_BOX = 0.8  # × velocity limits × frame interval (measured choice, see the README)
-JOI_WEIGHTS = (0.5, 1.0, 1.0, 0.5, 1.0, 1.0)  # r_shoulder, r_elbow, r_hand, l_shoulder, l_elbow, l_hand
-DAMPING = 1e-3
-MAX_STEP_RAD = 0.4  # largest joint change of one step
+_IK = IkConfig()  # the IK baseline's solver settings: the same objective, damping and step bound
+JOI_WEIGHTS = _IK.weights  # r_shoulder, r_elbow, r_hand, l_shoulder, l_elbow, l_hand
+DAMPING = _IK.damping
+MAX_STEP_RAD = _IK.max_step_rad  # largest joint change of one step
 
 
 class JoiRefiner:
