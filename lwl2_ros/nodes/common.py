@@ -620,6 +620,13 @@ def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] 
         if rclpy.ok():
             raise
     finally:
+        # take the nodes off the executor first: the C++ EventsExecutor aborted the process once in CI
+        # ("Destroying callback manager with callbacks remaining") when shut down with them still added
+        for node in nodes:
+            try:
+                executor.remove_node(node)
+            except Exception as err:  # noqa: BLE001 - shutting down: report, go on with the others
+                rclpy.logging.get_logger(name).warning(f"removing {node.get_name()}: {err}")
         executor.shutdown(timeout_sec=1.0)
         for node in reversed(nodes):
             try:
