@@ -26,6 +26,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--models", type=Path, default=None,
                         help="folder with <method>/ model folders (default: the shipped models/<robot>/)")
     parser.add_argument("--out", type=Path, default=Path("lwl2_out/evaluate"), help="where tables and plots go")
+    parser.add_argument("--speed", type=float, default=1.0,
+                        help="play every clip at this multiple of its recorded speed (default 1; 0.25 = four "
+                             "times slower, e.g. to score the retargeting where the velocity limits do not "
+                             "dominate)")
     parser.add_argument("--no-sim", action="store_true", help="skip the PyBullet replay")
     parser.add_argument("--no-plots", action="store_true")
 
@@ -47,6 +51,8 @@ def run(args: argparse.Namespace) -> int:
     unknown = [m for m in methods if m not in METHODS]
     if unknown or not methods:
         raise ConfigError(f"unknown methods {unknown}; choices: {list(METHODS)}")
+    if not (np.isfinite(args.speed) and args.speed > 0):
+        raise ConfigError(f"--speed must be a finite value > 0, got {args.speed}")
     out = console()
     robot = Robot.load(args.robot)
     kin = robot.kin
@@ -73,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
             name = Path(skel.source).name
             series = {}
             for method, runner in runners.items():
-                stream = runner.run(kp, hips, targets, skel.fps)
+                stream = runner.run(kp, hips, targets, skel.fps * args.speed)
                 joi = kin.joi_positions_many(stream.commands)
                 tgt = targets[stream.frame_of_tick]
                 err = tracking_error(joi, tgt)

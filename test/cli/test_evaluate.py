@@ -24,3 +24,18 @@ def test_evaluate_ik(tmp_path, capsys):
 def test_evaluate_rejects_unknown_method(capsys):
     assert main(["evaluate", "--robot", "theo", "--methods", "magic"]) == 1
     assert "unknown methods ['magic']" in capsys.readouterr().err
+
+
+def test_evaluate_speed_stretches_the_clips_time(tmp_path, capsys):
+    """--speed 0.5 plays the clip twice as slowly: twice the control ticks, and slower motion is no harder
+    to follow; a non-positive speed is refused."""
+    frames, errors = {}, {}
+    for speed in ("1", "0.5"):
+        assert main(["evaluate", "--robot", "coman", "--methods", "ik", "--clips", "walk", "--speed", speed,
+                     "--no-sim", "--no-plots", "--out", str(tmp_path / speed), "--json"]) == 0
+        row = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["methods"]["ik"]
+        frames[speed], errors[speed] = row["frames"], row["tracking_mm"]
+    assert abs(frames["0.5"] - 2 * frames["1"]) <= 2
+    assert errors["0.5"] <= errors["1"] + 1.0
+    assert main(["evaluate", "--robot", "coman", "--methods", "ik", "--speed", "0"]) == 1
+    assert "--speed must be a finite value > 0" in capsys.readouterr().err
