@@ -35,8 +35,8 @@ retargeter:
     fit: linear                     # linear: locally weighted linear fit first; average: the paper's blends only
     k_fit: 24                       # neighbours of the linear fit
     ridge: 0.1                      # slope regularisation of the linear fit
-    refine_iterations: 1            # Gauss-Newton steps towards the joint-of-interest targets (0 = off)
-    refine_posture: 0.1             # pull of the refinement back to the LWL² pose
+    refine_iterations: 2            # most Gauss-Newton steps towards the joint-of-interest targets (0 = off)
+    refine_posture: 0.03            # pull of the refinement back to the LWL² pose
     refine_box: 0.8                 # refined target within 0.8 x velocity limits x frame interval of the last
     skeleton.hip_joints: [r_hip, l_hip]
     stamp_reset_s: 1.0

@@ -37,8 +37,9 @@ def add_lookup_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ridge", type=float, default=DEFAULT_RIDGE,
                         help=f"slope regularisation of the linear fit (default {DEFAULT_RIDGE:g})")
     parser.add_argument("--refine", type=int, default=DEFAULT_REFINE_ITERATIONS, metavar="N",
-                        help="Gauss-Newton steps of the LWL² pose towards the frame's joint-of-interest targets, "
-                             f"kept when feasible (default {DEFAULT_REFINE_ITERATIONS}; 0 = the look-up alone)")
+                        help="most Gauss-Newton steps of the LWL² pose towards the frame's joint-of-interest targets "
+                             "(fewer once a step no longer helps), kept when feasible "
+                             f"(default {DEFAULT_REFINE_ITERATIONS}; 0 = the look-up alone)")
     parser.add_argument("--refine-posture", type=float, default=DEFAULT_REFINE_POSTURE, metavar="W",
                         help="weight pulling the refinement back to the LWL² pose "
                              f"(default {DEFAULT_REFINE_POSTURE:g})")

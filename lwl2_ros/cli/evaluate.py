@@ -26,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--models", type=Path, default=None,
                         help="folder with <method>/ model folders (default: the shipped models/<robot>/)")
     parser.add_argument("--out", type=Path, default=Path("lwl2_out/evaluate"), help="where tables and plots go")
-    parser.add_argument("--speed", type=float, default=1.0,
+    parser.add_argument("--speed", type=float, default=1.0, metavar="F",
                         help="play every clip at this multiple of its recorded speed (default 1; 0.25 = four "
                              "times slower, e.g. to score the retargeting where the velocity limits do not "
                              "dominate)")

@@ -1,6 +1,7 @@
 """Refinement of a retargeted pose towards the frame's joint-of-interest targets (DESIGN §4): a few
 damped Gauss–Newton steps on the weighted JOI position error, pulled back towards the starting pose
-(the LWL² answer) by a posture term, clipped to the joint limits.
+(the LWL² answer) by a posture term, clipped to the joint limits; the steps stop early once the mean JOI
+error improves by less than the IK baseline's tolerance.
 
 LWL² maps human poses to robot poses the autoencoder has seen; for mocap unlike its training data the
 answer is a nearby, human-like, feasible pose whose hands may be some centimetres off. The refinement
@@ -24,21 +25,23 @@ from .ik import IkConfig
 from .robot_spec import JOI_NAMES
 from .targets import TargetBuilder
 
-DEFAULT_REFINE_ITERATIONS = 1  # measured choice, see the README (LWL² retargeting)
-DEFAULT_REFINE_POSTURE = 0.1
+DEFAULT_REFINE_ITERATIONS = 2  # at most; measured choice, see the README (LWL² retargeting)
+DEFAULT_REFINE_POSTURE = 0.03
 DEFAULT_REFINE_BOX = 0.8  # × velocity limits × frame interval (measured choice, see the README)
 _IK = IkConfig()  # the IK baseline's solver settings: the same objective, damping and step bound
 JOI_WEIGHTS = _IK.weights  # r_shoulder, r_elbow, r_hand, l_shoulder, l_elbow, l_hand
 DAMPING = _IK.damping
 MAX_STEP_RAD = _IK.max_step_rad  # largest joint change of one step
+TOLERANCE_M = _IK.tolerance_m  # stop when a step improved the mean JOI error by less than this
 
 
 class JoiRefiner:
-    """`iterations` damped Gauss–Newton steps of the joints of interest towards their targets.
+    """Up to `iterations` damped Gauss–Newton steps of the joints of interest towards their targets.
 
     Args:
         checker: the robot's feasibility check (its kinematics' Pinocchio data is used as scratch space).
-        iterations: steps per call (0 = return the pose unchanged).
+        iterations: most steps per call (0 = return the pose unchanged); a step that improved the mean JOI
+            error by less than `TOLERANCE_M` is the last.
         posture: weight of ‖q − q_start‖² (q_start: the pose given to `refine`) against the weighted
             squared JOI error [m²/rad²]; larger keeps more of the starting pose.
         box: in `for_frame` with the previous target, each joint stays within box × its velocity limit × the
@@ -66,7 +69,7 @@ class JoiRefiner:
 
     def refine(self, q: np.ndarray, targets: np.ndarray, lower: np.ndarray | None = None,
                upper: np.ndarray | None = None) -> np.ndarray:
-        """(n,) pose within the limits (and within [lower, upper] (n,) when given), `iterations` steps from q
+        """(n,) pose within the limits (and within [lower, upper] (n,) when given), up to `iterations` steps from q
         (n,) (clipped into those bounds) towards targets (6, 3) in the robot's base frame (`TargetBuilder`
         order: JOI_NAMES)."""
         kin = self.kin
@@ -76,13 +79,19 @@ class JoiRefiner:
         goal = np.asarray(targets, dtype=float).reshape(18)
         start = np.clip(kin.to_pin(np.asarray(q, dtype=float)), lo, hi)  # (n,) Pinocchio order
         qp = start.copy()
+        last = np.inf  # mean JOI error before the previous step [m]
         for _ in range(self.iterations):
             pin.computeJointJacobians(model, data, qp)  # (with the joint placements)
             for r, fid in enumerate(self._ids):  # only the six frames' placements, not all ~45 (−25%)
                 pos[3 * r: 3 * r + 3] = pin.updateFramePlacement(model, data, fid).translation
                 jac[3 * r: 3 * r + 3] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+            err = goal - pos  # (18,)
+            mean = float(np.sqrt((err.reshape(6, 3) ** 2).sum(axis=1)).mean())
+            if last - mean < TOLERANCE_M:  # the previous step did (almost) nothing: converged
+                break
+            last = mean
             a = jac * sw[:, None]  # (18, n)
-            rhs = a.T @ ((goal - pos) * sw) + self.posture * (start - qp)  # (n,)
+            rhs = a.T @ (err * sw) + self.posture * (start - qp)  # (n,)
             _, dq, info = dposv(a.T @ a + self._diag, rhs, overwrite_a=True, overwrite_b=True)
             if info:  # (positive definite by the damping; checked anyway)
                 break

@@ -4,7 +4,7 @@ The header stamp of each target is the skeleton's stamp; the names are the robot
 Methods (parameter `method`):
 - `lwl2`: 15-D features → the exported mocap encoder (onnxruntime) → LWL² look-up in the pose bank
   (`fit` linear: the locally weighted linear fit over `k_fit` neighbours when feasible; then, as with
-  `fit` average, the largest feasible k ≤ `k_max`) → `refine_iterations` Gauss–Newton steps towards the
+  `fit` average, the largest feasible k ≤ `k_max`) → up to `refine_iterations` Gauss–Newton steps towards the
   frame's joint-of-interest targets (DESIGN §4), within `refine_box` × velocity limits × the stamp
   interval of the last target, kept only when the refined pose is feasible. The model folder is
   `model_dir` (default `models/<robot>/lwl2`, relative paths resolved against the package's models
@@ -169,8 +169,9 @@ class Retargeter(Node):
             Param("k_fit", DEFAULT_K_FIT, "neighbours of the linear fit", low=2, high=256, read_only=True),
             Param("ridge", DEFAULT_RIDGE, "slope regularisation of the linear fit", low=1e-9, high=1e3,
                   read_only=True),
-            Param("refine_iterations", DEFAULT_REFINE_ITERATIONS, "Gauss-Newton steps of the LWL² pose towards "
-                  "the frame's joint-of-interest targets, kept when feasible (0 = the look-up alone)", low=0,
+            Param("refine_iterations", DEFAULT_REFINE_ITERATIONS, "most Gauss-Newton steps of the LWL² pose towards "
+                  "the frame's joint-of-interest targets (fewer once a step no longer helps), kept when feasible "
+                  "(0 = the look-up alone)", low=0,
                   high=20, read_only=True),
             Param("refine_posture", DEFAULT_REFINE_POSTURE, "weight pulling the refinement back to the LWL² "
                   "pose", low=0.0, high=1e3, read_only=True),

@@ -32,6 +32,21 @@ def test_converges_on_reachable_targets(checker, rng):
         assert e[0] < e0 and e[2] <= e[1] + 1e-6 and e[2] < 0.1 * e0 + 1e-4
 
 
+def test_stops_once_a_step_no_longer_helps(checker, rng):
+    """A step that improved the mean JOI error by less than the tolerance is the last: more allowed steps
+    then change nothing, and a pose already on its targets takes one (null) step."""
+    kin = checker.kin
+    for _ in range(10):
+        q_true = kin.clip(kin.neutral() + rng.uniform(-0.6, 0.6, kin.n))
+        targets = kin.joi_positions(q_true)
+        q0 = kin.clip(q_true + rng.normal(0.0, 0.1, kin.n))
+        converged = JoiRefiner(checker, 30, posture=0.0).refine(q0, targets)
+        np.testing.assert_array_equal(JoiRefiner(checker, 200, posture=0.0).refine(q0, targets), converged)
+        on_target = JoiRefiner(checker, 5, posture=0.0).refine(q_true, targets)
+        np.testing.assert_array_equal(on_target, JoiRefiner(checker, 1, posture=0.0).refine(q_true, targets))
+        assert np.abs(on_target - q_true).max() < 1e-6
+
+
 def test_limits_and_zero_iterations(checker, rng):
     kin = checker.kin
     far = np.full((6, 3), 5.0)  # unreachable: the steps push joints against their limits
