@@ -13,6 +13,7 @@ infeasible.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -63,9 +64,8 @@ class JoiRefiner:
         self._ids = [kin.joi_frames[name] for name in JOI_NAMES]
         self._lower, self._upper = kin.to_pin(kin.lower).copy(), kin.to_pin(kin.upper).copy()  # (n,) Pinocchio order
         self._sqrt_w = np.repeat(np.sqrt(np.asarray(JOI_WEIGHTS)), 3)  # (18,)
+        self._sqrt_w_col = self._sqrt_w[:, None].copy()  # (18, 1)
         self._diag = (DAMPING + self.posture) * np.eye(kin.n)  # (n, n), Pinocchio order (same size)
-        self._jac = np.empty((18, kin.n))  # Pinocchio column order
-        self._pos = np.empty(18)
 
     def refine(self, q: np.ndarray, targets: np.ndarray, lower: np.ndarray | None = None,
                upper: np.ndarray | None = None) -> np.ndarray:
@@ -75,30 +75,35 @@ class JoiRefiner:
         kin = self.kin
         lo = self._lower if lower is None else kin.to_pin(np.asarray(lower, dtype=float))  # (n,) Pinocchio order
         hi = self._upper if upper is None else kin.to_pin(np.asarray(upper, dtype=float))
-        model, data, jac, pos, sw = kin.model, kin.data, self._jac, self._pos, self._sqrt_w
+        model, data, ids, sw = kin.model, kin.data, self._ids, self._sqrt_w
         goal = np.asarray(targets, dtype=float).reshape(18)
-        start = np.clip(kin.to_pin(np.asarray(q, dtype=float)), lo, hi)  # (n,) Pinocchio order
-        qp = start.copy()
-        last = np.inf  # mean JOI error before the previous step [m]
+        start = np.minimum(np.maximum(kin.to_pin(np.asarray(q, dtype=float)), lo), hi)  # (n,) Pinocchio order
+        qp = start
+        last = math.inf  # mean JOI error before the previous step [m]
+        # (a call costs ~80 µs per step hot when written with slice assignments and numpy reductions on
+        # these 18 numbers; lists of Pinocchio results, one concatenate each and plain floats take half)
         for _ in range(self.iterations):
             pin.computeJointJacobians(model, data, qp)  # (with the joint placements)
-            for r, fid in enumerate(self._ids):  # only the six frames' placements, not all ~45 (−25%)
-                pos[3 * r: 3 * r + 3] = pin.updateFramePlacement(model, data, fid).translation
-                jac[3 * r: 3 * r + 3] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+            # only the six frames' placements, not all ~45 (−25%)
+            pos = np.concatenate([pin.updateFramePlacement(model, data, f).translation for f in ids])  # (18,)
+            jac = np.concatenate([pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[:3] for f in ids])
             err = goal - pos  # (18,)
-            mean = float(np.sqrt((err.reshape(6, 3) ** 2).sum(axis=1)).mean())
+            mean = _mean_norm3(err.tolist())
             if last - mean < TOLERANCE_M:  # the previous step did (almost) nothing: converged
                 break
             last = mean
-            a = jac * sw[:, None]  # (18, n)
-            rhs = a.T @ (err * sw) + self.posture * (start - qp)  # (n,)
-            _, dq, info = dposv(a.T @ a + self._diag, rhs, overwrite_a=True, overwrite_b=True)
+            a = jac * self._sqrt_w_col  # (18, n), Pinocchio column order
+            at = a.T
+            rhs = at @ (err * sw)  # (n,)
+            if self.posture:
+                rhs += self.posture * (start - qp)
+            _, dq, info = dposv(at @ a + self._diag, rhs, overwrite_a=True, overwrite_b=True)
             if info:  # (positive definite by the damping; checked anyway)
                 break
-            biggest = float(np.abs(dq).max())
+            biggest = max(float(dq.max()), -float(dq.min()))
             if biggest > MAX_STEP_RAD:
                 dq *= MAX_STEP_RAD / biggest
-            qp = np.clip(qp + dq, lo, hi)
+            qp = np.minimum(np.maximum(qp + dq, lo), hi)
         return kin.from_pin(qp)
 
     def for_frame(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None, near: np.ndarray | None = None,
@@ -123,3 +128,10 @@ class JoiRefiner:
         upper = np.minimum(kin.upper, near + reach)  # (n,)
         lower = np.minimum(np.maximum(kin.lower, near - reach), upper)
         return lambda q: self.refine(q, goal, lower, upper)
+
+
+def _mean_norm3(e: list[float]) -> float:
+    """Mean length of the six 3-vectors in e (18 floats)."""
+    h = math.hypot
+    return (h(e[0], e[1], e[2]) + h(e[3], e[4], e[5]) + h(e[6], e[7], e[8]) + h(e[9], e[10], e[11])
+            + h(e[12], e[13], e[14]) + h(e[15], e[16], e[17])) / 6.0
