@@ -80,8 +80,8 @@ class JoiRefiner:
         start = np.minimum(np.maximum(kin.to_pin(np.asarray(q, dtype=float)), lo), hi)  # (n,) Pinocchio order
         qp = start
         last = math.inf  # mean JOI error before the previous step [m]
-        # (a call costs ~80 µs per step hot when written with slice assignments and numpy reductions on
-        # these 18 numbers; lists of Pinocchio results, one concatenate each and plain floats take half)
+        # (lists of Pinocchio results with one concatenate each and the mean in plain floats: −25% per call
+        # hot against slice assignments and numpy reductions on these 18 numbers)
         for _ in range(self.iterations):
             pin.computeJointJacobians(model, data, qp)  # (with the joint placements)
             # only the six frames' placements, not all ~45 (−25%)

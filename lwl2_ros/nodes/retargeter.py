@@ -171,8 +171,7 @@ class Retargeter(Node):
                   read_only=True),
             Param("refine_iterations", DEFAULT_REFINE_ITERATIONS, "most Gauss-Newton steps of the LWL² pose towards "
                   "the frame's joint-of-interest targets (fewer once a step no longer helps), kept when feasible "
-                  "(0 = the look-up alone)", low=0,
-                  high=20, read_only=True),
+                  "(0 = the look-up alone)", low=0, high=20, read_only=True),
             Param("refine_posture", DEFAULT_REFINE_POSTURE, "weight pulling the refinement back to the LWL² "
                   "pose", low=0.0, high=1e3, read_only=True),
             Param("refine_box", DEFAULT_REFINE_BOX, "the refined target stays within refine_box x velocity "
