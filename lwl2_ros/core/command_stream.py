@@ -1,6 +1,7 @@
 """Joint commands at the control rate from a stream of target poses: velocity and acceleration limits,
 and every command checked before it leaves (limits, capsules, exact geometry). An unsafe or invalid
-step is never emitted: the stream holds the last safe command and says why."""
+step is never emitted: the stream holds the last safe command and says why (a hold, like a joint limit,
+stops at once, whatever the acceleration limit)."""
 
 from __future__ import annotations
 
@@ -73,7 +74,12 @@ class CommandLimiter:
         if reach < 1e-12:
             v_des = np.zeros_like(error)
         else:
-            speed = min(1.0, reach / dt, math.sqrt(2.0 * self._alpha * reach))  # fraction of full speed, braking
+            # fraction of full speed: at most the speed from which the line acceleration stops the motion
+            # within `reach` in whole control steps (the discrete form of sqrt(2·α·reach), which arrives too
+            # fast by about half a step's deceleration)
+            ad = self._alpha * dt
+            brake = ad * (math.sqrt(0.25 + 2.0 * reach / (ad * dt)) - 0.5)
+            speed = min(1.0, reach / dt, brake)
             v_des = (speed / reach) * error
         dv = self.amax * dt
         v = self.v + np.minimum(np.maximum(v_des - self.v, -dv), dv)
@@ -81,9 +87,12 @@ class CommandLimiter:
         if over > 1.0:
             v = v / over
         step = v * dt
-        step = np.where(np.abs(step) > np.abs(error), error, step)  # never step past the target
-        # braking from an earlier direction can carry a joint past the line to the target: stop it at its limit
-        q_next = np.minimum(np.maximum(self.q + step, self._lower), self._upper)
+        # a joint that would pass its target lands on it when that is within the acceleration limit; else it
+        # brakes as the limit allows and comes back (a moving target, or braking from an earlier direction:
+        # stopping it dead at the target took up to ~20× the acceleration limit in 6–11% of the commands)
+        land = (np.abs(step) > np.abs(error)) & (np.abs(error / dt - self.v) <= dv + 1e-12)
+        step = np.where(land, error, step)
+        q_next = np.minimum(np.maximum(self.q + step, self._lower), self._upper)  # (a joint limit stops dead)
         step = q_next - self.q
         if not self.check:
             self.v, self.q = step / dt, q_next

@@ -49,6 +49,32 @@ def test_an_early_command_moves_only_as_far_as_its_time_allows(checker):
     assert moved > 0.5  # near full speed on the way (the acceleration limit decides how near)
 
 
+def test_respects_the_acceleration_limit_on_moving_targets(checker, rng):
+    """Targets that move every few periods (as mocap frames do): the velocity changes by at most the
+    acceleration limit per period, also where a joint would pass its target (it brakes and comes back
+    instead of stopping dead there); only holds and joint limits stop at once. When the target stops,
+    the stream lands on it."""
+    kin = checker.kin
+    period = 0.008
+    limiter = CommandLimiter(checker, kin.neutral(), period)
+    span = kin.upper - kin.lower
+    lo, hi = kin.lower + 0.3 * span, kin.upper - 0.3 * span
+    target = np.clip(kin.neutral(), lo, hi)
+    prev_v, checked = np.zeros(kin.n), 0
+    for k in range(1200):
+        if k % 4 == 0 and k < 800:
+            target = np.clip(target + rng.normal(0.0, 0.08, kin.n), lo, hi)
+        cmd = limiter.step(target)
+        at_limit = np.any(np.isclose(cmd.q, kin.lower) | np.isclose(cmd.q, kin.upper))
+        if not cmd.held and not at_limit:
+            assert np.abs(cmd.v - prev_v).max() <= limiter.amax * period + 1e-9
+            checked += 1
+        assert np.all(np.abs(cmd.v) <= kin.velocity_limit + 1e-9)
+        prev_v = cmd.v
+    assert checked > 1000
+    np.testing.assert_allclose(cmd.q, target, atol=1e-9)
+
+
 def test_holds_instead_of_emitting_a_colliding_command(checker):
     kin = checker.kin
     limiter = CommandLimiter(checker, kin.neutral(), 0.008)
