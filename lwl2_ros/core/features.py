@@ -227,6 +227,23 @@ class FeatureStats:
                    float(d.get("min_std", 1e-3)))
 
 
+def heading_axis(r_shoulder: list[float], l_shoulder: list[float],
+                 hips: list[list[float]] | None = None) -> tuple[float, float] | None:
+    """The heading frame's x axis (cx, cy, 0) of one frame in plain floats (`frame_features`, `TargetBuilder
+    .frame_targets`): perpendicular to the hip line (right → left hip, `hips` as two 3-lists) or else the
+    shoulder line, horizontal; its y axis is z × x = (−cy, cx, 0). None when that line is within ~6° of
+    vertical or not finite (the batch `heading_frames` handles those frames)."""
+    if hips is not None:
+        (ax, ay, az), (bx, by, bz) = hips  # right hip, left hip
+        fx, fy, fz = bx - ax, by - ay, bz - az
+    else:
+        fx, fy, fz = l_shoulder[0] - r_shoulder[0], l_shoulder[1] - r_shoulder[1], l_shoulder[2] - r_shoulder[2]
+    norm = math.sqrt(fx * fx + fy * fy)  # |(lr × z)|, horizontal
+    if not norm >= 0.1 * math.sqrt(fx * fx + fy * fy + fz * fz) or norm == 0.0:  # (also for NaN)
+        return None
+    return fy / norm, -fx / norm
+
+
 def frame_features(kp: np.ndarray, hip_line: np.ndarray | None = None) -> np.ndarray | None:
     """Fast single-frame `pose_features` for streaming: (7, 3) keypoints (+ optional (2, 3) hips) → (15,).
 
@@ -239,18 +256,15 @@ def frame_features(kp: np.ndarray, hip_line: np.ndarray | None = None) -> np.nda
     """
     (hx, hy, hz), rs, re, rh, ls, le, lh = kp.tolist()
     coords = [hx, hy, hz, *rs, *re, *rh, *ls, *le, *lh]
-    if hip_line is not None:
-        (ax, ay, az), (bx, by, bz) = hip_line.tolist()  # right hip, left hip
-        coords += (ax, ay, az, bx, by, bz)
-        fx, fy, fz = bx - ax, by - ay, bz - az
-    else:
-        fx, fy, fz = ls[0] - rs[0], ls[1] - rs[1], ls[2] - rs[2]
+    hips = None if hip_line is None else hip_line.tolist()
+    if hips is not None:
+        coords += (*hips[0], *hips[1])
     if not all(map(math.isfinite, coords)):
         return None
-    norm = math.sqrt(fx * fx + fy * fy)  # |(lr × z)|, horizontal
-    if not norm >= 0.1 * math.sqrt(fx * fx + fy * fy + fz * fz) or norm == 0.0:
+    heading = heading_axis(rs, ls, hips)
+    if heading is None:
         return None
-    cx, cy = fy / norm, -fx / norm  # heading x axis; y axis = z × x = (-cy, cx, 0)
+    cx, cy = heading
     bones = (((rs[0] + ls[0]) * 0.5 - hx, (rs[1] + ls[1]) * 0.5 - hy, (rs[2] + ls[2]) * 0.5 - hz),  # neck − hips
              (re[0] - rs[0], re[1] - rs[1], re[2] - rs[2]), (rh[0] - re[0], rh[1] - re[1], rh[2] - re[2]),
              (le[0] - ls[0], le[1] - ls[1], le[2] - ls[2]), (lh[0] - le[0], lh[1] - le[1], lh[2] - le[2]))

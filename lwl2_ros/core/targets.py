@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .features import heading_frames, skeleton_hip_line
+from .features import heading_axis, heading_frames, skeleton_hip_line
 from .kinematics import RobotKinematics
 from .skeleton import Skeleton, SkeletonError
 
@@ -87,15 +87,10 @@ class TargetBuilder:
         NaN (a zero-length bone).
         """
         (hx, hy, hz), rs, re, rh, ls, le, lh = keypoints.tolist()
-        if hip_line is not None:
-            (ax, ay, az), (bx, by, bz) = hip_line.tolist()  # right hip, left hip
-            fx, fy, fz = bx - ax, by - ay, bz - az
-        else:
-            fx, fy, fz = ls[0] - rs[0], ls[1] - rs[1], ls[2] - rs[2]
-        norm = math.sqrt(fx * fx + fy * fy)  # |(lr × z)|, horizontal
-        if not (norm >= 0.1 * math.sqrt(fx * fx + fy * fy + fz * fz) and norm > 0.0):
-            return None  # (also for NaN)
-        cx, cy = fy / norm, -fx / norm  # heading x axis; y axis = z × x = (-cy, cx, 0)
+        heading = heading_axis(rs, ls, None if hip_line is None else hip_line.tolist())
+        if heading is None:
+            return None
+        cx, cy = heading  # heading x axis; y axis = (-cy, cx, 0)
         local = [((x - hx) * cx + (y - hy) * cy, (y - hy) * cx - (x - hx) * cy, z - hz)  # in the heading frame
                  for x, y, z in (rs, re, rh, ls, le, lh)]
         (rsx, rsy, rsz), _, _, (lsx, lsy, lsz), _, _ = local
