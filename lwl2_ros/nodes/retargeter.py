@@ -81,11 +81,11 @@ class IkMethod:
         self.builder = TargetBuilder(models.kin)
         self.ik = IkRetargeter(models.kin, models.caps, models.exact)
         self.q_prev = models.kin.neutral()
-        self.last_refined = False  # (no refinement step: the IK is the method)
 
-    def __call__(self, kp: np.ndarray, hips: np.ndarray | None, dt: float | None) -> tuple[np.ndarray, int, float]:
-        """(q (n,), k (0: not a look-up), capsule clearance [m]) of (7, 3) keypoints and (2, 3) hips (`dt`
-        unused: the IK is warm-started from the last solution)."""
+    def __call__(self, kp: np.ndarray, hips: np.ndarray | None,
+                 dt: float | None) -> tuple[np.ndarray, int, float, bool]:
+        """(q (n,), k (0: not a look-up), capsule clearance [m], refined (never: the IK is the method)) of
+        (7, 3) keypoints and (2, 3) hips (`dt` unused: the IK is warm-started from the last solution)."""
         from lwl2_ros.core.resolve import resolve
 
         m = self.models
@@ -98,7 +98,7 @@ class IkMethod:
             if not m.checker.is_feasible(q):
                 raise RetargetError("IK pose collides and resolve did not make it feasible")
         self.q_prev = q
-        return q, 0, float(m.caps.min_distance(q)[0])
+        return q, 0, float(m.caps.min_distance(q)[0]), False
 
 
 class Lwl2Method:
@@ -119,17 +119,18 @@ class Lwl2Method:
                                   knn_eps=knn_eps, fit=fit, k_fit=k_fit, ridge=ridge)
         self.refiner = JoiRefiner(models.checker, refine_iterations, refine_posture, refine_box)
         self.last_q: np.ndarray | None = None  # the last target, which the next refined one stays near
-        self.last_refined = False  # the last target is the refined look-up answer
 
-    def __call__(self, kp: np.ndarray, hips: np.ndarray | None, dt: float | None) -> tuple[np.ndarray, int, float]:
-        """The target of one frame; `dt` [s] since the last target's frame (None: a new stream)."""
+    def __call__(self, kp: np.ndarray, hips: np.ndarray | None,
+                 dt: float | None) -> tuple[np.ndarray, int, float, bool]:
+        """(q, k, clearance, refined: q is the refined look-up answer) of one frame; `dt` [s] since the last
+        target's frame (None: a new stream)."""
         feats = frame_features(kp, hips)  # (15,) fast single-frame path; None for a degenerate heading
         if feats is None:
             feats = pose_features(kp[None], None if hips is None else hips[None])[0]
         z = self.art.encode_human(feats[None])[0]  # (z,) float32; the look-up refuses non-finite codes
         found = self.lookup.query(z, self.refiner.for_frame(kp, hips, self.last_q, dt))  # (dt None: no bound)
-        self.last_q, self.last_refined = found.q, found.refined
-        return found.q, found.k, float(found.min_distance)
+        self.last_q = found.q
+        return found.q, found.k, float(found.min_distance), found.refined
 
 
 def model_folder(value: str, robot_folder: Path) -> Path:
@@ -283,7 +284,7 @@ class Retargeter(Node):
                 return
         try:
             kp, hips = self.map.read(frame.positions)
-            q, k, clearance = self.method(kp, hips, dt)
+            q, k, clearance, refined = self.method(kp, hips, dt)
         except (NodeInputError, Lwl2Error) as err:
             self.report.problem("bad_frame", f"{err}: no target (the last one is kept)")
             return
@@ -296,7 +297,7 @@ class Retargeter(Node):
         self.last_ns = ns
         self.pub.publish(self.joints.cdr(q, stamp=stamp, frame_id=frame_id))  # serialized: no message built
         self.targets += 1
-        self._window.append((time.perf_counter() - t0, k, clearance, self.method.last_refined))
+        self._window.append((time.perf_counter() - t0, k, clearance, refined))
 
     def _diagnose(self) -> None:
         w, self._window = self._window, []
