@@ -121,7 +121,7 @@ def test_lwl2_refinement_moves_targets_onto_the_joints_of_interest(ros, walk, ti
     diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
     pub = ros.publisher(PoseArray, "/mocap/skeleton")
     assert ros.wait_matched(pub)
-    for i in range(10):  # 30 Hz stamps: each target within reach of the last one (refine_box 1)
+    for i in range(10):  # 30 Hz stamps: each target within reach of the last one (refine_box 0.8 < 1)
         pub.publish(pose_array(walk.positions[i], to_stamp(50 * 10**9 + i * 10**9 // 30)))
     assert ros.spin_until(lambda: len(targets) == 10)
     kin, builder = node.models.kin, TargetBuilder(node.models.kin)
