@@ -11,7 +11,6 @@ frame (NaN, wrong size) never moves the robot: the last safe target is kept and 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,13 +18,12 @@ import numpy as np
 from .command_stream import DEFAULT_ACCELERATION, Command, CommandLimiter
 from .errors import ConfigError
 from .feasibility import FeasibilityChecker
-from .features import frame_features, pose_features
+from .frame_retarget import Encoder, FrameError, FrameRetargeter
 from .joi_refine import JoiRefiner
 from .lwl2_lookup import Lwl2Lookup
 from .pose_graph import PoseGraph
 from .segment_check import LineChecker, steps_needed
 
-Encoder = Callable[[np.ndarray], np.ndarray]  # (B, 15) raw features → (B, z) latent codes
 DEFAULT_LOOKAHEAD_STEPS = 4  # control steps of the straight line checked ahead (measured choice, README)
 
 
@@ -54,6 +52,7 @@ class StreamingRetargeter:
             raise ConfigError(f"lookahead_steps must be >= 1 or None (the whole line), got {lookahead_steps}")
         self.checker, self.lookup, self.encode, self.graph = checker, lookup, encode, graph
         self.refiner = refiner
+        self.frames = FrameRetargeter(lookup, encode, refiner)  # one frame → its target
         self.lookahead = lookahead_steps
         self._since_check = 0.0  # control periods of motion since the straight line ahead was last checked
         self._target_clearance: float | None = None
@@ -76,25 +75,11 @@ class StreamingRetargeter:
         """Retarget one skeleton frame ((7, 3) keypoints, optional (2, 3) hips) to a new target; `dt`, the
         seconds since the current target's frame, keeps the refined target within reach of it (`JoiRefiner`)."""
         t0 = time.perf_counter()
-        kp = np.asarray(keypoints, dtype=float)
-        if kp.shape != (7, 3) or not np.isfinite(kp).all() or (
-                hip_line is not None and (np.shape(hip_line) != (2, 3) or not np.isfinite(hip_line).all())):
-            return FrameResult(False, None, 0, float("nan"), self.mode,
-                               "skeleton frame has NaN/missing joints or the wrong size: holding the last target",
+        try:
+            found = self.frames(keypoints, hip_line, self.target, dt)
+        except FrameError as err:
+            return FrameResult(False, None, 0, float("nan"), self.mode, f"{err}: holding the last target",
                                time.perf_counter() - t0)
-        hips = None if hip_line is None else np.asarray(hip_line, dtype=float)
-        feats = frame_features(kp, hips)  # fast path; degenerate headings go through pose_features
-        if feats is None:
-            feats = pose_features(kp[None], None if hips is None else hips[None], allow_nan=True)[0]
-        if not np.isfinite(feats).all():
-            return FrameResult(False, None, 0, float("nan"), self.mode, "skeleton frame has a zero-length bone",
-                               time.perf_counter() - t0)
-        z = np.asarray(self.encode(feats[None]), dtype=float).reshape(-1)
-        if not np.isfinite(z).all():
-            return FrameResult(False, None, 0, float("nan"), self.mode, "encoder returned non-finite values",
-                               time.perf_counter() - t0)
-        refine = None if self.refiner is None else self.refiner.for_frame(kp, hips, self.target, dt)
-        found = self.lookup.query(z, refine)
         reason = self.set_target(found.q, found.min_distance - self.checker.capsules.margin)
         return FrameResult(True, found.q, found.k, found.min_distance, self.mode, reason, time.perf_counter() - t0,
                            found.refined)

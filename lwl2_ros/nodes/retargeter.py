@@ -32,7 +32,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from lwl2_ros.core.errors import Lwl2Error
-from lwl2_ros.core.features import frame_features, pose_features
 from lwl2_ros.core.joi_refine import DEFAULT_REFINE_BOX, DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
 from lwl2_ros.core.lwl2_lookup import DEFAULT_FIT, DEFAULT_K_FIT, DEFAULT_K_MAX, DEFAULT_KNN_EPS, DEFAULT_RIDGE, FITS
 from lwl2_ros.core.skeleton import KEYPOINTS
@@ -102,13 +101,15 @@ class IkMethod:
 
 
 class Lwl2Method:
-    """Encoder + LWL² look-up in the pose bank of a trained model folder."""
+    """Encoder + LWL² look-up in the pose bank of a trained model folder (`FrameRetargeter`, the streaming
+    retargeter's own per-frame chain)."""
 
     name = "lwl2"
 
     def __init__(self, models: RobotModels, folder: Path, k_max: int, kernel: str, knn_eps: float,
                  fit: str, k_fit: int, ridge: float, refine_iterations: int, refine_posture: float,
                  refine_box: float):
+        from lwl2_ros.core.frame_retarget import FrameRetargeter
         from lwl2_ros.core.joi_refine import JoiRefiner
         from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
         from lwl2_ros.io.model_artifacts import load_model_folder
@@ -118,17 +119,14 @@ class Lwl2Method:
         self.lookup = Lwl2Lookup(self.bank, models.checker, k_max=min(k_max, self.bank.size), kernel=kernel,
                                   knn_eps=knn_eps, fit=fit, k_fit=k_fit, ridge=ridge)
         self.refiner = JoiRefiner(models.checker, refine_iterations, refine_posture, refine_box)
+        self.frames = FrameRetargeter(self.lookup, self.art.encode_human, self.refiner)
         self.last_q: np.ndarray | None = None  # the last target, which the next refined one stays near
 
     def __call__(self, kp: np.ndarray, hips: np.ndarray | None,
                  dt: float | None) -> tuple[np.ndarray, int, float, bool]:
         """(q, k, clearance, refined: q is the refined look-up answer) of one frame; `dt` [s] since the last
-        target's frame (None: a new stream)."""
-        feats = frame_features(kp, hips)  # (15,) fast single-frame path; None for a degenerate heading
-        if feats is None:
-            feats = pose_features(kp[None], None if hips is None else hips[None])[0]
-        z = self.art.encode_human(feats[None])[0]  # (z,) float32; the look-up refuses non-finite codes
-        found = self.lookup.query(z, self.refiner.for_frame(kp, hips, self.last_q, dt))  # (dt None: no bound)
+        target's frame (None: a new stream, no bound). Raises `FrameError` (an Lwl2Error) for a bad frame."""
+        found = self.frames(kp, hips, self.last_q if dt is not None else None, dt)
         self.last_q = found.q
         return found.q, found.k, float(found.min_distance), found.refined
 

@@ -1,0 +1,52 @@
+"""One skeleton frame → one LWL² target: the 15-D pose features, the mocap encoder, the look-up (largest
+feasible k) and, with a refiner, its refinement towards the frame's joint-of-interest targets within reach of
+the previous target (kept only when feasible).
+
+The streaming retargeter (`streaming.py`) and the retargeter node both run this chain, so what the evaluation
+scores is what the node publishes."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .errors import Lwl2Error
+from .features import frame_features, pose_features
+from .joi_refine import JoiRefiner
+from .lwl2_lookup import LookupResult, Lwl2Lookup
+
+Encoder = Callable[[np.ndarray], np.ndarray]  # (B, 15) raw features → (B, z) latent codes
+
+
+class FrameError(Lwl2Error):
+    """A skeleton frame that gives no target: NaN or missing joints, the wrong size, a zero-length bone, or
+    an encoder that returned non-finite values."""
+
+
+class FrameRetargeter:
+    """features → encoder → `Lwl2Lookup.query`, refined by `refiner` when given."""
+
+    def __init__(self, lookup: Lwl2Lookup, encode: Encoder, refiner: JoiRefiner | None = None):
+        self.lookup, self.encode, self.refiner = lookup, encode, refiner
+
+    def __call__(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None, near: np.ndarray | None = None,
+                 dt: float | None = None) -> LookupResult:
+        """The target of one frame ((7, 3) keypoints, optional (2, 3) hips). `near` (n,), the previous target,
+        and `dt`, the seconds since its frame, keep the refined target within reach of it (`JoiRefiner`);
+        None for the first frame of a stream. Raises `FrameError` for a frame that gives no target."""
+        kp = np.asarray(keypoints, dtype=float)
+        if kp.shape != (7, 3) or not np.isfinite(kp).all() or (
+                hip_line is not None and (np.shape(hip_line) != (2, 3) or not np.isfinite(hip_line).all())):
+            raise FrameError("skeleton frame has NaN/missing joints or the wrong size")
+        hips = None if hip_line is None else np.asarray(hip_line, dtype=float)
+        feats = frame_features(kp, hips)  # (15,) fast path; degenerate headings go through pose_features
+        if feats is None:
+            feats = pose_features(kp[None], None if hips is None else hips[None], allow_nan=True)[0]
+        if not np.isfinite(feats).all():
+            raise FrameError("skeleton frame has a zero-length bone")
+        z = np.asarray(self.encode(feats[None]), dtype=float).reshape(-1)  # (z,)
+        if not np.isfinite(z).all():
+            raise FrameError("encoder returned non-finite values")
+        refine = None if self.refiner is None else self.refiner.for_frame(kp, hips, near, dt)
+        return self.lookup.query(z, refine)
