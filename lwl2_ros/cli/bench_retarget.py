@@ -46,11 +46,14 @@ def run(args: argparse.Namespace) -> int:
                                          refiner=runner.refiner)
             q_ik = kin.neutral()
             targets = builder.targets(kp, hips)
+            target_frame = -1  # the frame of the current target
             for t in range(len(kp)):
                 t0 = time.perf_counter()
-                frame = stream.on_frame(kp[t], None if hips is None else hips[t], 1.0 / skel.fps if t else None)
+                frame = stream.on_frame(kp[t], None if hips is None else hips[t],
+                                        None if target_frame < 0 else (t - target_frame) / skel.fps)
                 stream.tick()
                 step_us.append((time.perf_counter() - t0) * 1e6)
+                target_frame = t if frame.accepted else target_frame
                 ks.append(frame.k)
                 modes.append(frame.mode)
                 refined.append(frame.refined)

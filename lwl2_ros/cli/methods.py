@@ -125,8 +125,8 @@ class MethodRunner:
             res = IkRetargeter(kin, self.robot.caps, self.robot.exact).retarget(targets, fps=fps)
             seconds[:] = (time.perf_counter() - t0) / n_frames
             return Stream(_limited(self.robot, res.q, frame_of_tick, check=False), frame_of_tick, seconds)
-        feats = pose_features(keypoints, hips)  # (T, 15)
         if self.method in ("decoder", "ale"):
+            feats = pose_features(keypoints, hips)  # (T, 15)
             poses = np.empty((n_frames, kin.n))
             for t in range(n_frames):
                 t0 = time.perf_counter()
@@ -138,13 +138,16 @@ class MethodRunner:
         stream = StreamingRetargeter(self.robot.checker, self.lookup, self.art.encode_human, self.graph, q0=start,
                                      refiner=self.refiner)
         commands = np.empty((len(frame_of_tick), kin.n))
-        last, held = -1, 0
+        last, target_frame, held = -1, -1, 0  # the frame last seen; the frame of the current target
         for k, f in enumerate(frame_of_tick):
             if f != last:
                 t0 = time.perf_counter()
-                stream.on_frame(keypoints[f], None if hips is None else hips[f], None if last < 0 else (f - last) / fps)
+                frame = stream.on_frame(keypoints[f], None if hips is None else hips[f],
+                                        None if target_frame < 0 else (f - target_frame) / fps)
                 seconds[f] = time.perf_counter() - t0
                 last = f
+                if frame.accepted:  # (a refused frame keeps the target, and the time since its frame runs on)
+                    target_frame = f
             cmd = stream.tick()
             commands[k] = cmd.q
             held += cmd.held
