@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lwl2_ros.core.command_stream import DEFAULT_ACCELERATION
+
 from .common import add_robot_argument, console
 
 
@@ -55,6 +57,7 @@ class Scored:
     state_times: np.ndarray | None = None  # (S,) /joint_states, seconds from the first command
     states: np.ndarray | None = None  # (S, n)
     velocities: np.ndarray | None = None  # (F, n) the commands' own velocity fields, when they carry them
+    acceleration_limit: float | None = None  # [rad/s²] of the limiter that made the commands
 
 
 def run(args: argparse.Namespace) -> int:
@@ -113,20 +116,20 @@ def _offline(args, kin, caps, exact, checker, skel) -> Scored:
     ticks = np.arange(int(duration / period)) * period  # (F,)
     frame_of_tick = np.minimum((ticks * skel.fps).astype(int), len(keypoints) - 1)
     limiter = CommandLimiter(checker, kin.neutral(), period)
-    commands = np.empty((len(ticks), kin.n))
+    commands, velocities = np.empty((len(ticks), kin.n)), np.empty((len(ticks), kin.n))
     held = np.zeros(len(ticks), dtype=bool)
     for k, f in enumerate(frame_of_tick):
         cmd = limiter.step(ik.q[f])
-        commands[k], held[k] = cmd.q, cmd.held
+        commands[k], velocities[k], held[k] = cmd.q, cmd.v, cmd.held
     bag_dir = args.out / "joint_commands"
     _remove_own_bag(bag_dir)
-    write_joint_state_bag(bag_dir, kin.joint_names, ticks, commands,
-                          velocities=np.diff(commands, axis=0, prepend=commands[:1]) / period)
+    write_joint_state_bag(bag_dir, kin.joint_names, ticks, commands, velocities=velocities)
     return Scored(ticks, commands, keypoints[frame_of_tick],
                   None if hip_line is None else hip_line[frame_of_tick], targets[frame_of_tick], int(held.sum()),
                   "ik", f"offline: IK retargeter ({ik.seconds_per_frame * 1e6:.0f} µs/frame, "
                   f"{int(ik.resolved.sum())} frames resolved out of collision) → limiter at {1 / period:.0f} Hz, "
-                  "no ROS", extra_json={"bag": str(bag_dir.resolve())})
+                  "no ROS", extra_json={"bag": str(bag_dir.resolve())}, velocities=velocities,
+                  acceleration_limit=limiter.amax)
 
 
 def _remove_own_bag(path: Path) -> None:
@@ -171,7 +174,36 @@ def _nodes(args, kin, skel, out) -> Scored:
         time.sleep(1.0)  # the last commands and states
         group.check_alive()
         group.stop_all()
-    return _from_recording(bag_dir, kin, method, names, args)
+    scored = _from_recording(bag_dir, kin, method, names, args)
+    scored.acceleration_limit = float(per_node.get("transition_planner", {}).get(
+        "acceleration", _configured("transition_planner", "acceleration", args.robot, DEFAULT_ACCELERATION)))
+    return scored
+
+
+def _configured(node: str, name: str, robot: str, default: float) -> float:
+    """A node parameter of `config/<robot>.yaml`, or `default` when the file or the value is absent."""
+    import yaml
+
+    from .processes import robot_params_file
+
+    path = robot_params_file(robot)
+    if path is None:
+        return default
+    doc = yaml.safe_load(path.read_text()) or {}
+    return float(((doc.get(node) or {}).get("ros__parameters") or {}).get(name, default))
+
+
+def command_accelerations(commands: np.ndarray, velocities: np.ndarray, period: float) -> np.ndarray:
+    """(F,) the largest joint acceleration [rad/s²] of each command: the change of its velocity field over the
+    time the limiter planned it for (|step| / |velocity|, at most one period; one period for a command at rest).
+    commands, velocities: (F, n)."""
+    if len(commands) < 2:
+        return np.zeros(len(commands))
+    step = np.abs(np.diff(commands, axis=0)).max(axis=1)  # (F - 1,)
+    speed = np.abs(velocities[1:]).max(axis=1)
+    dt = np.where(speed > 1e-9, step / np.maximum(speed, 1e-12), period)
+    dt = np.clip(dt, 1e-6, period)
+    return np.r_[0.0, np.abs(np.diff(velocities, axis=0)).max(axis=1) / dt]
 
 
 def _from_recording(bag_dir: Path, kin, method: str, names: list[str], args) -> Scored:
@@ -246,6 +278,7 @@ def _report(args, kin, caps, exact, skel, s: Scored, started: float, out) -> int
     if s.velocities is not None:
         speed_ratio = np.maximum(speed_ratio, np.max(np.abs(s.velocities) / kin.velocity_limit, axis=1))
     speed_hits = speed_ratio > 1 + 1e-6
+    accel = None if s.velocities is None else command_accelerations(commands, s.velocities, period)  # (F,)
     with PyBulletRobot(kin.spec) as sim:
         contacts = []
         for q in commands:
@@ -297,6 +330,7 @@ def _report(args, kin, caps, exact, skel, s: Scored, started: float, out) -> int
              f"- tracking error (mean over commands, 6 joints of interest): **{track.mean() * 1e3:.1f} mm**",
              f"- minimum capsule clearance: **{clearance.min() * 1e3:.1f} mm**",
              f"- commands flagged by any check: **{int(collision.sum())}**",
+             *_acceleration_lines(accel, s.acceleration_limit),
              *s.extra_lines, "",
              "| check | flagged commands |", "|---|---|"]
     lines += [f"| {name} | {int(hits.sum())} |" for name, hits in rows]
@@ -319,10 +353,26 @@ def _report(args, kin, caps, exact, skel, s: Scored, started: float, out) -> int
                     "joint_limit_violations": int(limit_hits.sum()), "velocity_violations": int(speed_hits.sum()),
                     "max_speed_ratio": float(speed_ratio.max()),
                     "min_clearance_mm": float(clearance.min() * 1e3), "held": s.held, "method": s.method,
+                    "max_acceleration": None if accel is None else float(accel.max()),
+                    "acceleration_over_limit": None if accel is None or s.acceleration_limit is None else
+                    int(np.sum(accel > s.acceleration_limit * (1 + 1e-6))),
                     "robot": kin.spec.name, "clip": skel.source, "offline": bool(args.offline),
                     "state_lag_deg": None if state_lag is None else float(np.degrees(state_lag.max())),
                     **s.extra_json})
     return 0
+
+
+def _acceleration_lines(accel: np.ndarray | None, limit: float | None) -> list[str]:
+    """The report's line on the commands' accelerations (none without velocity fields)."""
+    if accel is None:
+        return []
+    text = (f"- acceleration (velocity change per command): p99 {np.percentile(accel, 99):.0f}, "
+            f"max {accel.max():.0f} rad/s²")
+    if limit is not None:
+        over = int(np.sum(accel > limit * (1 + 1e-6)))
+        text += (f"; {over} commands above the limiter's {limit:g} rad/s² (a hold, an e-stop or a joint limit "
+                 "stops at once, whatever the acceleration)")
+    return [text]
 
 
 def _even_picks(times: np.ndarray, step_s: float) -> np.ndarray:
