@@ -8,7 +8,12 @@ last control period, with `jitter_s` of arrival jitter allowed), and finite velo
 within the limits. The first command must start within one step (+ `start_tolerance_rad`) of `/joint_states`
 (listened to until then; with `keep_states` always).
 
-A command that fails, or one that is malformed (NaN or missing joints, wrong array lengths, unknown
+A command refused only because the commands since the one in force a control period ago move too fast
+together (a burst: commands that were held up on the way, e.g. by a stalled process, arriving at once) is
+paced with `pace_bursts`: it goes out once the last forwarded command has been in force for one period,
+checked again then, unless a newer command comes first (it takes its place). Each forwarded command then
+keeps the velocity limits in real time, as before, and a delay on the way no longer stops the robot.
+Any other command that fails, or one that is malformed (NaN or missing joints, wrong array lengths, unknown
 joint names), has a stamp older than the last forwarded one, or arrives under e-stop, is not forwarded:
 the guard republishes the last safe command (`republish_on_reject`), says why on `/diagnostics`, and
 sends a hold notice on `/lwl2/guard_hold` (JointState: the held command with the refused command's stamp;
@@ -93,6 +98,9 @@ class CollisionGuard(Node):
                   low=0.0, high=0.1, read_only=True),
             Param("max_step_periods", 1.0, "after a pause a step may cover at most this many periods at the "
                   "velocity limit", low=1.0, high=100.0, read_only=True),
+            Param("pace_bursts", True, "a command refused only because the commands of the last control period "
+                  "together move too fast goes out once the last forwarded one has been in force for a period, "
+                  "unless a newer one comes first (false: refuse it and hold)", read_only=True),
             Param("require_joint_states", True, "forward nothing before /joint_states arrived (the first "
                   "command is checked against them)"),
             Param("start_tolerance_rad", 0.05, "the first command may differ from /joint_states by one step plus "
@@ -124,6 +132,8 @@ class CollisionGuard(Node):
         self.checked: np.ndarray | None = None  # (n,) the last parsed command (for the markers)
         self._markers_dirty = False
         self.received = self.forwarded = self.rejected = 0
+        self.paced = self.superseded = 0  # bursts paced; paced commands replaced by a newer one before they went
+        self._paced: tuple[bytes, np.ndarray, int, Time] | None = None  # (raw, q, stamp ns, stamp) waiting to go
         self.unsafe = 0  # collision / limit / velocity refusals since the last status
         self._times: list[float] = []
         self.pub = self.create_publisher(JointState, COMMANDS, STREAM_QOS)
@@ -135,6 +145,8 @@ class CollisionGuard(Node):
         if p["markers_period_s"] > 0:
             self.create_timer(p["markers_period_s"], self._publish_markers, clock=steady_clock())
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
+        self._pace_timer = self.create_timer(0.001, self._on_pace, clock=steady_clock())  # runs while one waits
+        self._pace_timer.cancel()
         self.get_logger().info(f"guarding {kin.spec.name}: {len(self.models.caps.pairs)} capsule pairs, "
                                f"{len(self.models.exact.pairs)} exact pairs (coal + python-fcl)")
 
@@ -150,6 +162,7 @@ class CollisionGuard(Node):
             self.estop = bool(msg.data)
             if self.estop:
                 self.get_logger().warning("e-stop: holding")
+                self._drop_paced()
             else:
                 self.get_logger().info("e-stop released")
             self.report.status(WARN if self.estop else OK, "e-stop active" if self.estop else "e-stop released")
@@ -167,6 +180,9 @@ class CollisionGuard(Node):
             return
         stamp, ns = frame_stamp(frame)
         self.checked, self._markers_dirty = q, True
+        if self._paced is not None:  # a newer command: the one waiting is not sent
+            self.superseded += 1
+            self._drop_paced()
         if self.estop:
             self._reject("estop", "e-stop is active", level=OK, stamp=stamp)
             return
@@ -176,14 +192,22 @@ class CollisionGuard(Node):
                 self._reject("out_of_order", f"stamp {ns / 1e9:.6f} s is older than the last forwarded "
                              f"{self.last_ns / 1e9:.6f} s", stamp=stamp)
                 return
-        reasons = self._check(q, v, now, stamp)
-        if reasons is None:
+        checked = self._check(q, v, now, stamp)
+        if checked is None:
             return
-        if reasons:
-            self.unsafe += 1
-            self._reject(reason_kind(reasons), "; ".join(reasons[:3]) + (" ..." if len(reasons) > 3 else ""),
-                         stamp=stamp)
+        reasons, bursts = checked
+        if reasons or (bursts and not self.params["pace_bursts"]):
+            self._refuse(reasons + bursts, stamp)
             return
+        if bursts:  # safe, only too soon after the commands before it: it goes when they have been in force
+            self._paced = (raw, q, ns, stamp)
+            self.paced += 1
+            self._pace_timer.reset()
+            return
+        self._forward(raw, q, ns, now)
+        self._times.append(time.perf_counter() - t0)
+
+    def _forward(self, raw: bytes, q: np.ndarray, ns: int, now: float) -> None:
         self.pub.publish(raw)  # the planner's message as it is: same names, stamp, position, velocity
         self.gate.accept(q, now)
         self.last_msg, self.last_ns = raw, ns
@@ -191,10 +215,36 @@ class CollisionGuard(Node):
         if self._states_sub is not None and not self.params["keep_states"]:
             self.destroy_subscription(self._states_sub)  # from now on every command is checked against the last
             self._states_sub = None
-        self._times.append(time.perf_counter() - t0)
 
-    def _check(self, q: np.ndarray, v: np.ndarray | None, now: float, stamp: Time) -> list[str] | None:
-        """Reasons to refuse q (empty: safe); None when already refused (no reference pose yet)."""
+    def _refuse(self, reasons: list[str], stamp: Time) -> None:
+        self.unsafe += 1
+        self._reject(reason_kind(reasons), "; ".join(reasons[:3]) + (" ..." if len(reasons) > 3 else ""), stamp=stamp)
+
+    def _on_pace(self) -> None:
+        """The paced command, once the last forwarded one has been in force for a period: checked again by the
+        velocity gate (its pose was checked when it came), forwarded or refused."""
+        if self._paced is None:
+            self._pace_timer.cancel()
+            return
+        now = time.monotonic()
+        if now < self.gate.paced_at():
+            return
+        raw, q, ns, stamp = self._paced
+        self._drop_paced()
+        why = self.gate.violations(q, now)
+        if why:  # (not expected: bound (2) adds nothing by now)
+            self._refuse(why, stamp)
+            return
+        self._forward(raw, q, ns, now)
+
+    def _drop_paced(self) -> None:
+        self._paced = None
+        self._pace_timer.cancel()
+
+    def _check(self, q: np.ndarray, v: np.ndarray | None, now: float,
+               stamp: Time) -> tuple[list[str], list[str]] | None:
+        """(reasons to refuse q, reasons that only the commands of the last period together move too fast): both
+        empty when it is safe now; None when already refused (no reference pose yet)."""
         checker = self.models.checker
         reasons = [] if self.verdict.feasible_clearance(q) is not None else checker.check(q).reasons
         if self.gate.q is None:  # the first command: against the robot's own pose
@@ -207,14 +257,16 @@ class CollisionGuard(Node):
                 far = np.flatnonzero(np.abs(q - self.measured) > tol)
                 reasons += [f"start jump: {self.joints.names[i]} is {abs(q[i] - self.measured[i]):.3f} rad from "
                             f"{STATES} (max {tol[i]:.3f})" for i in far]
-        reasons += self.gate.violations(q, now)
+        steps, bursts = self.gate.split_violations(q, now)
+        reasons += steps
         if v is not None:  # (floats: cheaper than a few numpy calls per command; NaN is refused)
             reasons += [f"velocity limit: {self.joints.names[i]} velocity {x:.3f} rad/s (max {self.vmax[i]:.3f})"
                         for i, (x, lim) in enumerate(zip(v.tolist(), self._vfield_limit)) if not abs(x) <= lim]
-        return reasons
+        return reasons, bursts
 
     def _reject(self, kind: str, message: str, level: bytes = WARN, stamp: Time | None = None) -> None:
         self.rejected += 1
+        self._drop_paced()  # the robot holds the last forwarded command: nothing newer goes out after the notice
         held = self.params["republish_on_reject"] and self.last_msg is not None
         self.report.problem(kind, f"{message}: " + ("holding the last safe command" if held else "not forwarded"),
                             level=level)
@@ -268,7 +320,8 @@ class CollisionGuard(Node):
         times, self._times = self._times, []
         unsafe, self.unsafe = self.unsafe, 0
         values: dict = {"received": self.received, "forwarded": self.forwarded, "rejected": self.rejected,
-                        "unsafe_refused": unsafe, "estop": self.estop}
+                        "unsafe_refused": unsafe, "estop": self.estop, "paced": self.paced,
+                        "superseded": self.superseded}
         values.update({f"rejected_{k}": n for k, n in self.report.counts.items()})
         if times:
             ms = np.array(times) * 1e3

@@ -513,8 +513,20 @@ class StepGate:
 
     def violations(self, q: np.ndarray, now: float) -> list[str]:
         """Why `q` moves too fast (empty: fine, or no command yet)."""
+        steps, bursts = self.split_violations(q, now)
+        return steps + bursts
+
+    def paced_at(self) -> float:
+        """When a command refused only by bound (2) (`split_violations` gave no step violation) may go instead:
+        once the last accepted command has been in force for one period, it is the reference of bound (2), which
+        then adds nothing to bound (1) (what a stream at the control rate gives)."""
+        return self.t + self.period
+
+    def split_violations(self, q: np.ndarray, now: float) -> tuple[list[str], list[str]]:
+        """(bound (1): the step from the last accepted command; bound (2): the commands since the one in force a
+        period ago, together, only for joints within bound (1)) — why `q` moves too fast at `now`."""
         if self.q is None:
-            return []
+            return [], []
         values = q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
         dt, tol = self._dt(now), self.tolerance
         t_ref, q_ref = self._in_force(now)
@@ -532,7 +544,7 @@ class StepGate:
                             f"{(now - t_ref) * 1e3:.1f} ms over several commands, at most {v * span + tol:.4f}")
         if len(values) != len(self._q):
             out.append(f"velocity limit: {len(values)} joint values, the stream has {len(self._q)}")
-        return out + late
+        return out, late
 
     def accept(self, q: np.ndarray, now: float) -> None:
         self.q, self.t = np.array(q, dtype=float), float(now)

@@ -124,6 +124,37 @@ def test_refuses_a_command_whose_velocity_field_is_too_fast_or_nan(ros):
     assert rig.guard.rejected == 2
 
 
+@pytest.mark.parametrize("pace", [True, False])
+def test_a_burst_is_paced_or_refused(ros, pace):
+    """Three full steps arriving at once after a pause (commands held up on the way): the first two together
+    are within what the velocity gate allows after a pause, the third is not yet. With `pace_bursts` it goes
+    out once the second has been in force for a period, without a hold; without, it is refused and held."""
+    rig = Rig(ros, np.zeros(13), pace_bursts=pace)
+    q0 = rig.kin.neutral()
+    rig.states.publish(rig.guard.joints.msg(q0))
+    assert ros.spin_until(lambda: np.allclose(rig.guard.measured, q0))
+    rig.send(q0)
+    timed = ros.collect_timed(JointState, "/joint_commands")
+    step = np.zeros(13)
+    step[4] = rig.step[4]  # one period at full speed, one joint
+    burst = [q0 + (k + 1) * step for k in range(3)]
+    for k, q in enumerate(burst):
+        rig.planned.publish(rig.guard.joints.msg(q, np.zeros(13), stamp=to_stamp((200 + k) * 10**9)))
+    ros.spin_until(lambda: len(timed) >= 3, timeout=2.0)
+    ros.spin_for(0.3)
+    got = [np.array(m.position) for _, m in timed]
+    np.testing.assert_array_equal(got[0], burst[0])
+    np.testing.assert_array_equal(got[1], burst[1])
+    if pace:
+        assert len(got) == 3 and not rig.holds and rig.guard.paced == 1 and rig.guard.rejected == 0
+        np.testing.assert_array_equal(got[2], burst[2])
+        assert timed[2][0] - timed[1][0] >= rig.guard.period - 0.002  # a period after the second went out
+    else:
+        assert rig.guard.paced == 0 and rig.guard.rejected == 1 and len(rig.holds) == 1
+        np.testing.assert_array_equal(got[-1], burst[1])  # the last safe command, republished
+        assert "over several commands" in diagnostics_text(rig.diags)
+
+
 def test_refuses_an_out_of_limit_command(ros):
     i = 1
     near = np.zeros(13)
