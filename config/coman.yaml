@@ -64,7 +64,7 @@ collision_guard:
     velocity_scale: 1.0
     max_step_periods: 1.0
     jitter_s: 0.004                 # arrival jitter allowed when a control period's commands are added up
-    pace_bursts: true               # a burst (held up on the way) goes out a period after the last, not refused
+    pace_max_s: 0.05                # a burst held up on the way waits for its turn (in order), not refused
     require_joint_states: true
     start_tolerance_rad: 0.05
     republish_on_reject: true

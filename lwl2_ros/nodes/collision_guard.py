@@ -8,11 +8,12 @@ last control period, with `jitter_s` of arrival jitter allowed), and finite velo
 within the limits. The first command must start within one step (+ `start_tolerance_rad`) of `/joint_states`
 (listened to until then; with `keep_states` always).
 
-A command refused only because the commands since the one in force a control period ago move too fast
-together (a burst: commands that were held up on the way, e.g. by a stalled process, arriving at once) is
-paced with `pace_bursts`: it goes out once the last forwarded command has been in force for one period,
-checked again then, unless a newer command comes first (it takes its place). Each forwarded command then
-keeps the velocity limits in real time, as before, and a delay on the way no longer stops the robot.
+A command that is safe but comes too soon after the ones before it — the commands since the one in force a
+control period ago together move too fast: a burst of commands held up on the way, e.g. by a stalled
+process — waits for its turn (at most `pace_max_s`), and the commands after it queue behind it, in order:
+each goes out as soon as the velocity gate passes it without its jitter allowance, so what goes out keeps
+the velocity limits in real time, and a delay on the way no longer stops the robot. One that has waited
+longer is refused.
 Any other command that fails, or one that is malformed (NaN or missing joints, wrong array lengths, unknown
 joint names), has a stamp older than the last forwarded one, or arrives under e-stop, is not forwarded:
 the guard republishes the last safe command (`republish_on_reject`), says why on `/diagnostics`, and
@@ -27,6 +28,7 @@ where a pair is closer than the margin, at most every `markers_period_s`.
 from __future__ import annotations
 
 import time
+from collections import deque
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
@@ -98,9 +100,9 @@ class CollisionGuard(Node):
                   low=0.0, high=0.1, read_only=True),
             Param("max_step_periods", 1.0, "after a pause a step may cover at most this many periods at the "
                   "velocity limit", low=1.0, high=100.0, read_only=True),
-            Param("pace_bursts", True, "a command refused only because the commands of the last control period "
-                  "together move too fast goes out once the last forwarded one has been in force for a period, "
-                  "unless a newer one comes first (false: refuse it and hold)", read_only=True),
+            Param("pace_max_s", 0.05, "a safe command that only comes too soon after the last ones (a burst held "
+                  "up on the way) waits for its turn, in order with the ones after it, at most this long [s] "
+                  "(0 = refuse it and hold)", low=0.0, high=1.0, read_only=True),
             Param("require_joint_states", True, "forward nothing before /joint_states arrived (the first "
                   "command is checked against them)"),
             Param("start_tolerance_rad", 0.05, "the first command may differ from /joint_states by one step plus "
@@ -132,8 +134,10 @@ class CollisionGuard(Node):
         self.checked: np.ndarray | None = None  # (n,) the last parsed command (for the markers)
         self._markers_dirty = False
         self.received = self.forwarded = self.rejected = 0
-        self.paced = self.superseded = 0  # bursts paced; paced commands replaced by a newer one before they went
-        self._paced: tuple[bytes, np.ndarray, int, Time] | None = None  # (raw, q, stamp ns, stamp) waiting to go
+        self.paced = 0  # commands that waited for their turn
+        self._waited: list[float] = []  # how long they waited [s], since the last status
+        self._queue: deque[tuple[bytes, np.ndarray, int, Time, float]] = deque()  # (raw, q, stamp ns, stamp,
+        # arrival time) of the commands waiting for their turn, oldest first
         self.unsafe = 0  # collision / limit / velocity refusals since the last status
         self._times: list[float] = []
         self.pub = self.create_publisher(JointState, COMMANDS, STREAM_QOS)
@@ -162,7 +166,7 @@ class CollisionGuard(Node):
             self.estop = bool(msg.data)
             if self.estop:
                 self.get_logger().warning("e-stop: holding")
-                self._drop_paced()
+                self._flush()
             else:
                 self.get_logger().info("e-stop released")
             self.report.status(WARN if self.estop else OK, "e-stop active" if self.estop else "e-stop released")
@@ -180,32 +184,40 @@ class CollisionGuard(Node):
             return
         stamp, ns = frame_stamp(frame)
         self.checked, self._markers_dirty = q, True
-        if self._paced is not None:  # a newer command: the one waiting is not sent
-            self.superseded += 1
-            self._drop_paced()
         if self.estop:
             self._reject("estop", "e-stop is active", level=OK, stamp=stamp)
             return
-        if self.last_ns is not None and ns < self.last_ns:
+        last_ns = self._queue[-1][2] if self._queue else self.last_ns  # the newest one going out
+        if last_ns is not None and ns < last_ns:
             reset = self.params["stamp_reset_s"]
-            if not (reset > 0 and self.last_ns - ns > reset * 1e9):
+            if not (reset > 0 and last_ns - ns > reset * 1e9):
                 self._reject("out_of_order", f"stamp {ns / 1e9:.6f} s is older than the last forwarded "
-                             f"{self.last_ns / 1e9:.6f} s", stamp=stamp)
+                             f"{last_ns / 1e9:.6f} s", stamp=stamp)
                 return
         checked = self._check(q, v, now, stamp)
         if checked is None:
             return
-        reasons, bursts = checked
-        if reasons or (bursts and not self.params["pace_bursts"]):
-            self._refuse(reasons + bursts, stamp)
+        reasons, steps, bursts = checked
+        if self._queue:  # others wait for their turn: this one goes after them (the gate judges it then)
+            if reasons:
+                self._refuse(reasons, stamp)
+            else:
+                self._wait(raw, q, ns, stamp, now)
             return
-        if bursts:  # safe, only too soon after the commands before it: it goes when they have been in force
-            self._paced = (raw, q, ns, stamp)
-            self.paced += 1
-            self._pace_timer.reset()
+        if reasons or steps or (bursts and not self.params["pace_max_s"] > 0):
+            self._refuse(reasons + steps + bursts, stamp)
+            return
+        if bursts:  # safe, only too soon after the commands before it: it waits for its turn
+            self._wait(raw, q, ns, stamp, now)
             return
         self._forward(raw, q, ns, now)
         self._times.append(time.perf_counter() - t0)
+
+    def _wait(self, raw: bytes, q: np.ndarray, ns: int, stamp: Time, now: float) -> None:
+        self._queue.append((raw, q, ns, stamp, now))
+        self.paced += 1
+        if len(self._queue) == 1:
+            self._pace_timer.reset()
 
     def _forward(self, raw: bytes, q: np.ndarray, ns: int, now: float) -> None:
         self.pub.publish(raw)  # the planner's message as it is: same names, stamp, position, velocity
@@ -221,30 +233,33 @@ class CollisionGuard(Node):
         self._reject(reason_kind(reasons), "; ".join(reasons[:3]) + (" ..." if len(reasons) > 3 else ""), stamp=stamp)
 
     def _on_pace(self) -> None:
-        """The paced command, once the last forwarded one has been in force for a period: checked again by the
-        velocity gate (its pose was checked when it came), forwarded or refused."""
-        if self._paced is None:
-            self._pace_timer.cancel()
-            return
+        """Every millisecond while commands wait: forward them in order as the velocity gate passes them without
+        its jitter allowance (late commands must not use it to catch up: each then goes out at most as fast as
+        the velocity limits allow; their poses were checked when they came); refuse the first one that waited
+        longer than `pace_max_s`."""
         now = time.monotonic()
-        if now < self.gate.paced_at():
-            return
-        raw, q, ns, stamp = self._paced
-        self._drop_paced()
-        why = self.gate.violations(q, now)
-        if why:  # (not expected: bound (2) adds nothing by now)
-            self._refuse(why, stamp)
-            return
-        self._forward(raw, q, ns, now)
+        while self._queue:
+            raw, q, ns, stamp, came = self._queue[0]
+            why = self.gate.violations(q, now, strict=True)
+            if why:
+                if now - came > self.params["pace_max_s"]:
+                    self._refuse([f"waited {(now - came) * 1e3:.0f} ms for its turn", *why], stamp)
+                return
+            self._queue.popleft()
+            self._forward(raw, q, ns, now)
+            self._waited.append(now - came)
+        self._pace_timer.cancel()
 
-    def _drop_paced(self) -> None:
-        self._paced = None
+    def _flush(self) -> None:
+        """Nothing that waits goes out."""
+        self._queue.clear()
         self._pace_timer.cancel()
 
     def _check(self, q: np.ndarray, v: np.ndarray | None, now: float,
-               stamp: Time) -> tuple[list[str], list[str]] | None:
-        """(reasons to refuse q, reasons that only the commands of the last period together move too fast): both
-        empty when it is safe now; None when already refused (no reference pose yet)."""
+               stamp: Time) -> tuple[list[str], list[str], list[str]] | None:
+        """Why q is not safe to forward now: (its pose, start or velocity field; its step from the last forwarded
+        command; the commands of the last period together), all empty when it is; None when already refused (no
+        reference pose yet)."""
         checker = self.models.checker
         reasons = [] if self.verdict.feasible_clearance(q) is not None else checker.check(q).reasons
         if self.gate.q is None:  # the first command: against the robot's own pose
@@ -258,15 +273,14 @@ class CollisionGuard(Node):
                 reasons += [f"start jump: {self.joints.names[i]} is {abs(q[i] - self.measured[i]):.3f} rad from "
                             f"{STATES} (max {tol[i]:.3f})" for i in far]
         steps, bursts = self.gate.split_violations(q, now)
-        reasons += steps
         if v is not None:  # (floats: cheaper than a few numpy calls per command; NaN is refused)
             reasons += [f"velocity limit: {self.joints.names[i]} velocity {x:.3f} rad/s (max {self.vmax[i]:.3f})"
                         for i, (x, lim) in enumerate(zip(v.tolist(), self._vfield_limit)) if not abs(x) <= lim]
-        return reasons, bursts
+        return reasons, steps, bursts
 
     def _reject(self, kind: str, message: str, level: bytes = WARN, stamp: Time | None = None) -> None:
         self.rejected += 1
-        self._drop_paced()  # the robot holds the last forwarded command: nothing newer goes out after the notice
+        self._flush()  # the robot holds the last forwarded command: nothing newer goes out after the notice
         held = self.params["republish_on_reject"] and self.last_msg is not None
         self.report.problem(kind, f"{message}: " + ("holding the last safe command" if held else "not forwarded"),
                             level=level)
@@ -320,8 +334,10 @@ class CollisionGuard(Node):
         times, self._times = self._times, []
         unsafe, self.unsafe = self.unsafe, 0
         values: dict = {"received": self.received, "forwarded": self.forwarded, "rejected": self.rejected,
-                        "unsafe_refused": unsafe, "estop": self.estop, "paced": self.paced,
-                        "superseded": self.superseded}
+                        "unsafe_refused": unsafe, "estop": self.estop, "paced": self.paced}
+        waited, self._waited = self._waited, []
+        if waited:
+            values["paced_wait_max_ms"] = float(max(waited) * 1e3)
         values.update({f"rejected_{k}": n for k, n in self.report.counts.items()})
         if times:
             ms = np.array(times) * 1e3

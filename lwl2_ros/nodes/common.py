@@ -511,27 +511,23 @@ class StepGate:
             h.popleft()
         return h[0] if h else None
 
-    def violations(self, q: np.ndarray, now: float) -> list[str]:
-        """Why `q` moves too fast (empty: fine, or no command yet)."""
-        steps, bursts = self.split_violations(q, now)
+    def violations(self, q: np.ndarray, now: float, strict: bool = False) -> list[str]:
+        """Why `q` moves too fast (empty: fine, or no command yet); `strict`: bound (2) without the jitter
+        allowance (for commands known to be late, which must not use it to catch up)."""
+        steps, bursts = self.split_violations(q, now, strict)
         return steps + bursts
 
-    def paced_at(self) -> float:
-        """When a command refused only by bound (2) (`split_violations` gave no step violation) may go instead:
-        once the last accepted command has been in force for one period, it is the reference of bound (2), which
-        then adds nothing to bound (1) (what a stream at the control rate gives)."""
-        return self.t + self.period
-
-    def split_violations(self, q: np.ndarray, now: float) -> tuple[list[str], list[str]]:
+    def split_violations(self, q: np.ndarray, now: float, strict: bool = False) -> tuple[list[str], list[str]]:
         """(bound (1): the step from the last accepted command; bound (2): the commands since the one in force a
-        period ago, together, only for joints within bound (1)) — why `q` moves too fast at `now`."""
+        period ago, together, only for joints within bound (1); `strict`: without the jitter allowance) — why `q`
+        moves too fast at `now`."""
         if self.q is None:
             return [], []
         values = q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
         dt, tol = self._dt(now), self.tolerance
         t_ref, q_ref = self._in_force(now)
         several = t_ref < self.t  # commands since the one in force a period ago: together within limits too
-        span = min(now - t_ref, 2 * self.period) + self.jitter
+        span = min(now - t_ref, 2 * self.period) + (0.0 if strict else self.jitter)
         out: list[str] = []
         late: list[str] = []
         for i, (x, last, ref, v) in enumerate(zip(values, self._q, q_ref, self._vmax)):

@@ -124,35 +124,73 @@ def test_refuses_a_command_whose_velocity_field_is_too_fast_or_nan(ros):
     assert rig.guard.rejected == 2
 
 
+def _record_forwards(guard) -> list[float]:
+    """The guard's own times of the commands it forwards (its clock, not the collector's)."""
+    times: list[float] = []
+    forward = guard._forward
+
+    def recording(raw, q, ns, now):
+        times.append(now)
+        forward(raw, q, ns, now)
+
+    guard._forward = recording
+    return times
+
+
 @pytest.mark.parametrize("pace", [True, False])
-def test_a_burst_is_paced_or_refused(ros, pace):
-    """Three full steps arriving at once after a pause (commands held up on the way): the first two together
-    are within what the velocity gate allows after a pause, the third is not yet. With `pace_bursts` it goes
-    out once the second has been in force for a period, without a hold; without, it is refused and held."""
-    rig = Rig(ros, np.zeros(13), pace_bursts=pace)
+def test_a_burst_waits_for_its_turn_or_is_refused(ros, pace):
+    """Six full steps arriving at once after a pause (commands held up on the way): the first two together are
+    within what the velocity gate allows after a pause, the others come too soon. With `pace_max_s` they wait
+    and go out in order, without a hold, no faster than the velocity limits (without the gate's jitter
+    allowance: every second one at least two periods after the one two before); with 0 the third is refused."""
+    rig = Rig(ros, np.zeros(13), pace_max_s=0.05 if pace else 0.0)
     q0 = rig.kin.neutral()
     rig.states.publish(rig.guard.joints.msg(q0))
     assert ros.spin_until(lambda: np.allclose(rig.guard.measured, q0))
     rig.send(q0)
-    timed = ros.collect_timed(JointState, "/joint_commands")
+    n0 = len(rig.out)
+    times = _record_forwards(rig.guard)
     step = np.zeros(13)
     step[4] = rig.step[4]  # one period at full speed, one joint
-    burst = [q0 + (k + 1) * step for k in range(3)]
+    burst = [q0 + (k + 1) * step for k in range(6)]
     for k, q in enumerate(burst):
         rig.planned.publish(rig.guard.joints.msg(q, np.zeros(13), stamp=to_stamp((200 + k) * 10**9)))
-    ros.spin_until(lambda: len(timed) >= 3, timeout=2.0)
+    ros.spin_until(lambda: len(rig.out) >= n0 + 6, timeout=2.0)
     ros.spin_for(0.3)
-    got = [np.array(m.position) for _, m in timed]
-    np.testing.assert_array_equal(got[0], burst[0])
-    np.testing.assert_array_equal(got[1], burst[1])
+    got = [np.array(m.position) for m in rig.out[n0:]]
     if pace:
-        assert len(got) == 3 and not rig.holds and rig.guard.paced == 1 and rig.guard.rejected == 0
-        np.testing.assert_array_equal(got[2], burst[2])
-        assert timed[2][0] - timed[1][0] >= rig.guard.period - 0.002  # a period after the second went out
+        assert len(got) == 6 and not rig.holds and rig.guard.paced >= 1 and rig.guard.rejected == 0
+        for q, sent in zip(got, burst):
+            np.testing.assert_array_equal(q, sent)
+        assert len(times) == 6 and times[5] - times[1] >= 4 * rig.guard.period - 1e-3
+        assert ros.spin_until(lambda: "paced_wait_max_ms=" in diagnostics_text(rig.diags))
     else:
-        assert rig.guard.paced == 0 and rig.guard.rejected == 1 and len(rig.holds) == 1
-        np.testing.assert_array_equal(got[-1], burst[1])  # the last safe command, republished
+        assert rig.guard.paced == 0 and rig.guard.rejected >= 1 and rig.holds
         assert "over several commands" in diagnostics_text(rig.diags)
+    for msg in rig.out:
+        assert rig.guard.models.checker.is_feasible(np.array(msg.position))
+
+
+def test_a_waiting_command_that_never_passes_is_refused(ros):
+    """A command queued behind a waiting one whose own step is too big (two periods from the one before it)
+    never passes the gate: after `pace_max_s` it is refused and the guard holds the one before it."""
+    rig = Rig(ros, np.zeros(13), pace_max_s=0.05)
+    q0 = rig.kin.neutral()
+    rig.states.publish(rig.guard.joints.msg(q0))
+    assert ros.spin_until(lambda: np.allclose(rig.guard.measured, q0))
+    rig.send(q0)
+    step = np.zeros(13)
+    step[4] = rig.step[4]
+    burst = [q0 + (k + 1) * step for k in range(5)]
+    for k, q in enumerate(burst):
+        rig.planned.publish(rig.guard.joints.msg(q, np.zeros(13), stamp=to_stamp((200 + k) * 10**9)))
+    assert ros.spin_until(lambda: len(rig.guard._queue) >= 2, timeout=1.0)  # the last ones wait (~2 periods more)
+    too_far = q0 + 7 * step  # two periods in one step from the last
+    rig.planned.publish(rig.guard.joints.msg(too_far, np.zeros(13), stamp=to_stamp(205 * 10**9)))
+    assert ros.spin_until(lambda: len(rig.holds) == 1, timeout=2.0)
+    np.testing.assert_array_equal(rig.holds[0].position, burst[-1])
+    assert ros.spin_until(lambda: "waited" in diagnostics_text(rig.diags))
+    assert not any(np.array_equal(m.position, too_far) for m in rig.out)
 
 
 def test_refuses_an_out_of_limit_command(ros):

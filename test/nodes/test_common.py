@@ -68,7 +68,7 @@ def test_a_burst_after_a_pause_is_bounded():
 
 def test_a_burst_refused_only_by_the_sum_passes_a_period_after_the_last_command():
     """`split_violations` tells a burst (bound 2 only) from a step too big (bound 1); the burst's command
-    passes at `paced_at`, a step too big never does."""
+    passes once the last accepted command has been in force for a period, a step too big never does."""
     g = gate()
     t = 1.0
     for k in range(2):  # after a pause, two full steps 1 ms apart: within bound (2)'s allowance
@@ -76,11 +76,11 @@ def test_a_burst_refused_only_by_the_sum_passes_a_period_after_the_last_command(
     third = 3 * STEP
     steps, bursts = g.split_violations(third, t + 0.002)
     assert steps == [] and bursts and all("over several commands" in b for b in bursts)
-    assert g.paced_at() == pytest.approx(t + 0.001 + PERIOD)
-    assert g.violations(third, g.paced_at() - 0.0005)  # not before (times only go forward: the gate trims)
-    assert g.violations(third, g.paced_at()) == []
-    steps, _ = g.split_violations(2 * STEP + 1.5 * STEP, t + 0.002)
-    assert steps and g.split_violations(2 * STEP + 1.5 * STEP, g.paced_at() + 1.0)[0]
+    in_force = t + 0.001 + PERIOD  # the second one has been in force for a period
+    assert g.violations(third, in_force - 0.0005)  # not before (times only go forward: the gate trims)
+    assert g.violations(third, in_force) == []
+    steps, _ = g.split_violations(2 * STEP + 1.5 * STEP, in_force)
+    assert steps and g.split_violations(2 * STEP + 1.5 * STEP, in_force + 1.0)[0]
 
 
 def _reference_violations(g: StepGate, history: list, q: np.ndarray, now: float) -> list[str]:
