@@ -19,8 +19,6 @@ from pathlib import Path
 
 import numpy as np
 
-from lwl2_ros.core.command_stream import DEFAULT_ACCELERATION
-
 from .common import add_robot_argument, console
 
 
@@ -143,6 +141,7 @@ def _remove_own_bag(path: Path) -> None:
 # ------------------------------------------------------------------------------------------ node suite
 def _nodes(args, kin, skel, out) -> Scored:
     """Run the node suite as processes with a recorder; score what was recorded."""
+    from lwl2_ros.core.command_stream import DEFAULT_ACCELERATION
     from lwl2_ros.core.errors import ConfigError
 
     from .processes import ProcessGroup
