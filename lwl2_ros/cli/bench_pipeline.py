@@ -167,6 +167,9 @@ def run(args: argparse.Namespace) -> int:
             out.print(f"  sent {r['sent']}, received {r['received']}, lost {r['lost']}; "
                       f"p50 {_ms(r.get('p50_ms'))}, p99 {_ms(r.get('p99_ms'))}, max {_ms(r.get('max_ms'))}"
                       + _hop_text(r))
+            inside = _stages_text(r.get("diagnostics") or {})
+            if inside:
+                out.print(f"  inside: {inside}")
             if not r.get("received"):
                 for name, tail in r.get("log_tails", {}).items():
                     out.print(f"  --- {name} ---\n{tail}", markup=False)
@@ -223,3 +226,23 @@ def _hop_text(r: dict) -> str:
         return ""
     return "; first arrival p50 " + ", ".join(f"{t} {h['p50_ms']:.2f} ms" for t, h in hops.items()
                                               if h.get("p50_ms") is not None)
+
+
+STAGES = (  # (node, what it reports per message, label, counts shown beside it)
+    ("lwl2_ros/retargeter", "latency_p50_ms", "retargeter {} ms/frame", ("rejected",)),
+    ("lwl2_ros/transition_planner", "step_p50_ms", "planner {} ms/step", ("held", "guard_holds")),
+    ("lwl2_ros/collision_guard", "check_p50_ms", "guard {} ms/check", ("paced", "rejected")),
+)
+
+
+def _stages_text(diagnostics: dict) -> str:
+    """The node processes' own last `/diagnostics`, one clause per stage: its compute per message (p50) and
+    what it refused, held or paced."""
+    parts = []
+    for node, key, label, counts in STAGES:
+        values = diagnostics.get(node) or {}
+        if key not in values:
+            continue
+        extra = ", ".join(f"{c} {values[c]}" for c in counts if c in values)
+        parts.append(label.format(f"{float(values[key]):.2f}") + (f" ({extra})" if extra else ""))
+    return "; ".join(parts)
