@@ -21,12 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--force", action="store_true", help="replace BAG if it is an existing rosbag2 folder")
 
 
-def _is_bag(path: Path) -> bool:
-    return (path.is_dir() and (path / "metadata.yaml").exists()) or path.suffix in (".mcap", ".db3")
-
-
 def run(args: argparse.Namespace) -> int:
     from lwl2_ros.io.bags import INFO_SUFFIX, BagError, bag_info, read_skeleton_bag, write_skeleton_bag
+    from lwl2_ros.io.mocap import is_bag
 
     from .main import print_json
 
@@ -38,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
             raise BagError(f"{out} exists and is not a rosbag2 folder (no metadata.yaml); not replacing it")
         if clip.resolve() == out.resolve() or out.resolve() in clip.resolve().parents:
             raise BagError(f"{out} is the input clip; choose another -o")
-    if _is_bag(clip):
+    if is_bag(clip):
         skeleton = read_skeleton_bag(clip, topic=args.input_topic, allow_nan=args.allow_nan)
     else:
         from lwl2_ros.io.mocap import load_clip

@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     from lwl2_ros.core.metrics import collision_flags, tracking_error
     from lwl2_ros.core.targets import TargetBuilder
     from lwl2_ros.io.bags import write_joint_state_bag
-    from lwl2_ros.io.mocap import load_clip
+    from lwl2_ros.io.mocap import is_bag, load_clip
 
     from .main import print_json
     from .methods import MethodRunner, Robot
@@ -53,14 +53,16 @@ def run(args: argparse.Namespace) -> int:
     robot = Robot.load(args.robot)
     kin = robot.kin
     runner = MethodRunner(robot, args.method, args.models, **lookup_options(args))
-    skel = load_clip(args.clip)
+    # a recorded bag may have frames with NaN joints (occlusions): read them, and hold through them
+    skel = load_clip(args.clip, **({"allow_nan": True} if is_bag(Path(args.clip)) else {}))
     kp, hips = skel.keypoint_positions(), skeleton_hip_line(skel)  # (T, 7, 3), (T, 2, 3) or None
     good = np.all(np.isfinite(kp), axis=(1, 2))
     if hips is not None:
         good &= np.all(np.isfinite(hips), axis=(1, 2))
     if not good.any():
         raise ConfigError(f"{args.clip}: no frame has all keypoints finite; nothing to retarget")
-    kp, hips = kp[good], None if hips is None else hips[good]
+    held = held_frames(good)  # (T,) the frame each one is retargeted from
+    kp, hips = kp[held], None if hips is None else hips[held]
     targets = TargetBuilder(kin).targets(kp, hips)  # (T, 6, 3)
     stream = runner.run(kp, hips, targets, skel.fps)
     period = kin.spec.control_period_s
@@ -75,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     collisions = int(np.any(np.stack(list(flags.values())), axis=0).sum())
     err_mm = float(tracking_error(kin.joi_positions_many(stream.commands), targets[stream.frame_of_tick]).mean() * 1e3)
     result = {"robot": kin.spec.name, "method": args.method, "clip": skel.source, "frames": int(len(kp)),
-              "skipped_frames": int((~good).sum()), "commands": int(len(stream.commands)), "period_s": period,
+              "held_frames": int((~good).sum()), "commands": int(len(stream.commands)), "period_s": period,
               "collision_commands": collisions, "tracking_mm": err_mm, "held": int(stream.held),
               "bag": str(out_dir), "csv": str(csv)}
     console().print(f"{Path(skel.source).name} → {kin.spec.name} ({args.method}): {len(kp)} frames → "
@@ -84,3 +86,13 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(result)
     return 0
+
+
+def held_frames(good: np.ndarray) -> np.ndarray:
+    """(T,) for each frame the index of the last good frame at or before it (before the first good one: the
+    first good one), so a frame with NaN joints holds the pose of the last good frame and the clip keeps its
+    timing. good: (T,) bool, at least one True."""
+    idx = np.where(good, np.arange(len(good)), -1)
+    idx = np.maximum.accumulate(idx)
+    idx[idx < 0] = int(np.argmax(good))
+    return idx

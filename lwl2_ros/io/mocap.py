@@ -28,7 +28,8 @@ def deepmimic_clip_path(name: str) -> Path:
     return clips[stem]
 
 
-def _is_bag(p: Path) -> bool:
+def is_bag(p: Path) -> bool:
+    """Is `p` a rosbag2 file or folder (by suffix, or a folder holding metadata.yaml)?"""
     return p.suffix.lower() in BAG_SUFFIXES or (p.is_dir() and (p / "metadata.yaml").is_file())
 
 
@@ -42,7 +43,7 @@ def load_clip(path: str | Path, **options) -> Skeleton:
       name in pybullet_data.
     """
     p = Path(path)
-    if _is_bag(p):
+    if is_bag(p):
         from lwl2_ros.io.bags import read_skeleton_bag
 
         return read_skeleton_bag(p, **options)

@@ -40,3 +40,39 @@ def test_retarget_refuses_to_overwrite_and_unknown_clip(tiny_model, tmp_path, ca
     assert main(["retarget", "no_such_clip", "-o", str(tmp_path / "y"),
                  "--models", str(tiny_model("theo").parent)]) == 1
     assert "no_such_clip" in capsys.readouterr().err
+
+
+def test_a_bag_with_nan_frames_holds_through_them_and_keeps_its_timing(tiny_model, tmp_path, capsys):
+    """A recorded bag whose frames 5–9 lost a joint (NaN, an occlusion): the commands hold the last good
+    frame's target through them, so the output is as long as the clean clip's, and every command is safe."""
+    from dataclasses import replace
+
+    from lwl2_ros.io.bags import write_skeleton_bag
+    from lwl2_ros.io.mocap import load_clip
+
+    skel = load_clip("walk")  # (39 frames)
+    clean = write_skeleton_bag(skel, tmp_path / "clean")
+    holes = skel.positions.copy()
+    holes[5:10, skel.names.index(skel.keypoints["r_hand"])] = np.nan
+    holey = write_skeleton_bag(replace(skel, positions=holes), tmp_path / "holey", allow_nan=True)
+    models = str(tiny_model("theo").parent)
+    rows = {}
+    for name, bag in (("clean", clean), ("holey", holey)):
+        assert main(["retarget", str(bag), "--robot", "theo", "-o", str(tmp_path / f"{name}_cmds"), "--models",
+                     models, "--json"]) == 0
+        rows[name] = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rows["holey"]["held_frames"] == 5 and rows["clean"]["held_frames"] == 0
+    assert rows["holey"]["frames"] == rows["clean"]["frames"] == len(skel.positions)
+    assert rows["holey"]["commands"] == rows["clean"]["commands"]  # the timeline is kept
+    assert rows["holey"]["collision_commands"] == 0
+    _, _, q, _ = read_joint_state_bag(tmp_path / "holey_cmds")
+    kin = RobotKinematics("theo")
+    step = np.abs(np.diff(q, axis=0)).max(axis=0)
+    assert np.all(step <= kin.velocity_limit * kin.spec.control_period_s + 1e-9)
+
+
+def test_held_frames_take_the_last_good_one():
+    from lwl2_ros.cli.retarget import held_frames
+
+    good = np.array([False, True, True, False, False, True, False])
+    assert held_frames(good).tolist() == [1, 1, 2, 2, 2, 5, 5]
