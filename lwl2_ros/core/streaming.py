@@ -50,8 +50,7 @@ class StreamingRetargeter:
                  lookahead_steps: int | None = DEFAULT_LOOKAHEAD_STEPS, refiner: JoiRefiner | None = None):
         if lookahead_steps is not None and lookahead_steps < 1:
             raise ConfigError(f"lookahead_steps must be >= 1 or None (the whole line), got {lookahead_steps}")
-        self.checker, self.lookup, self.encode, self.graph = checker, lookup, encode, graph
-        self.refiner = refiner
+        self.checker, self.lookup, self.graph = checker, lookup, graph
         self.frames = FrameRetargeter(lookup, encode, refiner)  # one frame → its target
         self.lookahead = lookahead_steps
         self._since_check = 0.0  # control periods of motion since the straight line ahead was last checked
