@@ -5,22 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lwl2_ros.core.feasibility import FeasibilityChecker
-from lwl2_ros.core.features import pose_features, robot_features
+from lwl2_ros.core.features import pose_features
 from lwl2_ros.core.frame_retarget import FrameError, FrameRetargeter
 from lwl2_ros.core.joi_refine import JoiRefiner
-from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
+from lwl2_ros.core.lwl2_lookup import Lwl2Lookup
 from lwl2_ros.core.streaming import StreamingRetargeter
 from lwl2_ros.io.mocap import load_clip
 
 
 @pytest.fixture(scope="module")
-def setup(models):
-    kin, caps, exact = models("theo")
-    checker = FeasibilityChecker(kin, caps, exact)
-    rng = np.random.default_rng(5)
-    poses = np.array([q for q in kin.random_poses(2000, rng) if checker.is_feasible(q)])
-    bank = PoseBank(poses, robot_features(kin.joi_positions_many(poses)), checker)  # oracle "latent space"
+def setup(oracle_bank):
+    kin, checker, bank = oracle_bank
     skel = load_clip("punch")
     kp = skel.keypoint_positions()[::3]
     hips = skel.positions[::3][:, [skel.names.index("r_hip"), skel.names.index("l_hip")]]

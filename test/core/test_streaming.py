@@ -7,9 +7,7 @@ import numpy as np
 import pytest
 
 from lwl2_ros.core.errors import ConfigError
-from lwl2_ros.core.feasibility import FeasibilityChecker
-from lwl2_ros.core.features import robot_features
-from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
+from lwl2_ros.core.lwl2_lookup import Lwl2Lookup
 from lwl2_ros.core.pose_graph import build_pose_graph
 from lwl2_ros.core.segment_check import line_is_free
 from lwl2_ros.core.streaming import StreamingRetargeter
@@ -17,15 +15,8 @@ from lwl2_ros.io.mocap import load_clip
 
 
 @pytest.fixture(scope="module")
-def setup(models):
-    kin, caps, exact = models("theo")
-    checker = FeasibilityChecker(kin, caps, exact)
-    rng = np.random.default_rng(21)
-    poses = np.array([q for q in kin.random_poses(3000, rng) if checker.is_feasible(q)])
-    # an oracle "latent space": the 15-D features themselves (robot side from FK)
-    codes = robot_features(kin.joi_positions_many(poses))
-    bank = PoseBank(poses, codes, checker)
-    return kin, checker, bank
+def setup(oracle_bank):
+    return oracle_bank
 
 
 def test_stream_a_clip(setup):
