@@ -6,11 +6,12 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test lint setup clean
 
-$(STAMP): requirements.txt requirements-dev.txt requirements-train.txt requirements-ros.txt setup.py
+$(STAMP): requirements.txt requirements-dev.txt requirements-train.txt requirements-ros.txt setup.py \
+		lwl2_ros/core/native/lwl2_native.cpp
 	$(PY) -m venv $(VENV)
 	$(VENV)/bin/pip install -q --upgrade pip
 	$(VENV)/bin/pip install -q -r requirements-dev.txt
-	$(VENV)/bin/pip install -q --no-deps -e .
+	$(VENV)/bin/pip install -q --no-deps --no-build-isolation -e .  # compiles lwl2_ros/core/_native (~4 min)
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -26,4 +27,4 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info lwl2_ros/core/_native*.so

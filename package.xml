@@ -24,7 +24,10 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- pinocchio (with coal), python-fcl, pybullet, rosbags, onnxruntime: pip, see requirements.txt -->
+  <!-- pinocchio (with coal), python-fcl, pybullet, rosbags, onnxruntime: pip, see requirements.txt; the native
+       extension (lwl2_ros/core/native/) builds against the pip `pin` wheel's headers with pybind11 and
+       cmeel-eigen from pip, so install requirements.txt before colcon build -->
+  <build_depend>python3-setuptools</build_depend>
 
   <test_depend>python3-pytest</test_depend>
 

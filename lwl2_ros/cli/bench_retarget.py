@@ -1,6 +1,7 @@
 """`lwl2 bench retarget`: per-frame compute of the full streaming step (features, ONNX encode, k-NN,
 largest feasible k, refinement, transition check and one checked command) on real clips, with the IK retargeter
-on the same frames beside it."""
+on the same frames beside it. The step runs natively where the extension is built (`LWL2_NATIVE=0`: the Python
+chain, for comparison)."""
 
 from __future__ import annotations
 
@@ -68,13 +69,14 @@ def run(args: argparse.Namespace) -> int:
               "k_share": {str(k): float(np.mean(np.array(ks) == k)) for k in sorted(set(runner.lookup.possible_k))},
               "graph_share": float(np.mean(np.array(modes) == "graph")), "refined_share": float(np.mean(refined)),
               "refine_iterations": runner.refiner.iterations, "bank": runner.bank.size,
-              "latent_dim": runner.bank.latent_dim}
+              "latent_dim": runner.bank.latent_dim, "native": runner.lookup.native}
     out = console()
     out.print(f"{kin.spec.name}: {len(step)} frames; streaming step p50 {result['p50_us']:.0f} µs, "
               f"p99 {result['p99_us']:.0f} µs, max {result['max_us']:.0f} µs; IK p50 {result['ik_p50_us']:.0f} µs "
               f"({result['ik_p50_us'] / result['p50_us']:.1f}× ours); k used {result['k_share']}; refined "
               f"{result['refined_share']:.0%} ({runner.refiner.iterations} steps); "
-              f"bank {runner.bank.size} poses, latent {runner.bank.latent_dim}-D")
+              f"bank {runner.bank.size} poses, latent {runner.bank.latent_dim}-D; "
+              f"{'native step' if runner.lookup.native else 'Python step (LWL2_NATIVE=0 or not built)'}")
     if args.json:
         print_json(result)
     return 0

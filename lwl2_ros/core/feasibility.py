@@ -1,5 +1,8 @@
 """The full feasibility check of a joint command: joint limits, velocity limits over a control period,
-capsules, and the exact URDF geometry (coal), with python-fcl as an optional second opinion."""
+capsules, and the exact URDF geometry (coal), with python-fcl as an optional second opinion.
+
+The fast verdicts (`feasible_clearance`, `capsule_distance`) run in the native extension when it is built
+(`native.py`: the same coal checks on the same models in one call); `native=False` keeps them in Python."""
 
 from __future__ import annotations
 
@@ -7,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import native as native_ext
 from .capsules import CapsuleModel
 from .exact_collision import CoalExactChecker, FclExactChecker
 from .kinematics import RobotKinematics
@@ -29,16 +33,19 @@ class FeasibilityChecker:
         capsules: capsule model (built from the robot folder if omitted).
         exact: coal check of the URDF geometry (built if omitted).
         second_opinion: build the python-fcl check too and require it to agree (slower).
+        native: run the fast verdicts in the native extension (None: when it is available; True: required).
     """
 
     def __init__(self, kin: RobotKinematics, capsules: CapsuleModel | None = None,
-                 exact: CoalExactChecker | None = None, second_opinion: bool = False):
+                 exact: CoalExactChecker | None = None, second_opinion: bool = False, native: bool | None = None):
         self.kin = kin
         self.capsules = capsules or CapsuleModel(kin)
         self.exact = exact or CoalExactChecker(kin, self.capsules.urdf)
         self.fcl = FclExactChecker(kin, self.exact) if second_opinion else None
         self._lower, self._upper = kin.lower, kin.upper
         self._limits = list(zip(kin.lower.tolist(), kin.upper.tolist()))  # [(lower, upper)] as floats
+        use_native = native_ext.available() if native is None else native
+        self.native = native_ext.native_robot(self) if use_native else None  # the extension's Robot, or None
 
     def within_limits(self, q: np.ndarray) -> bool:
         """The verdict's limits test: every joint within [lower, upper] (no tolerance; NaN is outside).
@@ -60,12 +67,24 @@ class FeasibilityChecker:
     def feasible_clearance(self, q: np.ndarray) -> float | None:
         """The smallest capsule signed distance [m] of a feasible pose (the `is_feasible` verdict with one
         capsule evaluation), None when it is not feasible."""
+        if self.native is not None:
+            try:
+                d = self.native.feasible_clearance(q, self.capsules.margin)
+            except TypeError:  # not a vector of numbers
+                return None
+            return d if d is None or self.fcl is None or not self.fcl.in_collision(q) else None
         if not self.within_limits(q):
             return None
         d = self.capsules.min_distance(q)[0]
         if d < self.capsules.margin or self.exact.in_collision(q):
             return None
         return d if self.fcl is None or not self.fcl.in_collision(q) else None
+
+    def capsule_distance(self, q: np.ndarray) -> float:
+        """The smallest capsule signed distance [m] over the checked pairs (`CapsuleModel.min_distance`)."""
+        if self.native is not None:
+            return self.native.min_distance(q)[0]
+        return self.capsules.min_distance(q)[0]
 
     def check(self, q: np.ndarray, q_prev: np.ndarray | None = None, dt: float | None = None,
               velocity_scale: float = 1.0) -> FeasibilityReport:

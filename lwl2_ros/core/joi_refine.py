@@ -14,12 +14,12 @@ infeasible.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
+from . import native as native_ext
 from .errors import ConfigError
 from .feasibility import FeasibilityChecker
 from .ik import IkConfig
@@ -66,6 +66,15 @@ class JoiRefiner:
         self._sqrt_w = np.repeat(np.sqrt(np.asarray(JOI_WEIGHTS)), 3)  # (18,)
         self._sqrt_w_col = self._sqrt_w[:, None].copy()  # (18, 1)
         self._diag = (DAMPING + self.posture) * np.eye(kin.n)  # (n, n), Pinocchio order (same size)
+        self._native_config = None  # the extension's RefineConfig, made on first use
+
+    @property
+    def native_config(self) -> object:
+        """These settings for the native look-up (`native.refine_config`)."""
+        if self._native_config is None:
+            self._native_config = native_ext.refine_config(self.iterations, self.posture, DAMPING, MAX_STEP_RAD,
+                                                           TOLERANCE_M, self._ids, self._sqrt_w)
+        return self._native_config
 
     def refine(self, q: np.ndarray, targets: np.ndarray, lower: np.ndarray | None = None,
                upper: np.ndarray | None = None) -> np.ndarray:
@@ -107,7 +116,7 @@ class JoiRefiner:
         return kin.from_pin(qp)
 
     def for_frame(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None, near: np.ndarray | None = None,
-                  dt: float | None = None) -> Callable[[np.ndarray], np.ndarray] | None:
+                  dt: float | None = None) -> FrameRefinement | None:
         """The refinement q ↦ refine(q, targets) towards one skeleton frame's targets ((7, 3) keypoints,
         optional (2, 3) hips; `TargetBuilder`), or None with no iterations or a frame without finite targets.
 
@@ -121,13 +130,31 @@ class JoiRefiner:
             goal = self.targets.targets(keypoints[None], None if hip_line is None else hip_line[None])[0]
             if not np.isfinite(goal).all():
                 return None
-        if near is None or dt is None or not self.box or not dt > 0:
-            return lambda q: self.refine(q, goal)
         kin = self.kin
+        if near is None or dt is None or not self.box or not dt > 0:
+            return FrameRefinement(self, goal, kin.lower, kin.upper)
         reach = kin.velocity_limit * (self.box * float(dt))  # (n,)
         upper = np.minimum(kin.upper, near + reach)  # (n,)
         lower = np.minimum(np.maximum(kin.lower, near - reach), upper)
-        return lambda q: self.refine(q, goal, lower, upper)
+        return FrameRefinement(self, goal, lower, upper)
+
+
+class FrameRefinement:
+    """q ↦ `refiner.refine(q, goal, lower, upper)`: the refinement towards one frame's targets (6, 3) within
+    [lower, upper] (n,); `native` gives the same to the native look-up."""
+
+    __slots__ = ("refiner", "goal", "lower", "upper")
+
+    def __init__(self, refiner: JoiRefiner, goal: np.ndarray, lower: np.ndarray, upper: np.ndarray):
+        self.refiner, self.goal, self.lower, self.upper = refiner, goal, lower, upper
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        return self.refiner.refine(q, self.goal, self.lower, self.upper)
+
+    @property
+    def native(self) -> tuple[object, np.ndarray, np.ndarray, np.ndarray]:
+        """(RefineConfig, goal (18,), lower (n,), upper (n,)) for `native.Lookup.query`."""
+        return self.refiner.native_config, self.goal.reshape(18), self.lower, self.upper
 
 
 def _mean_norm3(e: list[float]) -> float:

@@ -11,7 +11,10 @@ limits) is infeasible, the paper's K..1 averages follow as before.
 `query(z, refine=...)` takes a refinement of the answer (e.g. `JoiRefiner` steps towards the frame's
 joint-of-interest targets): the linear fit is refined and its refinement checked first (one feasibility
 check per frame when that is feasible); when it is not, the fit itself, then the averages as before, and
-an average found feasible is refined in turn (kept when feasible)."""
+an average found feasible is refined in turn (kept when feasible).
+
+With the native extension built (and the checker using it), everything after the k-NN runs in one native
+call (`native.py`: the same steps on the same neighbours)."""
 
 from __future__ import annotations
 
@@ -23,6 +26,7 @@ import numpy as np
 from scipy.linalg.lapack import dposv
 from scipy.spatial import cKDTree
 
+from . import native as native_ext
 from .errors import ConfigError, Lwl2Error
 from .feasibility import FeasibilityChecker
 
@@ -124,11 +128,12 @@ class Lwl2Lookup:
         k_fit: neighbours of the linear fit (Gaussian weights, h = the farthest one's distance); at most
             the bank's size.
         ridge: regularisation of the fit's slope, relative to the summed weights (latent units⁻²).
+        native: run `query` in the native extension (None: whenever the checker runs natively; False: Python).
     """
 
     def __init__(self, bank: PoseBank, checker: FeasibilityChecker, k_max: int = DEFAULT_K_MAX,
                  kernel: str = "inverse_distance", knn_eps: float = DEFAULT_KNN_EPS, fit: str = DEFAULT_FIT,
-                 k_fit: int = DEFAULT_K_FIT, ridge: float = DEFAULT_RIDGE):
+                 k_fit: int = DEFAULT_K_FIT, ridge: float = DEFAULT_RIDGE, native: bool | None = None):
         if not 1 <= k_max <= bank.size:
             raise ConfigError(f"k_max must be in [1, {bank.size}], got {k_max}")
         if kernel not in KERNELS:
@@ -153,6 +158,21 @@ class Lwl2Lookup:
         self._e0 = np.eye(bank.latent_dim + 1)[0]  # (d + 1,)
         self._query1 = np.zeros(bank.latent_dim + 1)  # (d + 1,): [0, z], reused
         self._ridge_unit = np.diag(np.r_[0.0, np.ones(bank.latent_dim)])  # (d + 1, d + 1): the slope's diagonal
+        if native and checker.native is None:
+            raise ConfigError("native look-up asked for, but the checker does not run natively")
+        self.native = checker.native is not None and native is not False
+        self._native, self._native_rows = None, None  # the extension's Lookup and the bank rows it was built on
+        if self.native:
+            self._native_lookup()
+
+    def _native_lookup(self) -> object:
+        """The extension's Lookup over the bank (built again when `add_poses` replaced the bank's rows)."""
+        if self._native_rows is not self.bank.rows:
+            self._native = native_ext.native_lookup(self.checker.native, self.bank.rows, self.bank.latent_dim,
+                                                    self.k_max, self.kernel, self.fit == "linear", self.k_fit,
+                                                    self.ridge)
+            self._native_rows = self.bank.rows
+        return self._native
 
     def weights(self, dist: np.ndarray) -> np.ndarray:
         """(k,) normalised weights from (k,) latent distances, nearest first."""
@@ -203,6 +223,12 @@ class Lwl2Lookup:
         dist, idx = self.bank.tree.query(z, k=self._k_query, eps=self.knn_eps)
         if self._k_query == 1:  # (scalars then)
             dist, idx = np.atleast_1d(dist), np.atleast_1d(idx)
+        if self.native and (refine is None or hasattr(refine, "native")):
+            native = self._native_lookup()
+            margin = self.checker.capsules.margin
+            q, k, clearance, refined = (native.query(z, dist, idx, margin) if refine is None else
+                                        native.query(z, dist, idx, margin, *refine.native))
+            return LookupResult(q, k, clearance, time.perf_counter() - t0, idx, refined)
         check = self.checker.feasible_clearance
         if self.fit == "linear":
             q = self.linear_fit(z, dist[:self.k_fit], idx[:self.k_fit])
@@ -220,7 +246,7 @@ class Lwl2Lookup:
             if clearance is not None:
                 return self._result(q, k, clearance, refine, t0, idx)
         q = poses[0].copy()  # k = 1: a bank pose
-        return self._result(q, 1, self.checker.capsules.min_distance(q)[0], refine, t0, idx)
+        return self._result(q, 1, self.checker.capsule_distance(q), refine, t0, idx)
 
     def _result(self, q: np.ndarray, k: int, clearance: float, refine: Refinement | None, t0: float,
                 idx: np.ndarray) -> LookupResult:

@@ -9,6 +9,7 @@ import numpy as np
 
 from .feasibility import FeasibilityChecker
 from .motion_bounds import capsule_motion_bounds
+from .native import native_line
 
 
 def steps_needed(q0: np.ndarray, q1: np.ndarray, max_step: np.ndarray) -> int:
@@ -60,13 +61,17 @@ class LineChecker:
         self.max_step = np.asarray(max_step, dtype=float)
         self.bounds = capsule_motion_bounds(checker)  # (n_pairs, n)
         self.margin = checker.capsules.margin
+        self._native = None if checker.native is None else native_line(checker.native, self.bounds, self.max_step)
 
     def clearance(self, q: np.ndarray) -> float:
-        return self.checker.capsules.min_distance(q)[0] - self.margin
+        return self.checker.capsule_distance(q) - self.margin
 
     def is_free(self, q0: np.ndarray, q1: np.ndarray, d0: float | None = None, d1: float | None = None) -> bool:
         """True when the capsules stay clear along q0 → q1 (ends within limits; limits are a box, so the
         whole line is). d0, d1: the ends' clearances above the margin when already known."""
+        if self._native is not None:  # the same steps in one native call
+            return self._native.is_free(q0, q1, math.nan if d0 is None else d0, math.nan if d1 is None else d1,
+                                        self.margin)
         d0 = self.clearance(q0) if d0 is None else d0
         d1 = self.clearance(q1) if d1 is None else d1
         if d0 < 0.0 or d1 < 0.0:
@@ -74,7 +79,7 @@ class LineChecker:
         delta = q1 - q0
         approach = float((self.bounds @ np.abs(delta)).max())  # largest distance change per unit of t
         n = steps_needed(q0, q1, self.max_step)
-        caps = self.checker.capsules
+        distance = self.checker.capsule_distance
         # conservative bisection on t ∈ [0, 1]: a piece [ta, tb] whose end clearances outweigh the largest
         # possible approach over it is free everywhere; otherwise split it at its middle sample. Pieces no
         # longer than one control step with clear ends are as fine as sampling every step.
@@ -84,7 +89,7 @@ class LineChecker:
             if da + db > approach * (b - a) / n or b - a <= 1:
                 continue
             m = (a + b) // 2
-            dm = caps.min_distance(q0 + m / n * delta)[0] - self.margin
+            dm = distance(q0 + m / n * delta) - self.margin
             if dm < 0.0:
                 return False
             stack.append((m, b, dm, db))

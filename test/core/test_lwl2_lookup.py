@@ -168,12 +168,12 @@ def test_a_refinement_is_kept_only_when_feasible(bank_and_checker, rng, fit):
             kept += 1
             assert (np.allclose(res.q, refiner.refine(plain.q, goal), atol=1e-12)
                     or (fit == "linear" and res.k == lookup.k_fit and plain.k != lookup.k_fit))
-        else:
+        else:  # (a plain callable runs the Python look-up, `plain` the native one where built: rounding apart)
             assert res.k == plain.k
-            np.testing.assert_array_equal(res.q, plain.q)
+            np.testing.assert_allclose(res.q, plain.q, atol=1e-12)
     assert 0 < kept < 120
     colliding = next(q for q in kin.random_poses(500, rng) if checker.feasible_clearance(q) is None)
     for z in rng.normal(size=(20, 3)):
         res, plain = lookup.query(z, lambda q: colliding.copy()), lookup.query(z)
         assert not res.refined and res.k == plain.k
-        np.testing.assert_array_equal(res.q, plain.q)
+        np.testing.assert_allclose(res.q, plain.q, atol=1e-12)

@@ -1,0 +1,94 @@
+"""The native per-frame step (`lwl2_ros.core._native`, built from `lwl2_ros/core/native/lwl2_native.cpp`).
+
+The Python chain of a frame crosses into Pinocchio, coal, scipy and numpy some 300 times, and inside a stream
+each crossing runs cold (README, *latency analysis*). The extension runs the same algorithms on the same
+libraries in one call: the feasibility verdict (limits, coal capsule distances, the URDF geometry through
+Pinocchio's broad phase) and the whole LWL² look-up with its refinement (the
+linear fit or the K..1 averages after scipy's k-NN, `JoiRefiner`'s Gauss–Newton steps, each candidate
+checked) and the straight-line check of a transition. It is built from the Python objects' own models
+(Pinocchio's serialisation), so both check the same geometry and pairs; the Python implementations stay the
+reference the tests compare it with.
+
+`LWL2_NATIVE=0` in the environment turns the native path off everywhere (the Python chain then runs alone).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pinocchio  # noqa: F401 - loads the Pinocchio and coal libraries the extension links
+
+from .errors import Lwl2Error
+
+try:
+    from . import _native
+except ImportError as err:  # not built (e.g. a source tree without `pip install -e .`)
+    _native, _IMPORT_ERROR = None, str(err)
+else:
+    _IMPORT_ERROR = ""
+
+
+class NativeError(Lwl2Error):
+    """The native extension is missing or refused its input."""
+
+
+def available() -> bool:
+    """True when the extension is importable and not turned off by LWL2_NATIVE=0."""
+    return _native is not None and os.environ.get("LWL2_NATIVE", "1") != "0"
+
+
+def require() -> None:
+    """Raise `NativeError` (saying how to build it) when the extension is not available."""
+    if _native is None:
+        raise NativeError(f"the native extension lwl2_ros.core._native is not built ({_IMPORT_ERROR}); "
+                          "run `pip install --no-build-isolation -e .` (or `make setup`)")
+    if not available():
+        raise NativeError("the native extension is turned off (LWL2_NATIVE=0)")
+
+
+KERNEL_CODES = {"inverse_distance": 0, "gaussian": 1, "uniform": 2}
+
+
+def native_robot(checker) -> object:
+    """The extension's `Robot` for a `FeasibilityChecker`: its reduced model, capsule geometry and exact geometry
+    (with their checked pairs), limits and joint order."""
+    require()
+    kin = checker.kin
+    return _native.Robot(kin.model.saveToString(), checker.capsules.geometry_model.saveToString(),
+                         checker.exact.geometry_model.saveToString(), kin.pin_q_index.tolist(),
+                         np.asarray(kin.lower, dtype=float), np.asarray(kin.upper, dtype=float),
+                         float(checker.capsules.margin))
+
+
+def native_lookup(robot: object, rows: np.ndarray, latent_dim: int, k_max: int, kernel: str, linear: bool,
+                  k_fit: int, ridge: float) -> object:
+    """The extension's `Lookup` over a bank's (M, 1 + latent_dim + n) rows (kept by reference, not copied)."""
+    require()
+    if kernel not in KERNEL_CODES:
+        raise NativeError(f"unknown kernel {kernel!r}")
+    try:
+        return _native.Lookup(robot, np.ascontiguousarray(rows, dtype=float), int(latent_dim), int(k_max),
+                              KERNEL_CODES[kernel], bool(linear), int(k_fit), float(ridge))
+    except ValueError as err:
+        raise NativeError(f"native look-up: {err}") from None
+
+
+def native_line(robot: object, bounds: np.ndarray, max_step: np.ndarray) -> object:
+    """The extension's `Line` (`LineChecker.is_free`) with (n_pairs, n) motion bounds and (n,) control steps."""
+    require()
+    try:
+        return _native.Line(robot, np.ascontiguousarray(bounds, dtype=float), np.asarray(max_step, dtype=float))
+    except ValueError as err:
+        raise NativeError(f"native line check: {err}") from None
+
+
+def refine_config(iterations: int, posture: float, damping: float, max_step: float, tolerance: float,
+                  frames: list[int], sqrt_w: np.ndarray) -> object:
+    """The extension's `RefineConfig` of a `JoiRefiner`."""
+    require()
+    cfg = _native.RefineConfig()
+    cfg.iterations, cfg.posture, cfg.damping = int(iterations), float(posture), float(damping)
+    cfg.max_step, cfg.tolerance = float(max_step), float(tolerance)
+    cfg.frames, cfg.sqrt_w = [int(f) for f in frames], np.asarray(sqrt_w, dtype=float)
+    return cfg

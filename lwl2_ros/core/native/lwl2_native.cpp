@@ -1,0 +1,461 @@
+// lwl2_ros.core._native: the per-frame LWL² step in one native call (DESIGN §7).
+//
+// The Python chain crosses into Pinocchio, coal, scipy and numpy some 300 times per frame, and each crossing
+// runs cold inside a stream (README, latency analysis). This module keeps the same algorithms on the same
+// libraries (Pinocchio kinematics, coal capsule distances and the URDF geometry's collision check through
+// Pinocchio's broad phase) behind three objects:
+//
+//   Robot:  the robot's reduced model, its capsules and the exact URDF geometry; the feasibility verdict of
+//           `FeasibilityChecker.feasible_clearance` and the capsule clearance of `CapsuleModel.min_distance`.
+//   Lookup: `Lwl2Lookup.query` with `JoiRefiner.refine` after the k-NN (linear fit or K..1 averages, refinement,
+//           each candidate checked).
+//   Line:   `LineChecker.is_free`, the straight-line check of a transition.
+//
+// Both are built from the Python objects (lwl2_ros/core/native.py), which stay the reference: the tests
+// compare every answer with the Python implementation's.
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/geometry.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/model.hpp>
+#include <pinocchio/collision/broadphase-manager.hpp>
+#include <pinocchio/collision/broadphase.hpp>
+#include <pinocchio/collision/collision.hpp>
+#include <pinocchio/collision/distance.hpp>
+#include <pinocchio/geometry.hpp>
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/serialization.hpp>
+
+#include <coal/broadphase/broadphase_dynamic_AABB_tree.h>
+
+
+namespace py = pybind11;
+namespace pin = pinocchio;
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using BroadPhase = pin::BroadPhaseManagerTpl<coal::DynamicAABBTreeCollisionManager>;
+
+namespace {
+
+// ------------------------------------------------------------------------------------------------ Robot
+class Robot {
+ public:
+  // model, capsules, exact: the Python objects' serialisations (`saveToString`) of the reduced model, the
+  // capsule geometry and the URDF's collision geometry with their checked pairs; perm: (n,) Pinocchio q index of
+  // each controlled joint; lower/upper: (n,) limits in controlled order; margin: the capsules' clearance margin.
+  Robot(const std::string& model, const std::string& capsules, const std::string& exact, const std::vector<int>& perm,
+        const VectorXd& lower, const VectorXd& upper, double margin)
+      : perm_(perm), lower_(lower), upper_(upper), margin_(margin) {
+    model_.loadFromString(model);
+    caps_model_.loadFromString(capsules);
+    exact_model_ = std::make_unique<pin::GeometryModel>();
+    exact_model_->loadFromString(exact);
+    n_ = static_cast<int>(perm_.size());
+    if (model_.nq != n_ || lower_.size() != n_ || upper_.size() != n_)
+      throw std::invalid_argument("the model does not have the controlled joints' size");
+    identity_ = true;
+    for (int i = 0; i < n_; ++i) identity_ = identity_ && perm_[i] == i;
+    data_ = std::make_unique<pin::Data>(model_);
+    caps_data_ = std::make_unique<pin::GeometryData>(caps_model_);
+    for (auto& req : caps_data_->distanceRequests) req.enable_signed_distance = true;
+    exact_data_ = std::make_unique<pin::GeometryData>(*exact_model_);
+    broad_ = std::make_unique<BroadPhase>(&model_, exact_model_.get(), exact_data_.get());
+    qp_.resize(n_);
+  }
+
+  int n() const { return n_; }
+  int nframes() const { return static_cast<int>(model_.nframes); }
+  int capsule_pairs() const { return static_cast<int>(caps_model_.collisionPairs.size()); }
+  int exact_pairs() const { return static_cast<int>(exact_model_->collisionPairs.size()); }
+  double margin() const { return margin_; }
+  void set_margin(double m) { margin_ = m; }
+
+  // Controlled order → Pinocchio's q order.
+  const VectorXd& to_pin(const VectorXd& q) {
+    if (identity_) return q;
+    for (int i = 0; i < n_; ++i) qp_[perm_[i]] = q[i];
+    return qp_;
+  }
+  VectorXd from_pin(const VectorXd& qp) const {
+    if (identity_) return qp;
+    VectorXd q(n_);
+    for (int i = 0; i < n_; ++i) q[i] = qp[perm_[i]];
+    return q;
+  }
+
+  bool within_limits(const VectorXd& q) const {
+    if (q.size() != n_) return false;
+    for (int i = 0; i < n_; ++i)
+      if (!(lower_[i] <= q[i] && q[i] <= upper_[i])) return false;  // NaN is outside
+    return true;
+  }
+
+  // Smallest capsule signed distance and its pair index; FK included.
+  std::pair<double, int> min_distance(const VectorXd& q) {
+    std::size_t k = pin::computeDistances(model_, *data_, caps_model_, *caps_data_, to_pin(q));
+    return {caps_data_->distanceResults[k].min_distance, static_cast<int>(k)};
+  }
+
+  bool exact_in_collision(const VectorXd& q) {
+    return pin::computeCollisions(model_, *data_, *broad_, to_pin(q), true);
+  }
+
+  // The capsule clearance of a feasible pose (limits, capsules at least `margin` apart, exact geometry free),
+  // nothing when it is not feasible: `FeasibilityChecker.feasible_clearance` in one call.
+  std::optional<double> feasible_clearance(const VectorXd& q) { return feasible_clearance(q, margin_); }
+  std::optional<double> feasible_clearance(const VectorXd& q, double margin) {
+    if (!within_limits(q)) return std::nullopt;
+    pin::forwardKinematics(model_, *data_, to_pin(q));
+    pin::updateGeometryPlacements(model_, *data_, caps_model_, *caps_data_);
+    std::size_t k = pin::computeDistances(caps_model_, *caps_data_);
+    double d = caps_data_->distanceResults[k].min_distance;
+    if (d < margin) return std::nullopt;
+    pin::updateGeometryPlacements(model_, *data_, *exact_model_, *exact_data_);
+    broad_->update(false);
+    if (pin::computeCollisions(*broad_, true)) return std::nullopt;
+    return d;
+  }
+
+  const pin::Model& model() const { return model_; }
+  pin::Data& data() { return *data_; }
+  const VectorXd& lower() const { return lower_; }
+  const VectorXd& upper() const { return upper_; }
+
+ private:
+  pin::Model model_;
+  std::unique_ptr<pin::Data> data_;
+  pin::GeometryModel caps_model_;
+  std::unique_ptr<pin::GeometryData> caps_data_;
+  std::unique_ptr<pin::GeometryModel> exact_model_;
+  std::unique_ptr<pin::GeometryData> exact_data_;
+  std::unique_ptr<BroadPhase> broad_;
+  std::vector<int> perm_;
+  VectorXd lower_, upper_, qp_;
+  double margin_;
+  int n_ = 0;
+  bool identity_ = true;
+};
+
+using Neighbours = std::vector<std::pair<double, unsigned>>;  // (distance, bank index), nearest first
+
+// ------------------------------------------------------------------------------------------------ Line
+// `LineChecker.is_free`: the capsules stay clear along q0 → q1, certified piecewise by the pairs' motion bounds.
+class Line {
+ public:
+  // bounds: (n_pairs, n) how fast each capsule pair can approach per radian of each joint; max_step (n,) the
+  // largest joint step of one control period.
+  Line(Robot& robot, const RowMatrix& bounds, const VectorXd& max_step)
+      : robot_(robot), bounds_(bounds), max_step_(max_step) {
+    if (bounds_.cols() != robot.n() || max_step_.size() != robot.n() || !(max_step_.array() > 0).all())
+      throw std::invalid_argument("line check needs (n_pairs, n) bounds and (n,) positive steps");
+  }
+
+  // d0, d1: the ends' clearances above the margin when known (NaN: compute them).
+  bool is_free(const VectorXd& q0, const VectorXd& q1, double d0, double d1, double margin) {
+    if (q0.size() != robot_.n() || q1.size() != robot_.n()) throw std::invalid_argument("poses of the wrong size");
+    if (std::isnan(d0)) d0 = robot_.min_distance(q0).first - margin;
+    if (std::isnan(d1)) d1 = robot_.min_distance(q1).first - margin;
+    if (d0 < 0.0 || d1 < 0.0) return false;
+    VectorXd delta = q1 - q0;
+    double approach = (bounds_ * delta.cwiseAbs()).maxCoeff();
+    int n = steps(delta);
+    struct Piece { int a, b; double da, db; };
+    std::vector<Piece> stack{{0, n, d0, d1}};
+    while (!stack.empty()) {
+      Piece p = stack.back();
+      stack.pop_back();
+      if (p.da + p.db > approach * (p.b - p.a) / n || p.b - p.a <= 1) continue;
+      int m = (p.a + p.b) / 2;
+      VectorXd q = q0 + (static_cast<double>(m) / n) * delta;
+      double dm = robot_.min_distance(q).first - margin;
+      if (dm < 0.0) return false;
+      stack.push_back({m, p.b, dm, p.db});
+      stack.push_back({p.a, m, p.da, dm});
+    }
+    return true;
+  }
+
+  // `steps_needed`: control periods from q0 to q0 + delta.
+  int steps(const VectorXd& delta) const {
+    double most = (delta.cwiseAbs().array() / max_step_.array()).maxCoeff();
+    return std::max(1, static_cast<int>(std::ceil(most - 1e-12)));
+  }
+
+ private:
+  Robot& robot_;
+  RowMatrix bounds_;
+  VectorXd max_step_;
+};
+
+// ------------------------------------------------------------------------------------------------ Lookup
+struct RefineConfig {
+  int iterations = 0;
+  double posture = 0, damping = 0, max_step = 0, tolerance = 0;
+  std::vector<pin::FrameIndex> frames;  // the six joints of interest
+  VectorXd sqrt_w;                      // (18,) square roots of the JOI weights, repeated per axis
+};
+
+enum class Kernel { InverseDistance, Gaussian, Uniform };
+
+// (q, k, clearance, refined)
+using QueryResult = std::tuple<VectorXd, int, double, bool>;
+
+class Lookup {
+ public:
+  // rows: (M, 1 + d + n) the bank's [1, code, pose] rows (kept, not copied); kernel 0/1/2 as `Kernel`.
+  Lookup(Robot& robot, py::array_t<double, py::array::c_style> rows, int d, int k_max, int kernel, bool linear,
+         int k_fit, double ridge)
+      : robot_(robot), rows_(rows), d_(d), n_(robot.n()), k_max_(k_max), kernel_(static_cast<Kernel>(kernel)),
+        linear_(linear), k_fit_(k_fit), ridge_(ridge) {
+    // (the k-NN stays with scipy's k-d tree: its approximate search is ~6× faster than boost.geometry's R-tree
+    // here, and the Python path then finds the same neighbours)
+    if (rows_.ndim() != 2 || rows_.shape(1) != 1 + d_ + n_ || rows_.shape(0) < 1)
+      throw std::invalid_argument("bank rows must be (M, 1 + latent_dim + n_joints)");
+    m_ = static_cast<std::size_t>(rows_.shape(0));
+    stride_ = static_cast<std::size_t>(rows_.shape(1));
+    data_ = rows_.data();
+    if (k_max_ < 1 || static_cast<std::size_t>(k_max_) > m_) throw std::invalid_argument("k_max out of range");
+    if (linear_ && (k_fit_ < 2 || static_cast<std::size_t>(k_fit_) > m_))
+      throw std::invalid_argument("k_fit out of range");
+    k_query_ = linear_ ? std::max(k_max_, k_fit_) : k_max_;
+    nb_.reserve(k_query_);
+  }
+
+  // `Lwl2Lookup.query(z, refine)` over z's k_query nearest neighbours (dist, idx: nearest first) with the capsule
+  // margin `margin`: with a refinement `config`, goal (18,) the joints of interest's targets and [lower, upper]
+  // (n,) the refinement's box (controlled order), else None. Returns (q, k, clearance, refined).
+  QueryResult query(const VectorXd& z, const Eigen::Ref<const VectorXd>& dist,
+                    const Eigen::Ref<const Eigen::Matrix<long, Eigen::Dynamic, 1>>& idx, double margin,
+                    const RefineConfig* config, const std::optional<VectorXd>& goal,
+                    const std::optional<VectorXd>& lower, const std::optional<VectorXd>& upper) {
+    if (z.size() != d_ || !z.allFinite()) throw std::invalid_argument("latent code of the wrong size or not finite");
+    if (dist.size() != k_query_ || idx.size() != k_query_)
+      throw std::invalid_argument("the neighbours must be k_query distances and indices");
+    nb_.clear();
+    for (int i = 0; i < k_query_; ++i) {
+      if (idx[i] < 0 || static_cast<std::size_t>(idx[i]) >= m_) throw std::invalid_argument("neighbour out of the bank");
+      nb_.emplace_back(dist[i], static_cast<unsigned>(idx[i]));
+    }
+    margin_ = margin;
+    bool refine = config != nullptr && config->iterations > 0;
+    if (refine) {
+      if (!goal || goal->size() != 18 || !lower || !upper || lower->size() != n_ || upper->size() != n_)
+        throw std::invalid_argument("refinement needs an (18,) goal and (n,) bounds");
+      if (config->frames.size() != 6 || config->sqrt_w.size() != 18)
+        throw std::invalid_argument("refinement needs six frames and 18 weights");
+      refine_ = config;
+    }
+    if (linear_) {
+      std::optional<VectorXd> q = linear_fit(z, k_fit_);
+      if (q) {
+        if (refine) {
+          VectorXd better = this->refine(*q, *goal, *lower, *upper);
+          if (auto c = robot_.feasible_clearance(better, margin_)) return {better, k_fit_, *c, true};
+        }
+        if (auto c = robot_.feasible_clearance(*q, margin_)) return {*q, k_fit_, *c, false};
+      }
+    }
+    for (int k = k_max_; k > 1; --k) {
+      VectorXd q = average(k);
+      if (auto c = robot_.feasible_clearance(q, margin_)) return result(q, k, *c, refine, goal, lower, upper);
+    }
+    VectorXd q = pose(nb_[0].second);
+    double c = robot_.min_distance(q).first;
+    return result(q, 1, c, refine, goal, lower, upper);
+  }
+
+  // `JoiRefiner.refine(q, goal, lower, upper)`, controlled order in and out.
+  VectorXd refine_with(const RefineConfig& config, const VectorXd& q, const VectorXd& goal, const VectorXd& lower,
+                       const VectorXd& upper) {
+    refine_ = &config;
+    return refine(q, goal, lower, upper);
+  }
+
+ private:
+  VectorXd refine(const VectorXd& q, const VectorXd& goal, const VectorXd& lower, const VectorXd& upper) {
+    const RefineConfig& cfg = *refine_;
+    const pin::Model& model = robot_.model();
+    pin::Data& data = robot_.data();
+    VectorXd lo = robot_.to_pin(lower), hi = robot_.to_pin(upper);
+    VectorXd start = robot_.to_pin(q).cwiseMax(lo).cwiseMin(hi);
+    VectorXd qp = start;
+    double last = std::numeric_limits<double>::infinity();
+    MatrixXd jac(18, n_), frame_jac(6, n_);
+    VectorXd err(18);
+    const VectorXd& sw = cfg.sqrt_w;
+    for (int it = 0; it < cfg.iterations; ++it) {
+      pin::computeJointJacobians(model, data, qp);
+      double mean = 0;
+      for (int f = 0; f < 6; ++f) {
+        const pin::SE3& m = pin::updateFramePlacement(model, data, cfg.frames[f]);
+        frame_jac.setZero();
+        pin::getFrameJacobian(model, data, cfg.frames[f], pin::LOCAL_WORLD_ALIGNED, frame_jac);
+        jac.middleRows<3>(3 * f) = frame_jac.topRows<3>();
+        err.segment<3>(3 * f) = goal.segment<3>(3 * f) - m.translation();
+        mean += err.segment<3>(3 * f).norm();
+      }
+      mean /= 6.0;
+      if (last - mean < cfg.tolerance) break;
+      last = mean;
+      MatrixXd a = sw.asDiagonal() * jac;  // (18, n)
+      VectorXd rhs = a.transpose() * err.cwiseProduct(sw);
+      if (cfg.posture != 0) rhs += cfg.posture * (start - qp);
+      MatrixXd h = a.transpose() * a;
+      h.diagonal().array() += cfg.damping + cfg.posture;
+      Eigen::LLT<MatrixXd> llt(h);
+      if (llt.info() != Eigen::Success) break;
+      VectorXd dq = llt.solve(rhs);
+      double biggest = dq.cwiseAbs().maxCoeff();
+      if (biggest > cfg.max_step) dq *= cfg.max_step / biggest;
+      qp = (qp + dq).cwiseMax(lo).cwiseMin(hi);
+    }
+    return robot_.from_pin(qp);
+  }
+
+
+ public:
+  int k_query() const { return k_query_; }
+
+ private:
+  const double* row(unsigned i) const { return data_ + static_cast<std::size_t>(i) * stride_; }
+  VectorXd pose(unsigned i) const { return Eigen::Map<const VectorXd>(row(i) + 1 + d_, n_); }
+
+  VectorXd clip(const VectorXd& q) const { return q.cwiseMax(robot_.lower()).cwiseMin(robot_.upper()); }
+
+  // `Lwl2Lookup.linear_fit` over the first k neighbours in nb_.
+  std::optional<VectorXd> linear_fit(const VectorXd& z, int k) const {
+    MatrixXd x(k, d_ + 1);
+    MatrixXd poses(k, n_);
+    VectorXd w(k);
+    double far = nb_[k - 1].first;
+    double scale = -0.5 / (far * far + 1e-18);
+    for (int i = 0; i < k; ++i) {
+      const double* r = row(nb_[i].second);
+      x(i, 0) = r[0];
+      for (int j = 0; j < d_; ++j) x(i, 1 + j) = r[1 + j] - z[j];
+      for (int j = 0; j < n_; ++j) poses(i, j) = r[1 + d_ + j];
+      double di = nb_[i].first;
+      w[i] = std::exp(di * di * scale);
+    }
+    MatrixXd xw = x.transpose() * w.asDiagonal();  // (d + 1, k)
+    MatrixXd a = xw * x;                           // (d + 1, d + 1)
+    double reg = ridge_ * a(0, 0);
+    for (int j = 1; j <= d_; ++j) a(j, j) += reg;
+    Eigen::LLT<MatrixXd> llt(a);
+    if (llt.info() != Eigen::Success) return std::nullopt;
+    VectorXd e0 = VectorXd::Zero(d_ + 1);
+    e0[0] = 1.0;
+    VectorXd u = llt.solve(e0);
+    VectorXd q = poses.transpose() * (xw.transpose() * u);
+    return clip(q);
+  }
+
+  // The weighted average of the k nearest poses (`Lwl2Lookup.weights`).
+  VectorXd average(int k) const {
+    VectorXd w(k);
+    for (int i = 0; i < k; ++i) {
+      double di = nb_[i].first;
+      if (kernel_ == Kernel::Uniform) w[i] = 1.0;
+      else if (kernel_ == Kernel::Gaussian) {
+        double h = std::max(nb_[k - 1].first, 1e-9);
+        w[i] = std::exp(-0.5 * (di / h) * (di / h));
+      } else w[i] = 1.0 / (di + 1e-9);
+    }
+    w /= w.sum();
+    VectorXd q = VectorXd::Zero(n_);
+    for (int i = 0; i < k; ++i) q += w[i] * pose(nb_[i].second);
+    return q;
+  }
+
+  QueryResult result(const VectorXd& q, int k, double clearance, bool refine, const std::optional<VectorXd>& goal,
+                     const std::optional<VectorXd>& lower, const std::optional<VectorXd>& upper) {
+    if (refine) {
+      VectorXd better = this->refine(q, *goal, *lower, *upper);
+      if (auto c = robot_.feasible_clearance(better, margin_)) return {better, k, *c, true};
+    }
+    return {q, k, clearance, false};
+  }
+
+  Robot& robot_;
+  py::array_t<double, py::array::c_style> rows_;
+  const double* data_ = nullptr;
+  std::size_t m_ = 0, stride_ = 0;
+  int d_, n_, k_max_;
+  Kernel kernel_;
+  bool linear_;
+  int k_fit_;
+  double ridge_;
+  const RefineConfig* refine_ = nullptr;
+  double margin_ = 0;
+  int k_query_ = 1;
+  Neighbours nb_;
+};
+
+}  // namespace
+
+PYBIND11_MODULE(_native, m) {
+  m.doc() = "The per-frame LWL² step in one native call: see lwl2_ros/core/native.py";
+  py::class_<Robot>(m, "Robot")
+      .def(py::init<const std::string&, const std::string&, const std::string&, const std::vector<int>&,
+                    const VectorXd&, const VectorXd&, double>(),
+           py::arg("model"), py::arg("capsules"), py::arg("exact"), py::arg("perm"), py::arg("lower"), py::arg("upper"),
+           py::arg("margin"))
+      .def_property_readonly("n", &Robot::n)
+      .def_property_readonly("nframes", &Robot::nframes)
+      .def_property_readonly("capsule_pairs", &Robot::capsule_pairs)
+      .def_property_readonly("exact_pairs", &Robot::exact_pairs)
+      .def_property("margin", &Robot::margin, &Robot::set_margin)
+      .def("within_limits", &Robot::within_limits)
+      .def("min_distance", &Robot::min_distance)
+      .def("exact_in_collision", &Robot::exact_in_collision)
+      .def("feasible_clearance",
+           static_cast<std::optional<double> (Robot::*)(const VectorXd&, double)>(&Robot::feasible_clearance),
+           py::arg("q"), py::arg("margin"));
+  py::class_<RefineConfig>(m, "RefineConfig")
+      .def(py::init<>())
+      .def_readwrite("iterations", &RefineConfig::iterations)
+      .def_readwrite("posture", &RefineConfig::posture)
+      .def_readwrite("damping", &RefineConfig::damping)
+      .def_readwrite("max_step", &RefineConfig::max_step)
+      .def_readwrite("tolerance", &RefineConfig::tolerance)
+      .def_readwrite("frames", &RefineConfig::frames)
+      .def_readwrite("sqrt_w", &RefineConfig::sqrt_w);
+  py::class_<Lookup>(m, "Lookup")
+      .def(py::init<Robot&, py::array_t<double, py::array::c_style>, int, int, int, bool, int, double>(),
+           py::arg("robot"), py::arg("rows"), py::arg("latent_dim"), py::arg("k_max"), py::arg("kernel"),
+           py::arg("linear"), py::arg("k_fit"), py::arg("ridge"), py::keep_alive<1, 2>())
+      .def_property_readonly("k_query", &Lookup::k_query)
+      .def("query", &Lookup::query, py::arg("z"), py::arg("dist"), py::arg("idx"), py::arg("margin"),
+           py::arg("config") = nullptr, py::arg("goal") = py::none(), py::arg("lower") = py::none(),
+           py::arg("upper") = py::none())
+      .def("refine", &Lookup::refine_with, py::arg("config"), py::arg("q"), py::arg("goal"), py::arg("lower"),
+           py::arg("upper"))
+;
+  py::class_<Line>(m, "Line")
+      .def(py::init<Robot&, const RowMatrix&, const VectorXd&>(), py::arg("robot"), py::arg("bounds"),
+           py::arg("max_step"), py::keep_alive<1, 2>())
+      .def("is_free", &Line::is_free, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"), py::arg("margin"))
+      .def("steps", &Line::steps);
+}
