@@ -12,6 +12,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .feasibility import FeasibilityChecker
+from .native import native_limiter
 
 DEFAULT_ACCELERATION = 40.0  # rad/s², every joint
 
@@ -57,6 +58,8 @@ class CommandLimiter:
         self.q = kin.check_pose(q0, "start pose")
         self.v = np.zeros(kin.n)
         self.velocity_scale = velocity_scale
+        # the motion and its fast check in one native call when the checker runs natively (the same steps)
+        self._native = native_limiter(checker.native, self.vmax, self.amax) if checker.native is not None else None
 
     def step(self, target: np.ndarray, dt: float | None = None) -> Command:
         """The next command towards `target` (a feasible pose), `dt` seconds after the last one (default and
@@ -66,6 +69,15 @@ class CommandLimiter:
         if target.shape != self.q.shape or not np.isfinite(target).all():
             self.v = np.zeros_like(self.v)
             return Command(self.q.copy(), self.v.copy(), True, "target is not a finite pose of the right size")
+        if self._native is not None:
+            q_next, v_next, within, clearance = self._native.step(self.q, self.v, target, dt,
+                                                                  self.checker.capsules.margin, self.check)
+            if not self.check or clearance is not None:
+                self.v, self.q = v_next, q_next
+                if clearance is not None:
+                    self.clearance = clearance
+                return Command(self.q.copy(), self.v.copy(), False)
+            return self._refused(q_next, dt)
         # (ndarray methods and ufuncs, not np.clip/np.max: this runs for every command on small arrays)
         error = target - self.q
         # move along the straight line to the target: `reach` is the time to get there at full speed,
@@ -102,11 +114,16 @@ class CommandLimiter:
         if clearance is not None:  # fast path; the full report only to say why
             self.v, self.q, self.clearance = step / dt, q_next, clearance
             return Command(self.q.copy(), self.v.copy(), False)
+        return self._refused(q_next, dt)
+
+    def _refused(self, q_next: np.ndarray, dt: float) -> Command:
+        """The full report of a step the fast check refused: hold and say why (or take it, when the report
+        finds nothing)."""
         report = self.checker.check(q_next, self.q, dt, self.velocity_scale)
         if not report.ok:
             self.v = np.zeros_like(self.v)
             return Command(self.q.copy(), self.v.copy(), True, "; ".join(report.reasons[:3]))
-        self.v = step / dt
+        self.v = (q_next - self.q) / dt
         self.q, self.clearance = q_next, report.min_distance
         return Command(self.q.copy(), self.v.copy(), False)
 

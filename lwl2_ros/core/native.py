@@ -2,12 +2,11 @@
 
 The Python chain of a frame crosses into Pinocchio, coal, scipy and numpy some 300 times, and inside a stream
 each crossing runs cold (README, *latency analysis*). The extension runs the same algorithms on the same
-libraries in one call: the feasibility verdict (limits, coal capsule distances, the URDF geometry through
-Pinocchio's broad phase) and the whole LWL² look-up with its refinement (the
-linear fit or the K..1 averages after scipy's k-NN, `JoiRefiner`'s Gauss–Newton steps, each candidate
-checked) and the straight-line check of a transition. It is built from the Python objects' own models
-(Pinocchio's serialisation), so both check the same geometry and pairs; the Python implementations stay the
-reference the tests compare it with.
+libraries in one call each: the feasibility verdict (limits, coal capsule distances, the URDF geometry through
+Pinocchio's broad phase), the LWL² look-up after scipy's k-NN (the linear fit or the K..1 averages,
+`JoiRefiner`'s Gauss–Newton steps, each candidate checked), the straight-line check of a transition and the
+command limiter's step. It is built from the Python objects' own models (Pinocchio's serialisation), so both
+check the same geometry and pairs; the Python implementations stay the reference the tests compare it with.
 
 `LWL2_NATIVE=0` in the environment turns the native path off everywhere (the Python chain then runs alone).
 """
@@ -81,6 +80,15 @@ def native_line(robot: object, bounds: np.ndarray, max_step: np.ndarray) -> obje
         return _native.Line(robot, np.ascontiguousarray(bounds, dtype=float), np.asarray(max_step, dtype=float))
     except ValueError as err:
         raise NativeError(f"native line check: {err}") from None
+
+
+def native_limiter(robot: object, vmax: np.ndarray, amax: float) -> object:
+    """The extension's `Limiter` (`CommandLimiter.step`'s motion and fast check)."""
+    require()
+    try:
+        return _native.Limiter(robot, np.asarray(vmax, dtype=float), float(amax))
+    except ValueError as err:
+        raise NativeError(f"native limiter: {err}") from None
 
 
 def refine_config(iterations: int, posture: float, damping: float, max_step: float, tolerance: float,

@@ -153,3 +153,30 @@ def test_bad_latent_codes_and_switches(banks, monkeypatch):
     assert FeasibilityChecker(kin, checker.capsules, checker.exact).native is None
     with pytest.raises(native.NativeError, match="LWL2_NATIVE"):
         native.require()
+
+
+def test_limiter_steps_match_python(checkers, rng):
+    from lwl2_ros.core.command_stream import CommandLimiter
+
+    kin, fast, slow = checkers
+    q0 = kin.neutral()
+    for check in (True, False):
+        a, b = CommandLimiter(fast, q0, check=check), CommandLimiter(slow, q0, check=check)
+        assert a._native is not None and b._native is None
+        held = 0
+        poses = kin.random_poses(400, rng)
+        colliding = [q for q in poses if slow.feasible_clearance(q) is None][:6]
+        targets = np.array([q for q in poses if slow.feasible_clearance(q) is not None][:6] + colliding)
+        targets = targets[rng.permutation(len(targets))]  # the colliding targets make the steps near them refused
+        for t in range(1200):
+            target = targets[t // 100]  # a new target every 100 commands: moves, brakes, lands, refusals
+            dt = None if t % 7 else a.period * rng.uniform(0.2, 1.0)  # some early commands
+            ca, cb = a.step(target, dt), b.step(target, dt)
+            assert ca.held == cb.held and ca.reason.split(":")[0] == cb.reason.split(":")[0]
+            np.testing.assert_allclose(ca.q, cb.q, atol=1e-12)
+            np.testing.assert_allclose(ca.v, cb.v, atol=1e-9)
+            assert (a.clearance is None) == (b.clearance is None)
+            held += ca.held
+        assert check or not held
+        if check:
+            assert held > 0  # random targets: some steps run into a collision and are refused

@@ -3,13 +3,14 @@
 // The Python chain crosses into Pinocchio, coal, scipy and numpy some 300 times per frame, and each crossing
 // runs cold inside a stream (README, latency analysis). This module keeps the same algorithms on the same
 // libraries (Pinocchio kinematics, coal capsule distances and the URDF geometry's collision check through
-// Pinocchio's broad phase) behind three objects:
+// Pinocchio's broad phase) behind four objects:
 //
 //   Robot:  the robot's reduced model, its capsules and the exact URDF geometry; the feasibility verdict of
 //           `FeasibilityChecker.feasible_clearance` and the capsule clearance of `CapsuleModel.min_distance`.
 //   Lookup: `Lwl2Lookup.query` with `JoiRefiner.refine` after the k-NN (linear fit or K..1 averages, refinement,
 //           each candidate checked).
 //   Line:   `LineChecker.is_free`, the straight-line check of a transition.
+//   Limiter: `CommandLimiter.step`'s motion and fast check.
 //
 // Both are built from the Python objects (lwl2_ros/core/native.py), which stay the reference: the tests
 // compare every answer with the Python implementation's.
@@ -207,6 +208,58 @@ class Line {
   Robot& robot_;
   RowMatrix bounds_;
   VectorXd max_step_;
+};
+
+// ------------------------------------------------------------------------------------------------ Limiter
+// `CommandLimiter.step`'s motion and fast check: the next command towards a target within the velocity and
+// acceleration limits, and its feasibility.
+class Limiter {
+ public:
+  // vmax (n,) the velocity limits used [rad/s], amax the acceleration limit [rad/s²] of every joint.
+  Limiter(Robot& robot, const VectorXd& vmax, double amax) : robot_(robot), vmax_(vmax), amax_(amax) {
+    if (vmax_.size() != robot.n() || !(vmax_.array() > 0).all() || !(amax_ > 0))
+      throw std::invalid_argument("limiter needs (n,) positive velocity limits and a positive acceleration");
+    alpha_ = amax_ / vmax_.maxCoeff();
+  }
+
+  // From (q, v) towards target, dt seconds on (already clamped to (0, period]): (q_next, v_next, within the
+  // velocity limits, clearance when feasible). q_next is the motion's next pose even when refused.
+  std::tuple<VectorXd, VectorXd, bool, std::optional<double>> step(const VectorXd& q, const VectorXd& v,
+                                                                    const VectorXd& target, double dt,
+                                                                    double margin, bool check) {
+    const int n = robot_.n();
+    if (q.size() != n || v.size() != n || target.size() != n) throw std::invalid_argument("vectors of the wrong size");
+    VectorXd error = target - q;
+    double reach = (error.cwiseAbs().array() / vmax_.array()).maxCoeff();
+    VectorXd v_des = VectorXd::Zero(n);
+    if (reach >= 1e-12) {
+      double ad = alpha_ * dt;
+      double brake = ad * (std::sqrt(0.25 + 2.0 * reach / (ad * dt)) - 0.5);
+      double speed = std::min(std::min(1.0, reach / dt), brake);
+      v_des = (speed / reach) * error;
+    }
+    double dv = amax_ * dt;
+    VectorXd v_new = v + (v_des - v).cwiseMax(-dv).cwiseMin(dv);
+    double over = (v_new.cwiseAbs().array() / vmax_.array()).maxCoeff();
+    if (over > 1.0) v_new /= over;
+    VectorXd step = v_new * dt;
+    for (int i = 0; i < n; ++i) {
+      bool land = std::abs(step[i]) > std::abs(error[i]) && std::abs(error[i] / dt - v[i]) <= dv + 1e-12;
+      if (land) step[i] = error[i];
+    }
+    VectorXd q_next = (q + step).cwiseMax(robot_.lower()).cwiseMin(robot_.upper());
+    step = q_next - q;
+    VectorXd v_next = step / dt;
+    bool within = (step.cwiseAbs().array() <= (vmax_ * dt).array() + 1e-12).all();
+    std::optional<double> clearance;
+    if (check && within) clearance = robot_.feasible_clearance(q_next, margin);
+    return {q_next, v_next, within, clearance};
+  }
+
+ private:
+  Robot& robot_;
+  VectorXd vmax_;
+  double amax_, alpha_ = 0;
 };
 
 // ------------------------------------------------------------------------------------------------ Lookup
@@ -458,4 +511,9 @@ PYBIND11_MODULE(_native, m) {
            py::arg("max_step"), py::keep_alive<1, 2>())
       .def("is_free", &Line::is_free, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"), py::arg("margin"))
       .def("steps", &Line::steps);
+  py::class_<Limiter>(m, "Limiter")
+      .def(py::init<Robot&, const VectorXd&, double>(), py::arg("robot"), py::arg("vmax"), py::arg("amax"),
+           py::keep_alive<1, 2>())
+      .def("step", &Limiter::step, py::arg("q"), py::arg("v"), py::arg("target"), py::arg("dt"), py::arg("margin"),
+           py::arg("check"));
 }
