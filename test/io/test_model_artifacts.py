@@ -84,6 +84,20 @@ def test_api_and_robot_check(folder):
         load_model_folder(folder, RobotKinematics("coman"))
 
 
+def test_one_row_calls_match_batches_and_are_copies(folder, rng):
+    """A single row goes through onnxruntime's IO binding (bound buffers): the same codes as a batch, and each
+    answer its own array (the buffer is reused)."""
+    art = load_model_folder(folder, "theo")
+    feats = rng.normal(size=(6, 15))
+    batch = art.encode_human(feats)
+    ones = [art.encode_human(f) for f in feats]
+    np.testing.assert_allclose(np.vstack(ones), batch, rtol=1e-6, atol=1e-6)
+    assert not np.shares_memory(ones[0], ones[1])
+    np.testing.assert_allclose(art.decode_robot(batch[:1]), art.decode_robot(batch)[:1], rtol=1e-6, atol=1e-6)
+    with pytest.raises(ModelArtifactError, match=r"latent codes must have shape"):
+        art.decode_robot(np.zeros((1, 5)))
+
+
 def test_missing_folder_manifest_and_file(copy, tmp_path):
     with pytest.raises(ModelArtifactError, match="model folder not found"):
         load_model_folder(tmp_path / "nowhere")
