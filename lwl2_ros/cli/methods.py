@@ -65,6 +65,7 @@ class Stream:
     frame_of_tick: np.ndarray  # (F,) index of the mocap frame each command follows
     frame_seconds: np.ndarray  # (T,) compute per mocap frame
     held: int = 0
+    velocities: np.ndarray | None = None  # (F, n) the limiter's velocity of each command [rad/s]
 
 
 def model_folder(robot: str, method: str, models: Path | None) -> Path:
@@ -82,11 +83,13 @@ def ticks_for(n_frames: int, fps: float, period: float) -> tuple[np.ndarray, np.
     return ticks, np.minimum((ticks * fps).astype(int), n_frames - 1)
 
 
-def _limited(robot: Robot, frame_poses: np.ndarray, frame_of_tick: np.ndarray, check: bool) -> np.ndarray:
-    """Commands following per-frame poses through the limiter, starting at the first frame's pose (the
-    scores measure tracking, not the ramp from wherever the robot was)."""
+def _limited(robot: Robot, frame_poses: np.ndarray, frame_of_tick: np.ndarray, check: bool
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """Commands (F, n) and their velocities (F, n) following per-frame poses through the limiter, starting at
+    the first frame's pose (the scores measure tracking, not the ramp from wherever the robot was)."""
     limiter = CommandLimiter(robot.checker, robot.kin.clip(frame_poses[0]), check=check)
-    return np.array([limiter.step(frame_poses[f]).q for f in frame_of_tick])
+    steps = [limiter.step(frame_poses[f]) for f in frame_of_tick]
+    return np.array([c.q for c in steps]), np.array([c.v for c in steps])
 
 
 class MethodRunner:
@@ -124,7 +127,8 @@ class MethodRunner:
             t0 = time.perf_counter()
             res = IkRetargeter(kin, self.robot.caps, self.robot.exact).retarget(targets, fps=fps)
             seconds[:] = (time.perf_counter() - t0) / n_frames
-            return Stream(_limited(self.robot, res.q, frame_of_tick, check=False), frame_of_tick, seconds)
+            commands, velocities = _limited(self.robot, res.q, frame_of_tick, check=False)
+            return Stream(commands, frame_of_tick, seconds, velocities=velocities)
         if self.method in ("decoder", "ale"):
             feats = pose_features(keypoints, hips)  # (T, 15)
             poses = np.empty((n_frames, kin.n))
@@ -132,12 +136,14 @@ class MethodRunner:
                 t0 = time.perf_counter()
                 poses[t] = kin.clip(self.art.decode_robot(self.art.encode_human(feats[t:t + 1]))[0])
                 seconds[t] = time.perf_counter() - t0
-            return Stream(_limited(self.robot, poses, frame_of_tick, check=False), frame_of_tick, seconds)
+            commands, velocities = _limited(self.robot, poses, frame_of_tick, check=False)
+            return Stream(commands, frame_of_tick, seconds, velocities=velocities)
         first = pose_features(keypoints[:1], None if hips is None else hips[:1])
         start = self.lookup.query(self.art.encode_human(first)[0]).q  # begin at the first frame's pose
         stream = StreamingRetargeter(self.robot.checker, self.lookup, self.art.encode_human, self.graph, q0=start,
                                      refiner=self.refiner)
         commands = np.empty((len(frame_of_tick), kin.n))
+        velocities = np.empty_like(commands)
         last, target_frame, held = -1, -1, 0  # the frame last seen; the frame of the current target
         for k, f in enumerate(frame_of_tick):
             if f != last:
@@ -149,6 +155,6 @@ class MethodRunner:
                 if frame.accepted:  # (a refused frame keeps the target, and the time since its frame runs on)
                     target_frame = f
             cmd = stream.tick()
-            commands[k] = cmd.q
+            commands[k], velocities[k] = cmd.q, cmd.v
             held += cmd.held
-        return Stream(commands, frame_of_tick, seconds, held)
+        return Stream(commands, frame_of_tick, seconds, held, velocities)

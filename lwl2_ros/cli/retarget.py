@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     stream = runner.run(kp, hips, targets, skel.fps)
     period = kin.spec.control_period_s
     times = np.arange(len(stream.commands)) * period  # (F,)
-    velocities = np.vstack([np.zeros((1, kin.n)), np.diff(stream.commands, axis=0) / period])  # (F, n)
+    velocities = stream.velocities  # (F, n) the limiter's own, as the commands were made
     write_joint_state_bag(out_dir, kin.joint_names, times, stream.commands, velocities, topic=args.topic,
                           storage=args.storage)
     csv = out_dir.with_suffix(".csv") if out_dir.suffix == "" else out_dir.parent / f"{out_dir.stem}.csv"

@@ -20,7 +20,7 @@ def test_retarget_clip_to_bag_and_csv(tiny_model, tmp_path, capsys):
     assert main(["retarget", "walk", "--robot", "theo", "-o", str(out), "--models", str(models), "--json"]) == 0
     data = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert data["collision_commands"] == 0 and data["commands"] > data["frames"] > 10
-    names, _, q, _ = read_joint_state_bag(out)
+    names, _, q, v = read_joint_state_bag(out)
     kin = RobotKinematics("theo")
     caps = CapsuleModel(kin)
     checker = FeasibilityChecker(kin, caps, CoalExactChecker(kin, caps.urdf))
@@ -30,6 +30,10 @@ def test_retarget_clip_to_bag_and_csv(tiny_model, tmp_path, capsys):
     np.testing.assert_allclose(csv[:, 1:], q, atol=1e-6)
     step = np.abs(np.diff(q, axis=0)).max(axis=0)
     assert np.all(step <= kin.velocity_limit * kin.spec.control_period_s + 1e-9)
+    # the velocities are the limiter's own: each command's step over the period, the first one's too
+    period = kin.spec.control_period_s
+    np.testing.assert_allclose(v[1:], np.diff(q, axis=0) / period, atol=1e-9)
+    assert np.abs(v).max(axis=0).max() > 0 and np.all(np.abs(v) <= kin.velocity_limit + 1e-9)
 
 
 def test_retarget_refuses_to_overwrite_and_unknown_clip(tiny_model, tmp_path, capsys):
