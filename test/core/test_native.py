@@ -180,3 +180,19 @@ def test_limiter_steps_match_python(checkers, rng):
         assert check or not held
         if check:
             assert held > 0  # random targets: some steps run into a collision and are refused
+
+
+def test_native_calls_refuse_wrong_sizes(banks):
+    kin, checker, bank, _ = banks
+    robot = checker.native
+    refiner = JoiRefiner(checker)
+    native_lookup = Lwl2Lookup(bank, checker)._native_lookup()
+    for bad in (np.zeros(kin.n + 1), np.zeros(kin.n - 1)):
+        with pytest.raises(ValueError, match="expected"):
+            robot.min_distance(bad)
+        with pytest.raises(ValueError, match="expected"):
+            robot.exact_in_collision(bad)
+        with pytest.raises(ValueError, match="expected"):
+            native_lookup.refine(refiner.native_config, bad, np.zeros(18), kin.lower, kin.upper)
+    with pytest.raises(ValueError, match="goal"):
+        native_lookup.refine(refiner.native_config, kin.neutral(), np.zeros(17), kin.lower, kin.upper)

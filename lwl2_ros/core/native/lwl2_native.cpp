@@ -60,6 +60,12 @@ using BroadPhase = pin::BroadPhaseManagerTpl<coal::DynamicAABBTreeCollisionManag
 
 namespace {
 
+void require_size(const VectorXd& v, int n, const char* what) {
+  if (v.size() != n)
+    throw std::invalid_argument(std::string(what) + " has " + std::to_string(v.size()) + " values, expected " +
+                                std::to_string(n));
+}
+
 // ------------------------------------------------------------------------------------------------ Robot
 class Robot {
  public:
@@ -115,11 +121,13 @@ class Robot {
 
   // Smallest capsule signed distance and its pair index; FK included.
   std::pair<double, int> min_distance(const VectorXd& q) {
+    require_size(q, n_, "pose");
     std::size_t k = pin::computeDistances(model_, *data_, caps_model_, *caps_data_, to_pin(q));
     return {caps_data_->distanceResults[k].min_distance, static_cast<int>(k)};
   }
 
   bool exact_in_collision(const VectorXd& q) {
+    require_size(q, n_, "pose");
     return pin::computeCollisions(model_, *data_, *broad_, to_pin(q), true);
   }
 
@@ -342,6 +350,12 @@ class Lookup {
   // `JoiRefiner.refine(q, goal, lower, upper)`, controlled order in and out.
   VectorXd refine_with(const RefineConfig& config, const VectorXd& q, const VectorXd& goal, const VectorXd& lower,
                        const VectorXd& upper) {
+    require_size(q, n_, "pose");
+    require_size(goal, 18, "goal");
+    require_size(lower, n_, "lower bound");
+    require_size(upper, n_, "upper bound");
+    if (config.frames.size() != 6 || config.sqrt_w.size() != 18)
+      throw std::invalid_argument("refinement needs six frames and 18 weights");
     refine_ = &config;
     return refine(q, goal, lower, upper);
   }
