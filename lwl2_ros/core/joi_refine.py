@@ -70,7 +70,8 @@ class JoiRefiner:
 
     @property
     def native_config(self) -> object:
-        """These settings for the native look-up (`native.refine_config`)."""
+        """These settings for the native look-up (`native.refine_config`; like `_diag`, made from the settings
+        given at construction)."""
         if self._native_config is None:
             self._native_config = native_ext.refine_config(self.iterations, self.posture, DAMPING, MAX_STEP_RAD,
                                                            TOLERANCE_M, self._ids, self._sqrt_w)
