@@ -11,10 +11,12 @@ from collections.abc import Callable
 
 import numpy as np
 
+from . import native as native_ext
 from .errors import Lwl2Error
 from .features import frame_features, pose_features
 from .joi_refine import JoiRefiner
 from .lwl2_lookup import LookupResult, Lwl2Lookup
+from .targets import TargetBuilder
 
 Encoder = Callable[[np.ndarray], np.ndarray]  # (B, 15) raw features → (B, z) latent codes
 
@@ -29,6 +31,9 @@ class FrameRetargeter:
 
     def __init__(self, lookup: Lwl2Lookup, encode: Encoder, refiner: JoiRefiner | None = None):
         self.lookup, self.encode, self.refiner = lookup, encode, refiner
+        # the frame's features and targets in one native call where the look-up runs natively (the same floats)
+        builder = refiner.targets if refiner is not None else TargetBuilder(lookup.checker.kin)
+        self._frames = native_ext.native_frames(builder) if lookup.native else None
 
     def __call__(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None, near: np.ndarray | None = None,
                  dt: float | None = None) -> LookupResult:
@@ -40,7 +45,11 @@ class FrameRetargeter:
                 hip_line is not None and (np.shape(hip_line) != (2, 3) or not np.isfinite(hip_line).all())):
             raise FrameError("skeleton frame has NaN/missing joints or the wrong size")
         hips = None if hip_line is None else np.asarray(hip_line, dtype=float)
-        feats = frame_features(kp, hips)  # (15,) fast path; degenerate headings go through pose_features
+        goal = None  # (18,) the refinement's targets, when the native call made them
+        if self._frames is not None:
+            feats, goal = self._frames.prepare(kp, hips)
+        else:
+            feats = frame_features(kp, hips)  # (15,) fast path; degenerate headings go through pose_features
         if feats is None:
             feats = pose_features(kp[None], None if hips is None else hips[None], allow_nan=True)[0]
         if not np.isfinite(feats).all():
@@ -48,5 +57,6 @@ class FrameRetargeter:
         z = np.asarray(self.encode(feats[None]), dtype=float).reshape(-1)  # (z,)
         if not np.isfinite(z).all():
             raise FrameError("encoder returned non-finite values")
-        refine = None if self.refiner is None else self.refiner.for_frame(kp, hips, near, dt)
+        refine = None if self.refiner is None else self.refiner.for_frame(
+            kp, hips, near, dt, None if goal is None else goal.reshape(6, 3))
         return self.lookup.query(z, refine)

@@ -117,16 +117,18 @@ class JoiRefiner:
         return kin.from_pin(qp)
 
     def for_frame(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None, near: np.ndarray | None = None,
-                  dt: float | None = None) -> FrameRefinement | None:
+                  dt: float | None = None, goal: np.ndarray | None = None) -> FrameRefinement | None:
         """The refinement q ↦ refine(q, targets) towards one skeleton frame's targets ((7, 3) keypoints,
         optional (2, 3) hips; `TargetBuilder`), or None with no iterations or a frame without finite targets.
 
         With `near` (n,), the previous target, and `dt`, the seconds since its frame, the refined pose stays
         within box × velocity limits × dt of near: the targets then form a sequence the robot can follow,
-        as the IK baseline's per-frame solutions do (README, *LWL² retargeting*)."""
+        as the IK baseline's per-frame solutions do (README, *LWL² retargeting*). `goal` (6, 3): the frame's
+        targets when already made (`TargetBuilder.frame_targets`, or the native frame step)."""
         if not self.iterations:
             return None
-        goal = self.targets.frame_targets(keypoints, hip_line)  # (6, 3); None: a degenerate frame
+        if goal is None:  # (given: the frame's targets, already made by the native frame step)
+            goal = self.targets.frame_targets(keypoints, hip_line)  # (6, 3); None: a degenerate frame
         if goal is None:
             goal = self.targets.targets(keypoints[None], None if hip_line is None else hip_line[None])[0]
             if not np.isfinite(goal).all():

@@ -4,9 +4,10 @@ The Python chain of a frame crosses into Pinocchio, coal, scipy and numpy some 3
 each crossing runs cold (README, *latency analysis*). The extension runs the same algorithms on the same
 libraries in one call each: the feasibility verdict (limits, coal capsule distances, the URDF geometry through
 Pinocchio's broad phase), the LWL² look-up after scipy's k-NN (the linear fit or the K..1 averages,
-`JoiRefiner`'s Gauss–Newton steps, each candidate checked), the straight-line check of a transition and the
-command limiter's step. It is built from the Python objects' own models (Pinocchio's serialisation), so both
-check the same geometry and pairs; the Python implementations stay the reference the tests compare it with.
+`JoiRefiner`'s Gauss–Newton steps, each candidate checked), the straight-line check of a transition, the
+command limiter's step, and a frame's features and refinement targets. It is built from the Python objects'
+own models (Pinocchio's serialisation), so both check the same geometry and pairs; the Python implementations
+stay the reference the tests compare it with.
 
 `LWL2_NATIVE=0` in the environment turns the native path off everywhere (the Python chain then runs alone).
 """
@@ -89,6 +90,13 @@ def native_limiter(robot: object, vmax: np.ndarray, amax: float) -> object:
         return _native.Limiter(robot, np.asarray(vmax, dtype=float), float(amax))
     except ValueError as err:
         raise NativeError(f"native limiter: {err}") from None
+
+
+def native_frames(targets) -> object:
+    """The extension's `Frames` (`frame_features` and `frame_targets` of one frame) for a `TargetBuilder`."""
+    require()
+    return _native.Frames(np.asarray(targets._shoulders_in_torso, dtype=float),
+                          np.asarray(targets._lengths, dtype=float))
 
 
 def refine_config(iterations: int, posture: float, damping: float, max_step: float, tolerance: float,

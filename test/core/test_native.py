@@ -196,3 +196,39 @@ def test_native_calls_refuse_wrong_sizes(banks):
             native_lookup.refine(refiner.native_config, bad, np.zeros(18), kin.lower, kin.upper)
     with pytest.raises(ValueError, match="goal"):
         native_lookup.refine(refiner.native_config, kin.neutral(), np.zeros(17), kin.lower, kin.upper)
+
+
+def test_frame_features_and_targets_match_python(robot_name):
+    from lwl2_ros.core.features import frame_features, skeleton_hip_line
+    from lwl2_ros.core.kinematics import RobotKinematics
+    from lwl2_ros.core.targets import TargetBuilder
+    from lwl2_ros.io.mocap import load_clip
+
+    builder = TargetBuilder(RobotKinematics(robot_name))
+    frames = native.native_frames(builder)
+    checked = 0
+    for clip in ("walk", "dance_b", "spinkick"):
+        skel = load_clip(clip)
+        kp, hips = skel.keypoint_positions(), skeleton_hip_line(skel)
+        for t in range(len(kp)):
+            for h in (None, None if hips is None else hips[t]):
+                feats, goal = frames.prepare(kp[t], h)
+                np.testing.assert_array_equal(feats, frame_features(kp[t], h))
+                np.testing.assert_array_equal(goal.reshape(6, 3), builder.frame_targets(kp[t], h))
+                checked += 1
+    assert checked > 500
+    # the frames the Python fast path gives up on, given up on alike
+    good = load_clip("walk").keypoint_positions()[0]
+    vertical = good.copy()
+    vertical[4] = vertical[1] + [0.0, 0.0, 0.3]  # shoulder line vertical: no heading
+    bone = good.copy()
+    bone[3] = bone[2]  # a zero-length forearm
+    holes = good.copy()
+    holes[6, 1] = np.nan
+    for bad in (vertical, bone, holes):
+        feats, goal = frames.prepare(bad)
+        assert (feats is None) == (frame_features(bad) is None)
+        assert (goal is None) == (builder.frame_targets(bad) is None)
+        assert feats is None or goal is None
+    with pytest.raises(ValueError, match="keypoints"):
+        frames.prepare(np.zeros((6, 3)))

@@ -3,7 +3,7 @@
 // The Python chain crosses into Pinocchio, coal, scipy and numpy some 300 times per frame, and each crossing
 // runs cold inside a stream (README, latency analysis). This module keeps the same algorithms on the same
 // libraries (Pinocchio kinematics, coal capsule distances and the URDF geometry's collision check through
-// Pinocchio's broad phase) behind four objects:
+// Pinocchio's broad phase) behind five objects:
 //
 //   Robot:  the robot's reduced model, its capsules and the exact URDF geometry; the feasibility verdict of
 //           `FeasibilityChecker.feasible_clearance` and the capsule clearance of `CapsuleModel.min_distance`.
@@ -11,6 +11,7 @@
 //           each candidate checked).
 //   Line:   `LineChecker.is_free`, the straight-line check of a transition.
 //   Limiter: `CommandLimiter.step`'s motion and fast check.
+//   Frames: `frame_features` and `TargetBuilder.frame_targets` of one skeleton frame.
 //
 // Both are built from the Python objects (lwl2_ros/core/native.py), which stay the reference: the tests
 // compare every answer with the Python implementation's.
@@ -270,6 +271,130 @@ class Limiter {
   double amax_, alpha_ = 0;
 };
 
+// ------------------------------------------------------------------------------------------------ Frames
+// `frame_features` and `TargetBuilder.frame_targets` of one skeleton frame, the same float arithmetic in the
+// same order (features.py, targets.py).
+class Frames {
+ public:
+  // shoulders: (2, 3) the robot's nominal shoulders in its torso axes; lengths: (2, 2) upper arm and forearm
+  // [m], right then left (`TargetBuilder._shoulders_in_torso`, `._lengths`).
+  Frames(const RowMatrix& shoulders, const RowMatrix& lengths) : shoulders_(shoulders), lengths_(lengths) {
+    if (shoulders_.rows() != 2 || shoulders_.cols() != 3 || lengths_.rows() != 2 || lengths_.cols() != 2)
+      throw std::invalid_argument("frames need (2, 3) shoulders and (2, 2) lengths");
+  }
+
+  // (7, 3) keypoints and optional (2, 3) hips → (features (15,) or None, targets (18,) or None); None where
+  // the Python fast path returns None (the caller then takes the batch path).
+  std::pair<std::optional<VectorXd>, std::optional<VectorXd>> prepare(const RowMatrix& kp,
+                                                                      const std::optional<RowMatrix>& hips) const {
+    if (kp.rows() != 7 || kp.cols() != 3) throw std::invalid_argument("keypoints must be (7, 3)");
+    if (hips && (hips->rows() != 2 || hips->cols() != 3)) throw std::invalid_argument("hips must be (2, 3)");
+    const double* h = hips ? hips->data() : nullptr;
+    return {features(kp, h), targets(kp, h)};
+  }
+
+ private:
+  static bool heading(const double* rs, const double* ls, const double* hips, double& cx, double& cy) {
+    double fx, fy, fz;
+    if (hips) {
+      fx = hips[3] - hips[0];
+      fy = hips[4] - hips[1];
+      fz = hips[5] - hips[2];
+    } else {
+      fx = ls[0] - rs[0];
+      fy = ls[1] - rs[1];
+      fz = ls[2] - rs[2];
+    }
+    double norm = std::sqrt(fx * fx + fy * fy);
+    if (!(norm >= 0.1 * std::sqrt(fx * fx + fy * fy + fz * fz)) || norm == 0.0) return false;
+    cx = fy / norm;
+    cy = -fx / norm;
+    return true;
+  }
+
+  static bool unit3(double x, double y, double z, double out[3]) {
+    double n = std::sqrt(x * x + y * y + z * z);
+    if (!(n >= 1e-12 && std::isfinite(n))) return false;
+    out[0] = x / n;
+    out[1] = y / n;
+    out[2] = z / n;
+    return true;
+  }
+
+  static std::optional<VectorXd> features(const RowMatrix& kp, const double* hips) {
+    for (int i = 0; i < 21; ++i)
+      if (!std::isfinite(kp.data()[i])) return std::nullopt;
+    if (hips)
+      for (int i = 0; i < 6; ++i)
+        if (!std::isfinite(hips[i])) return std::nullopt;
+    const double *hp = kp.data(), *rs = hp + 3, *re = hp + 6, *rh = hp + 9, *ls = hp + 12, *le = hp + 15,
+                 *lh = hp + 18;
+    double cx, cy;
+    if (!heading(rs, ls, hips, cx, cy)) return std::nullopt;
+    double bones[5][3] = {{(rs[0] + ls[0]) * 0.5 - hp[0], (rs[1] + ls[1]) * 0.5 - hp[1], (rs[2] + ls[2]) * 0.5 - hp[2]},
+                          {re[0] - rs[0], re[1] - rs[1], re[2] - rs[2]},
+                          {rh[0] - re[0], rh[1] - re[1], rh[2] - re[2]},
+                          {le[0] - ls[0], le[1] - ls[1], le[2] - ls[2]},
+                          {lh[0] - le[0], lh[1] - le[1], lh[2] - le[2]}};
+    VectorXd out(15);
+    for (int b = 0; b < 5; ++b) {
+      double x = bones[b][0], y = bones[b][1], z = bones[b][2];
+      double length = std::sqrt(x * x + y * y + z * z);
+      if (!(length >= 1e-9)) return std::nullopt;
+      x = x / length;
+      y = y / length;
+      z = z / length;
+      out[3 * b] = x * cx + y * cy;
+      out[3 * b + 1] = y * cx - x * cy;
+      out[3 * b + 2] = z;
+    }
+    return out;
+  }
+
+  std::optional<VectorXd> targets(const RowMatrix& kp, const double* hips) const {
+    const double* hp = kp.data();
+    double cx, cy;
+    if (!heading(hp + 3, hp + 12, hips, cx, cy)) return std::nullopt;
+    double local[6][3];  // rs, re, rh, ls, le, lh in the heading frame
+    for (int j = 0; j < 6; ++j) {
+      const double* p = hp + 3 * (j + 1);
+      double x = p[0], y = p[1], z = p[2];
+      local[j][0] = (x - hp[0]) * cx + (y - hp[1]) * cy;
+      local[j][1] = (y - hp[1]) * cx - (x - hp[0]) * cy;
+      local[j][2] = z - hp[2];
+    }
+    const double *r = local[0], *l = local[3];
+    double zz[3], yy[3];
+    if (!unit3((r[0] + l[0]) * 0.5, (r[1] + l[1]) * 0.5, (r[2] + l[2]) * 0.5, zz)) return std::nullopt;
+    double ax = l[0] - r[0], ay = l[1] - r[1], az = l[2] - r[2];
+    double along = ax * zz[0] + ay * zz[1] + az * zz[2];
+    if (!unit3(ax - along * zz[0], ay - along * zz[1], az - along * zz[2], yy)) return std::nullopt;
+    double xx[3] = {yy[1] * zz[2] - yy[2] * zz[1], yy[2] * zz[0] - yy[0] * zz[2], yy[0] * zz[1] - yy[1] * zz[0]};
+    VectorXd out(18);
+    for (int side = 0; side < 2; ++side) {
+      double s0 = shoulders_(side, 0), s1 = shoulders_(side, 1), s2 = shoulders_(side, 2);
+      double upper = lengths_(side, 0), fore = lengths_(side, 1);
+      double sh[3] = {xx[0] * s0 + yy[0] * s1 + zz[0] * s2, xx[1] * s0 + yy[1] * s1 + zz[1] * s2,
+                      xx[2] * s0 + yy[2] * s1 + zz[2] * s2};
+      const double *p_sh = local[3 * side], *p_el = local[3 * side + 1], *p_ha = local[3 * side + 2];
+      double arm[3], fore_dir[3];
+      if (!unit3(p_el[0] - p_sh[0], p_el[1] - p_sh[1], p_el[2] - p_sh[2], arm) ||
+          !unit3(p_ha[0] - p_el[0], p_ha[1] - p_el[1], p_ha[2] - p_el[2], fore_dir))
+        return std::nullopt;
+      double el[3] = {sh[0] + upper * arm[0], sh[1] + upper * arm[1], sh[2] + upper * arm[2]};
+      double* o = out.data() + 9 * side;
+      for (int i = 0; i < 3; ++i) {
+        o[i] = sh[i];
+        o[3 + i] = el[i];
+        o[6 + i] = el[i] + fore * fore_dir[i];
+      }
+    }
+    return out;
+  }
+
+  RowMatrix shoulders_, lengths_;
+};
+
 // ------------------------------------------------------------------------------------------------ Lookup
 struct RefineConfig {
   int iterations = 0;
@@ -525,6 +650,9 @@ PYBIND11_MODULE(_native, m) {
            py::arg("max_step"), py::keep_alive<1, 2>())
       .def("is_free", &Line::is_free, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"), py::arg("margin"))
       .def("steps", &Line::steps);
+  py::class_<Frames>(m, "Frames")
+      .def(py::init<const RowMatrix&, const RowMatrix&>(), py::arg("shoulders"), py::arg("lengths"))
+      .def("prepare", &Frames::prepare, py::arg("keypoints"), py::arg("hips") = py::none());
   py::class_<Limiter>(m, "Limiter")
       .def(py::init<Robot&, const VectorXd&, double>(), py::arg("robot"), py::arg("vmax"), py::arg("amax"),
            py::keep_alive<1, 2>())
