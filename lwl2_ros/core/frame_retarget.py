@@ -31,9 +31,12 @@ class FrameRetargeter:
 
     def __init__(self, lookup: Lwl2Lookup, encode: Encoder, refiner: JoiRefiner | None = None):
         self.lookup, self.encode, self.refiner = lookup, encode, refiner
-        # the frame's features and targets in one native call where the look-up runs natively (the same floats)
-        builder = refiner.targets if refiner is not None else TargetBuilder(lookup.checker.kin)
-        self._frames = native_ext.native_frames(builder) if lookup.native else None
+        # the frame's features and targets in one native call where the look-up runs natively (the same floats);
+        # no look-up (the transition planner's stream plans from given targets): no frames either
+        self._frames = None
+        if lookup is not None and lookup.native:
+            builder = refiner.targets if refiner is not None else TargetBuilder(lookup.checker.kin)
+            self._frames = native_ext.native_frames(builder)
 
     def __call__(self, keypoints: np.ndarray, hip_line: np.ndarray | None = None, near: np.ndarray | None = None,
                  dt: float | None = None) -> LookupResult:

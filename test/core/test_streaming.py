@@ -37,6 +37,21 @@ def test_stream_a_clip(setup):
             prev = cmd.q
 
 
+def test_a_stream_without_lookup_plans_from_given_targets(setup):
+    """The transition planner's use: no look-up and no encoder, targets given (set_target), commands by tick."""
+    kin, checker, bank = setup
+    stream = StreamingRetargeter(checker, None, None)  # type: ignore[arg-type]
+    target = bank.poses[3]
+    assert stream.set_target(target) == "" and stream.mode == "direct"
+    prev = stream.q.copy()
+    for _ in range(400):
+        cmd = stream.tick()
+        assert checker.is_feasible(cmd.q) and not cmd.held
+        assert np.all(np.abs(cmd.q - prev) <= kin.velocity_limit * stream.limiter.period + 1e-12)
+        prev = cmd.q
+    np.testing.assert_allclose(stream.q, target, atol=1e-9)
+
+
 def test_bad_frames_hold(setup):
     kin, checker, bank = setup
     stream = StreamingRetargeter(checker, Lwl2Lookup(bank, checker), lambda f: f)
