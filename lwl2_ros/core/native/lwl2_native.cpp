@@ -184,7 +184,8 @@ class Line {
 
   // d0, d1: the ends' clearances above the margin when known (NaN: compute them).
   bool is_free(const VectorXd& q0, const VectorXd& q1, double d0, double d1, double margin) {
-    if (q0.size() != robot_.n() || q1.size() != robot_.n()) throw std::invalid_argument("poses of the wrong size");
+    require_size(q0, robot_.n(), "line start");
+    require_size(q1, robot_.n(), "line end");
     if (std::isnan(d0)) d0 = robot_.min_distance(q0).first - margin;
     if (std::isnan(d1)) d1 = robot_.min_distance(q1).first - margin;
     if (d0 < 0.0 || d1 < 0.0) return false;
@@ -237,7 +238,9 @@ class Limiter {
                                                                     const VectorXd& target, double dt,
                                                                     double margin, bool check) {
     const int n = robot_.n();
-    if (q.size() != n || v.size() != n || target.size() != n) throw std::invalid_argument("vectors of the wrong size");
+    require_size(q, n, "pose");
+    require_size(v, n, "velocity");
+    require_size(target, n, "target");
     VectorXd error = target - q;
     double reach = (error.cwiseAbs().array() / vmax_.array()).maxCoeff();
     VectorXd v_des = VectorXd::Zero(n);
@@ -447,11 +450,8 @@ class Lookup {
     margin_ = margin;
     bool refine = config != nullptr && config->iterations > 0;
     if (refine) {
-      if (!goal || goal->size() != 18 || !lower || !upper || lower->size() != n_ || upper->size() != n_)
-        throw std::invalid_argument("refinement needs an (18,) goal and (n,) bounds");
-      if (config->frames.size() != 6 || config->sqrt_w.size() != 18)
-        throw std::invalid_argument("refinement needs six frames and 18 weights");
-      refine_ = config;
+      if (!goal || !lower || !upper) throw std::invalid_argument("refinement needs a goal and bounds");
+      use_refinement(*config, *goal, *lower, *upper);
     }
     if (linear_) {
       std::optional<VectorXd> q = linear_fit(z, k_fit_);
@@ -476,16 +476,22 @@ class Lookup {
   VectorXd refine_with(const RefineConfig& config, const VectorXd& q, const VectorXd& goal, const VectorXd& lower,
                        const VectorXd& upper) {
     require_size(q, n_, "pose");
+    use_refinement(config, goal, lower, upper);
+    return refine(q, goal, lower, upper);
+  }
+
+ private:
+  // Check a refinement's settings, goal (18,) and bounds (n,), and use the settings for what follows.
+  void use_refinement(const RefineConfig& config, const VectorXd& goal, const VectorXd& lower,
+                      const VectorXd& upper) {
     require_size(goal, 18, "goal");
     require_size(lower, n_, "lower bound");
     require_size(upper, n_, "upper bound");
     if (config.frames.size() != 6 || config.sqrt_w.size() != 18)
       throw std::invalid_argument("refinement needs six frames and 18 weights");
     refine_ = &config;
-    return refine(q, goal, lower, upper);
   }
 
- private:
   VectorXd refine(const VectorXd& q, const VectorXd& goal, const VectorXd& lower, const VectorXd& upper) {
     const RefineConfig& cfg = *refine_;
     const pin::Model& model = robot_.model();
