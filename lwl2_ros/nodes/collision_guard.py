@@ -194,7 +194,8 @@ class CollisionGuard(Node):
                 self._reject("out_of_order", f"stamp {ns / 1e9:.6f} s is older than the last forwarded "
                              f"{last_ns / 1e9:.6f} s", stamp=stamp)
                 return
-        checked = self._check(q, v, now, stamp)
+        # (while others wait, this one's steps are judged when its turn comes, not now)
+        checked = self._check(q, v, now, stamp, gate=not self._queue)
         if checked is None:
             return
         reasons, steps, bursts = checked
@@ -255,11 +256,11 @@ class CollisionGuard(Node):
         self._queue.clear()
         self._pace_timer.cancel()
 
-    def _check(self, q: np.ndarray, v: np.ndarray | None, now: float,
-               stamp: Time) -> tuple[list[str], list[str], list[str]] | None:
+    def _check(self, q: np.ndarray, v: np.ndarray | None, now: float, stamp: Time,
+               gate: bool = True) -> tuple[list[str], list[str], list[str]] | None:
         """Why q is not safe to forward now: (its pose, start or velocity field; its step from the last forwarded
         command; the commands of the last period together), all empty when it is; None when already refused (no
-        reference pose yet)."""
+        reference pose yet). `gate=False`: the velocity gate's two are left empty (not asked)."""
         checker = self.models.checker
         reasons = [] if self.verdict.feasible_clearance(q) is not None else checker.check(q).reasons
         if self.gate.q is None:  # the first command: against the robot's own pose
@@ -272,7 +273,7 @@ class CollisionGuard(Node):
                 far = np.flatnonzero(np.abs(q - self.measured) > tol)
                 reasons += [f"start jump: {self.joints.names[i]} is {abs(q[i] - self.measured[i]):.3f} rad from "
                             f"{STATES} (max {tol[i]:.3f})" for i in far]
-        steps, bursts = self.gate.split_violations(q, now)
+        steps, bursts = self.gate.split_violations(q, now) if gate else ([], [])
         if v is not None:  # (floats: cheaper than a few numpy calls per command; NaN is refused)
             reasons += [f"velocity limit: {self.joints.names[i]} velocity {x:.3f} rad/s (max {self.vmax[i]:.3f})"
                         for i, (x, lim) in enumerate(zip(v.tolist(), self._vfield_limit)) if not abs(x) <= lim]
