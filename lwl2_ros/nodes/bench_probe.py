@@ -37,6 +37,7 @@ from .cdr import little_endian, read_stamp_ns, write_stamp_ns
 from .common import (
     COMMANDS,
     LATCHED_QOS,
+    PIPELINE_QOS,
     SKELETON,
     STATES,
     STREAM_QOS,
@@ -105,7 +106,7 @@ class BenchProbe(Node):
         if not all(little_endian(f) for f in self.frames):
             raise NodeConfigError("bench_probe: rclpy serialised the skeletons big-endian; the stamp patch needs "
                                   "little-endian CDR")
-        self.pub = self.create_publisher(PoseArray, p["output"], STREAM_QOS)
+        self.pub = self.create_publisher(PoseArray, p["output"], PIPELINE_QOS)
         info = self.create_publisher(String, p["output"] + "_info", LATCHED_QOS)
         info.publish(String(data=json.dumps(skeleton_info(skel, p["output"]))))
         self._info_pub = info
@@ -114,7 +115,7 @@ class BenchProbe(Node):
         self.first_tap: dict[str, dict[int, int]] = {t: {} for t in p["taps"]}
         for topic in p["taps"]:
             self.create_subscription(message_class(p["taps_type"]), topic, self._tap(self.first_tap[topic]),
-                                     STREAM_QOS, raw=True)
+                                     PIPELINE_QOS, raw=True)
         self.replies = 0
         self.diagnostics: dict[str, dict[str, str]] = {}  # status name → the values of its last report
         from diagnostic_msgs.msg import DiagnosticArray

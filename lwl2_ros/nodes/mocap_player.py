@@ -39,6 +39,7 @@ from .common import (
     CLOCK,
     LATCHED_QOS,
     OK,
+    PIPELINE_QOS,
     RECORDER_STATUS,
     SKELETON,
     STREAM_QOS,
@@ -121,7 +122,7 @@ class MocapPlayer(Node):
         ])
         p = self.params
         self.report = Reporter(self, hardware_id=p["source"])
-        self.pub = self.create_publisher(PoseArray, p["topic"], STREAM_QOS)
+        self.pub = self.create_publisher(PoseArray, p["topic"], PIPELINE_QOS)
         self.info_pub = self.create_publisher(String, p["topic"] + "_info", LATCHED_QOS)
         self.clock_pub = self.create_publisher(Clock, CLOCK, STREAM_QOS)
         self.recorded: set[str] = set()  # topics a recorder receives (its /lwl2/recorder/status)

@@ -2,7 +2,8 @@
 
 No processing: with `raw` (default false) the CDR bytes are forwarded without deserialisation; otherwise the
 message is deserialised and published again, as every real node does with its input. `type` is the ROS 2
-message type (`pkg/msg/Type`). QoS: the stream profile of the real nodes (reliable, the 10 latest).
+message type (`pkg/msg/Type`). QoS: reliable, keep the `input_depth` / `output_depth` latest (the bench gives each hop
+the depth the real nodes use on it).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import importlib
 
 from rclpy.node import Node
 
-from .common import STREAM_QOS, NodeConfigError, Param, Params, spin_nodes
+from .common import NodeConfigError, Param, Params, reliable_qos, spin_nodes
 
 
 def message_class(msgtype: str) -> type:
@@ -47,12 +48,16 @@ class Relay(Node):
             Param("type", "sensor_msgs/msg/JointState", "message type (pkg/msg/Type)", check=message_class_error,
                   read_only=True),
             Param("raw", False, "forward the CDR bytes without deserialising them", read_only=True),
+            Param("input_depth", 10, "messages kept on the input (reliable, keep last)", low=1, high=1000,
+                  read_only=True),
+            Param("output_depth", 10, "messages kept on the output (reliable, keep last)", low=1, high=1000,
+                  read_only=True),
         ])
         p = self.params
         cls = message_class(p["type"])
         self.count = 0
-        self.pub = self.create_publisher(cls, p["output"], STREAM_QOS)
-        self.create_subscription(cls, p["input"], self._forward, STREAM_QOS, raw=p["raw"])
+        self.pub = self.create_publisher(cls, p["output"], reliable_qos(p["output_depth"]))
+        self.create_subscription(cls, p["input"], self._forward, reliable_qos(p["input_depth"]), raw=p["raw"])
         self.get_logger().info(f"relaying {p['input']} -> {p['output']} ({p['type']}{', raw' if p['raw'] else ''})")
 
     def _forward(self, msg) -> None:

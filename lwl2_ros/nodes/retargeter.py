@@ -41,9 +41,9 @@ from .common import (
     ERROR,
     LATCHED_QOS,
     OK,
+    PIPELINE_QOS,
     SKELETON,
     SKELETON_INFO,
-    STREAM_QOS,
     TARGET,
     WARN,
     JointMap,
@@ -199,10 +199,10 @@ class Retargeter(Node):
         self.frames = self.targets = 0
         self._window: list[tuple[float, int, float, bool]] = []  # (latency s, k, clearance m, refined) since the
         # last status
-        self.pub = self.create_publisher(JointState, TARGET, STREAM_QOS)
+        self.pub = self.create_publisher(JointState, TARGET, PIPELINE_QOS)
         self.create_subscription(String, SKELETON_INFO, self._on_info, LATCHED_QOS)
         # raw: the CDR bytes are read straight into numpy (cdr.py), without building a Pose object per joint
-        self.create_subscription(PoseArray, SKELETON, self._on_frame, STREAM_QOS, raw=True)
+        self.create_subscription(PoseArray, SKELETON, self._on_frame, PIPELINE_QOS, raw=True)
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
         self.get_logger().info(f"method {self.method.name} for robot {self.models.kin.spec.name}")
 

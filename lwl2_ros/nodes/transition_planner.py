@@ -47,6 +47,7 @@ from .common import (
     GUARD_HOLD,
     LATCHED_QOS,
     OK,
+    PIPELINE_QOS,
     PLANNED,
     STATES,
     STREAM_QOS,
@@ -150,8 +151,8 @@ class TransitionPlanner(Node):
         self._target_gap: float | None = None  # the time between the last two accepted targets [s]
         self.merged = 0  # periodic commands left out because a target was due
         self._now = time.monotonic  # the clock of the command timing (a test can step it)
-        self.pub = self.create_publisher(JointState, PLANNED, STREAM_QOS)
-        self.create_subscription(JointState, TARGET, self._on_target, STREAM_QOS, raw=True)
+        self.pub = self.create_publisher(JointState, PLANNED, PIPELINE_QOS)
+        self.create_subscription(JointState, TARGET, self._on_target, PIPELINE_QOS, raw=True)
         self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
         self._running_since: float | None = None  # first command after the last (re)start (monotonic clock)
         self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)

@@ -16,8 +16,9 @@ from std_msgs.msg import String
 
 from lwl2_ros.core.skeleton import KEYPOINTS
 from lwl2_ros.io.bags import skeleton_info
-from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS, pose_array, to_stamp
+from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS, PIPELINE_QOS, pose_array, to_stamp
 from lwl2_ros.nodes.mocap_player import clip_skeleton
+from lwl2_ros.nodes.qos_depths import PIPELINE_DEPTH, STREAM_DEPTH
 from lwl2_ros.nodes.retargeter import Retargeter
 
 NAME = "lwl2_ros/retargeter"
@@ -66,6 +67,21 @@ def test_ik_targets_carry_stamps_and_bad_frames_are_reported(ros, walk):
     assert "PoseArray frame_id of" in text
     assert ros.spin_until(lambda: "latency_p50_ms" in diagnostics_text(diags))
     assert "clearance_mm" in diagnostics_text(diags) and " k=0" in diagnostics_text(diags)
+
+
+def test_frames_that_come_while_the_retargeter_stalls_are_not_lost(ros, walk):
+    """A burst of more frames than the commands' queue holds, published while the retargeter does not spin (a
+    process that stalls for a moment): every one gives its target, in order."""
+    ros.make(Retargeter, robot="theo", method="ik", skeleton__joints=list(walk.names))
+    targets = ros.collect(JointState, "/lwl2/target", PIPELINE_QOS)
+    pub = ros.publisher(PoseArray, "/mocap/skeleton", PIPELINE_QOS)
+    assert ros.wait_matched(pub)
+    burst = STREAM_DEPTH + 15
+    assert burst <= PIPELINE_DEPTH
+    for i in range(burst):  # no spinning in between: they wait in the retargeter's queue
+        pub.publish(frame(walk, i, 10 + i))
+    assert ros.spin_until(lambda: len(targets) == burst, timeout=10.0)
+    assert [t.header.stamp.sec for t in targets] == list(range(10, 10 + burst))
 
 
 def test_joint_names_from_skeleton_info(ros, walk):
