@@ -13,6 +13,7 @@ import importlib
 from rclpy.node import Node
 
 from .common import NodeConfigError, Param, Params, reliable_qos, spin_nodes
+from .qos_depths import STREAM_DEPTH
 
 
 def message_class(msgtype: str) -> type:
@@ -48,9 +49,9 @@ class Relay(Node):
             Param("type", "sensor_msgs/msg/JointState", "message type (pkg/msg/Type)", check=message_class_error,
                   read_only=True),
             Param("raw", False, "forward the CDR bytes without deserialising them", read_only=True),
-            Param("input_depth", 10, "messages kept on the input (reliable, keep last)", low=1, high=1000,
+            Param("input_depth", STREAM_DEPTH, "messages kept on the input (reliable, keep last)", low=1, high=1000,
                   read_only=True),
-            Param("output_depth", 10, "messages kept on the output (reliable, keep last)", low=1, high=1000,
+            Param("output_depth", STREAM_DEPTH, "messages kept on the output (reliable, keep last)", low=1, high=1000,
                   read_only=True),
         ])
         p = self.params
