@@ -61,7 +61,7 @@ def _probe_params(args: argparse.Namespace, result: Path, output: str, input_: s
 
 def _run_phase(phase: str, args: argparse.Namespace, log_root: Path, domain_id: int) -> dict:
     """Start one phase's processes and the probe, wait for the probe's result, stop everything."""
-    from lwl2_ros.nodes.qos_depths import PIPELINE_DEPTH, STREAM_DEPTH
+    from lwl2_ros.nodes.qos_depths import PIPELINE_DEPTH, PLANNED_DEPTH, STREAM_DEPTH
 
     from .processes import ProcessGroup, write_params_file
     from .puppeteer import chain_parameters, node_params_files
@@ -74,9 +74,9 @@ def _run_phase(phase: str, args: argparse.Namespace, log_root: Path, domain_id: 
         if phase == "relay":
             hops = [f"/bench/hop{i}" for i in range(len(CHAIN) + 1)]
             msgtype = "geometry_msgs/msg/PoseArray"
-            # each hop keeps as many messages as the nodes' hop does: skeletons, targets and planned commands
-            # PIPELINE_DEPTH, the guard's commands STREAM_DEPTH
-            depth = [PIPELINE_DEPTH] * len(CHAIN) + [STREAM_DEPTH]
+            # each hop keeps as many messages as the nodes' hop does: skeletons and targets PIPELINE_DEPTH,
+            # planned commands PLANNED_DEPTH, the guard's commands STREAM_DEPTH
+            depth = [PIPELINE_DEPTH, PIPELINE_DEPTH, PLANNED_DEPTH, STREAM_DEPTH]
             for i in range(len(CHAIN)):
                 group.start_node("relay", {"input": hops[i], "output": hops[i + 1], "type": msgtype,
                                            "raw": bool(args.raw_relay), "input_depth": depth[i],

@@ -38,6 +38,7 @@ from .common import (
     COMMANDS,
     LATCHED_QOS,
     PIPELINE_QOS,
+    PLANNED_QOS,
     SKELETON,
     STATES,
     STREAM_QOS,
@@ -115,7 +116,7 @@ class BenchProbe(Node):
         self.first_tap: dict[str, dict[int, int]] = {t: {} for t in p["taps"]}
         for topic in p["taps"]:
             self.create_subscription(message_class(p["taps_type"]), topic, self._tap(self.first_tap[topic]),
-                                     PIPELINE_QOS, raw=True)
+                                     PLANNED_QOS, raw=True)
         self.replies = 0
         self.diagnostics: dict[str, dict[str, str]] = {}  # status name → the values of its last report
         from diagnostic_msgs.msg import DiagnosticArray

@@ -51,8 +51,8 @@ from .common import (
     GUARD_HOLD,
     LATCHED_QOS,
     OK,
-    PIPELINE_QOS,
     PLANNED,
+    PLANNED_QOS,
     STATES,
     STREAM_QOS,
     WARN,
@@ -144,7 +144,7 @@ class CollisionGuard(Node):
         self.pub = self.create_publisher(JointState, COMMANDS, STREAM_QOS)
         self.hold_pub = self.create_publisher(JointState, GUARD_HOLD, STREAM_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, CAPSULES, MARKER_QOS)
-        self.create_subscription(JointState, PLANNED, self._on_planned, PIPELINE_QOS, raw=True)
+        self.create_subscription(JointState, PLANNED, self._on_planned, PLANNED_QOS, raw=True)
         self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
         self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)
         if p["markers_period_s"] > 0:

@@ -31,7 +31,7 @@ from lwl2_ros.core.skeleton import KEYPOINTS
 
 from .cdr import JointStateCodec, JointStateFrame
 from .errors import NodeConfigError, NodeInputError
-from .qos_depths import PIPELINE_DEPTH, STREAM_DEPTH
+from .qos_depths import PIPELINE_DEPTH, PLANNED_DEPTH, STREAM_DEPTH
 
 # ------------------------------------------------------------------------------------------ topics and QoS
 SKELETON = "/mocap/skeleton"
@@ -58,9 +58,12 @@ def reliable_qos(depth: int) -> QoSProfile:
 STREAM_QOS = reliable_qos(STREAM_DEPTH)
 """Forwarded commands, joint states: reliable, the 10 latest."""
 PIPELINE_QOS = reliable_qos(PIPELINE_DEPTH)
-"""Skeletons, targets and planned commands (the hops before the collision guard): reliable, the 32 latest
-(133 ms at 240 Hz), so a process that stalls for a moment loses nothing on the way; the guard paces what
-comes late and judges every step, so a burst never reaches the robot faster than the velocity limits."""
+"""Skeletons and targets: reliable, the 32 latest (133 ms at 240 Hz), so a process that stalls for a moment
+loses nothing on the way."""
+PLANNED_QOS = reliable_qos(PLANNED_DEPTH)
+"""Planned commands: reliable, the 128 latest: the burst of small commands the planner emits when a backlog of
+targets comes at once all reach the guard, which paces what comes late and judges every step, so a burst never
+reaches the robot faster than the velocity limits."""
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 """E-stop, robot description, skeleton info: reliable, transient local (late joiners get the last one)."""

@@ -49,6 +49,7 @@ from .common import (
     OK,
     PIPELINE_QOS,
     PLANNED,
+    PLANNED_QOS,
     STATES,
     STREAM_QOS,
     TARGET,
@@ -151,7 +152,7 @@ class TransitionPlanner(Node):
         self._target_gap: float | None = None  # the time between the last two accepted targets [s]
         self.merged = 0  # periodic commands left out because a target was due
         self._now = time.monotonic  # the clock of the command timing (a test can step it)
-        self.pub = self.create_publisher(JointState, PLANNED, PIPELINE_QOS)
+        self.pub = self.create_publisher(JointState, PLANNED, PLANNED_QOS)
         self.create_subscription(JointState, TARGET, self._on_target, PIPELINE_QOS, raw=True)
         self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
         self._running_since: float | None = None  # first command after the last (re)start (monotonic clock)

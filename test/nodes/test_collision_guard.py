@@ -13,7 +13,8 @@ from visualization_msgs.msg import MarkerArray
 
 from lwl2_ros.core.exact_collision import FclExactChecker
 from lwl2_ros.nodes.collision_guard import CollisionGuard
-from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS, to_stamp
+from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS, PLANNED_QOS, to_stamp
+from lwl2_ros.nodes.qos_depths import PIPELINE_DEPTH, PLANNED_DEPTH
 
 NAME = "lwl2_ros/collision_guard"
 
@@ -169,6 +170,32 @@ def test_a_burst_waits_for_its_turn_or_is_refused(ros, pace):
         assert "over several commands" in diagnostics_text(rig.diags)
     for msg in rig.out:
         assert rig.guard.models.checker.is_feasible(np.array(msg.position))
+
+
+def test_the_planners_burst_after_a_stall_reaches_the_guard_whole(ros):
+    """The planner's burst of small commands after a stall (a backlog of targets came at once; each command moves
+    as far as the time since the last allows), more than the targets' queue holds, published while the guard
+    does not spin: every one arrives and goes out in order (paced), none refused. (With the targets' depth on
+    this hop the guard would see only the last ones, a step it refuses.)"""
+    rig = Rig(ros, np.zeros(13))
+    q0 = rig.kin.neutral()
+    rig.states.publish(rig.guard.joints.msg(q0))
+    assert ros.spin_until(lambda: np.allclose(rig.guard.measured, q0))
+    rig.send(q0)
+    planned = ros.publisher(JointState, "/lwl2/planned", PLANNED_QOS)
+    assert ros.wait_matched(planned)
+    received, forwarded = rig.guard.received, rig.guard.forwarded
+    n = 2 * PIPELINE_DEPTH - 4
+    assert n <= PLANNED_DEPTH
+    step = np.zeros(13)
+    step[4] = rig.step[4] / 20  # the burst moves 3 periods' worth in all
+    burst = [q0 + (k + 1) * step for k in range(n)]
+    for k, q in enumerate(burst):  # no spinning in between: they wait in the guard's queue
+        planned.publish(rig.guard.joints.msg(q, np.zeros(13), stamp=to_stamp(200 * 10**9 + k)))
+    assert ros.spin_until(lambda: rig.guard.received == received + n, timeout=5.0)
+    assert ros.spin_until(lambda: rig.guard.forwarded == forwarded + n, timeout=5.0)
+    assert rig.guard.rejected == 0 and not rig.holds
+    np.testing.assert_array_equal(rig.guard.gate.q, burst[-1])
 
 
 def test_a_waiting_command_that_never_passes_is_refused(ros):
