@@ -615,15 +615,19 @@ def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] 
     """rclpy.init, build the nodes, spin them on one executor (SingleThreaded, or MultiThreaded with
     `threads` > 1) until SIGINT/SIGTERM, then clean up. A configuration error exits with status 2."""
     import signal
+    import threading
 
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
 
-    # rclpy's SIGINT handler shuts the context down (spin then ends with ExternalShutdownException) and
-    # then calls the Python handler it replaced; a no-op there keeps KeyboardInterrupt from landing at a
-    # random place (e.g. inside a finaliser) while shutting down
-    signal.signal(signal.SIGINT, lambda signum, frame: None)
-    rclpy.init(args=args)
+    # SIGINT and SIGTERM only ask the spin loop to stop: it ends after the callback that runs, and ROS shuts
+    # down after that. (rclpy's own handlers shut the context down at once, under a running callback, whose
+    # next publish then fails; they would also let KeyboardInterrupt land at a random place.)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.set())
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes: list[Node] = []
     executor = make_executor(threads)
     code = 0
@@ -632,7 +636,7 @@ def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] 
             nodes.append(make())
             executor.add_node(nodes[-1])
         freeze_startup_objects()
-        spin_executor(executor)
+        spin_executor(executor, until=stop.is_set)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Lwl2Error as err:  # a bad configuration: say why and exit (bad input never gets here)

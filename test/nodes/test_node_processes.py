@@ -74,3 +74,48 @@ def test_suite_refuses_unknown_nodes(tmp_path):
     proc, log = launch(tmp_path, "lwl2_ros.nodes.suite", "--nodes", "retargeter,planner")
     assert proc.wait(timeout=60.0) == 2
     assert "unknown nodes ['planner']" in log.read_text()
+
+
+PUBLISHES_THROUGH_A_SIGNAL = '''
+import os, signal, time
+from rclpy.node import Node
+from std_msgs.msg import String
+from lwl2_ros.nodes.common import STREAM_QOS, spin_nodes
+
+class Talker(Node):
+    """Signals its own process in the middle of a callback, then publishes again, as a node does when a
+    Ctrl-C lands while it handles a message."""
+
+    def __init__(self):
+        super().__init__("talker")
+        self.pub = self.create_publisher(String, "/talk", STREAM_QOS)
+        self.create_timer(0.05, self._tick)
+
+    def _tick(self):
+        self.pub.publish(String(data="before"))
+        os.kill(os.getpid(), signal.{sig})
+        time.sleep(0.05)
+        self.pub.publish(String(data="after"))
+        print("published after the signal", flush=True)
+
+spin_nodes([Talker], "talker")
+'''
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_ends_the_process_after_the_callback_it_interrupted(tmp_path, sig):
+    """A signal that lands while a callback runs stops the process once the callback has finished, instead of
+    shutting ROS down under it (its next publish would fail on a dead context: an exception in the log)."""
+    script = tmp_path / "talker.py"
+    script.write_text(PUBLISHES_THROUGH_A_SIGNAL.replace("{sig}", sig))
+    log = tmp_path / "out.log"
+    with open(log, "wb") as fh:
+        proc = subprocess.Popen([sys.executable, str(script)], cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT,
+                                env=dict(os.environ))
+    try:
+        assert proc.wait(timeout=30.0) == 0, log.read_text()
+        text = log.read_text()
+        assert "published after the signal" in text and "Exception" not in text and "Traceback" not in text, text
+    finally:
+        if proc.poll() is None:
+            proc.kill()
