@@ -57,8 +57,7 @@ def native_robot(checker) -> object:
     kin = checker.kin
     return _native.Robot(kin.model.saveToString(), checker.capsules.geometry_model.saveToString(),
                          checker.exact.geometry_model.saveToString(), kin.pin_q_index.tolist(),
-                         np.asarray(kin.lower, dtype=float), np.asarray(kin.upper, dtype=float),
-                         float(checker.capsules.margin))
+                         np.asarray(kin.lower, dtype=float), np.asarray(kin.upper, dtype=float))
 
 
 def native_lookup(robot: object, rows: np.ndarray, latent_dim: int, k_max: int, kernel: str, linear: bool,

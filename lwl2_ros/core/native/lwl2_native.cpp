@@ -13,7 +13,7 @@
 //   Limiter: `CommandLimiter.step`'s motion and fast check.
 //   Frames: `frame_features` and `TargetBuilder.frame_targets` of one skeleton frame.
 //
-// Both are built from the Python objects (lwl2_ros/core/native.py), which stay the reference: the tests
+// All are built from the Python objects (lwl2_ros/core/native.py), which stay the reference: the tests
 // compare every answer with the Python implementation's.
 
 #include <algorithm>
@@ -72,10 +72,11 @@ class Robot {
  public:
   // model, capsules, exact: the Python objects' serialisations (`saveToString`) of the reduced model, the
   // capsule geometry and the URDF's collision geometry with their checked pairs; perm: (n,) Pinocchio q index of
-  // each controlled joint; lower/upper: (n,) limits in controlled order; margin: the capsules' clearance margin.
+  // each controlled joint; lower/upper: (n,) limits in controlled order. (The capsules' margin comes with each
+  // call: it follows the Python capsule model's.)
   Robot(const std::string& model, const std::string& capsules, const std::string& exact, const std::vector<int>& perm,
-        const VectorXd& lower, const VectorXd& upper, double margin)
-      : perm_(perm), lower_(lower), upper_(upper), margin_(margin) {
+        const VectorXd& lower, const VectorXd& upper)
+      : perm_(perm), lower_(lower), upper_(upper) {
     model_.loadFromString(model);
     caps_model_.loadFromString(capsules);
     exact_model_ = std::make_unique<pin::GeometryModel>();
@@ -94,11 +95,6 @@ class Robot {
   }
 
   int n() const { return n_; }
-  int nframes() const { return static_cast<int>(model_.nframes); }
-  int capsule_pairs() const { return static_cast<int>(caps_model_.collisionPairs.size()); }
-  int exact_pairs() const { return static_cast<int>(exact_model_->collisionPairs.size()); }
-  double margin() const { return margin_; }
-  void set_margin(double m) { margin_ = m; }
 
   // Controlled order → Pinocchio's q order.
   const VectorXd& to_pin(const VectorXd& q) {
@@ -134,7 +130,6 @@ class Robot {
 
   // The capsule clearance of a feasible pose (limits, capsules at least `margin` apart, exact geometry free),
   // nothing when it is not feasible: `FeasibilityChecker.feasible_clearance` in one call.
-  std::optional<double> feasible_clearance(const VectorXd& q) { return feasible_clearance(q, margin_); }
   std::optional<double> feasible_clearance(const VectorXd& q, double margin) {
     if (!within_limits(q)) return std::nullopt;
     pin::forwardKinematics(model_, *data_, to_pin(q));
@@ -163,7 +158,6 @@ class Robot {
   std::unique_ptr<BroadPhase> broad_;
   std::vector<int> perm_;
   VectorXd lower_, upper_, qp_;
-  double margin_;
   int n_ = 0;
   bool identity_ = true;
 };
@@ -418,8 +412,8 @@ class Lookup {
          int k_fit, double ridge)
       : robot_(robot), rows_(rows), d_(d), n_(robot.n()), k_max_(k_max), kernel_(static_cast<Kernel>(kernel)),
         linear_(linear), k_fit_(k_fit), ridge_(ridge) {
-    // (the k-NN stays with scipy's k-d tree: its approximate search is ~6× faster than boost.geometry's R-tree
-    // here, and the Python path then finds the same neighbours)
+    // (the k-NN stays with scipy's k-d tree: its approximate search took 179 µs per query where boost.geometry's
+    // R-tree took 334 here, and the Python path then finds the same neighbours)
     if (rows_.ndim() != 2 || rows_.shape(1) != 1 + d_ + n_ || rows_.shape(0) < 1)
       throw std::invalid_argument("bank rows must be (M, 1 + latent_dim + n_joints)");
     m_ = static_cast<std::size_t>(rows_.shape(0));
@@ -532,11 +526,6 @@ class Lookup {
     return robot_.from_pin(qp);
   }
 
-
- public:
-  int k_query() const { return k_query_; }
-
- private:
   const double* row(unsigned i) const { return data_ + static_cast<std::size_t>(i) * stride_; }
   VectorXd pose(unsigned i) const { return Eigen::Map<const VectorXd>(row(i) + 1 + d_, n_); }
 
@@ -617,20 +606,11 @@ PYBIND11_MODULE(_native, m) {
   m.doc() = "The per-frame LWL² step in one native call: see lwl2_ros/core/native.py";
   py::class_<Robot>(m, "Robot")
       .def(py::init<const std::string&, const std::string&, const std::string&, const std::vector<int>&,
-                    const VectorXd&, const VectorXd&, double>(),
-           py::arg("model"), py::arg("capsules"), py::arg("exact"), py::arg("perm"), py::arg("lower"), py::arg("upper"),
-           py::arg("margin"))
-      .def_property_readonly("n", &Robot::n)
-      .def_property_readonly("nframes", &Robot::nframes)
-      .def_property_readonly("capsule_pairs", &Robot::capsule_pairs)
-      .def_property_readonly("exact_pairs", &Robot::exact_pairs)
-      .def_property("margin", &Robot::margin, &Robot::set_margin)
-      .def("within_limits", &Robot::within_limits)
+                    const VectorXd&, const VectorXd&>(),
+           py::arg("model"), py::arg("capsules"), py::arg("exact"), py::arg("perm"), py::arg("lower"), py::arg("upper"))
       .def("min_distance", &Robot::min_distance)
       .def("exact_in_collision", &Robot::exact_in_collision)
-      .def("feasible_clearance",
-           static_cast<std::optional<double> (Robot::*)(const VectorXd&, double)>(&Robot::feasible_clearance),
-           py::arg("q"), py::arg("margin"));
+      .def("feasible_clearance", &Robot::feasible_clearance, py::arg("q"), py::arg("margin"));
   py::class_<RefineConfig>(m, "RefineConfig")
       .def(py::init<>())
       .def_readwrite("iterations", &RefineConfig::iterations)
@@ -644,18 +624,15 @@ PYBIND11_MODULE(_native, m) {
       .def(py::init<Robot&, py::array_t<double, py::array::c_style>, int, int, int, bool, int, double>(),
            py::arg("robot"), py::arg("rows"), py::arg("latent_dim"), py::arg("k_max"), py::arg("kernel"),
            py::arg("linear"), py::arg("k_fit"), py::arg("ridge"), py::keep_alive<1, 2>())
-      .def_property_readonly("k_query", &Lookup::k_query)
       .def("query", &Lookup::query, py::arg("z"), py::arg("dist"), py::arg("idx"), py::arg("margin"),
            py::arg("config") = nullptr, py::arg("goal") = py::none(), py::arg("lower") = py::none(),
            py::arg("upper") = py::none())
       .def("refine", &Lookup::refine_with, py::arg("config"), py::arg("q"), py::arg("goal"), py::arg("lower"),
-           py::arg("upper"))
-;
+           py::arg("upper"));
   py::class_<Line>(m, "Line")
       .def(py::init<Robot&, const RowMatrix&, const VectorXd&>(), py::arg("robot"), py::arg("bounds"),
            py::arg("max_step"), py::keep_alive<1, 2>())
-      .def("is_free", &Line::is_free, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"), py::arg("margin"))
-      .def("steps", &Line::steps);
+      .def("is_free", &Line::is_free, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"), py::arg("margin"));
   py::class_<Frames>(m, "Frames")
       .def(py::init<const RowMatrix&, const RowMatrix&>(), py::arg("shoulders"), py::arg("lengths"))
       .def("prepare", &Frames::prepare, py::arg("keypoints"), py::arg("hips") = py::none());
