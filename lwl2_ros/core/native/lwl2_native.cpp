@@ -450,10 +450,8 @@ class Lookup {
     if (linear_) {
       std::optional<VectorXd> q = linear_fit(z, k_fit_);
       if (q) {
-        if (refine) {
-          VectorXd better = this->refine(*q, *goal, *lower, *upper);
-          if (auto c = robot_.feasible_clearance(better, margin_)) return {better, k_fit_, *c, true};
-        }
+        if (refine)
+          if (auto better = refined(*q, k_fit_, *goal, *lower, *upper)) return *better;
         if (auto c = robot_.feasible_clearance(*q, margin_)) return {*q, k_fit_, *c, false};
       }
     }
@@ -576,12 +574,19 @@ class Lookup {
     return q;
   }
 
+  // The refinement of the k-candidate q when it is feasible (`Lwl2Lookup._refined`), else nothing.
+  std::optional<QueryResult> refined(const VectorXd& q, int k, const VectorXd& goal, const VectorXd& lower,
+                                     const VectorXd& upper) {
+    VectorXd better = refine(q, goal, lower, upper);
+    if (auto c = robot_.feasible_clearance(better, margin_)) return QueryResult{better, k, *c, true};
+    return std::nullopt;
+  }
+
+  // The feasible k-candidate q (its clearance known), or its refinement when that is feasible.
   QueryResult result(const VectorXd& q, int k, double clearance, bool refine, const std::optional<VectorXd>& goal,
                      const std::optional<VectorXd>& lower, const std::optional<VectorXd>& upper) {
-    if (refine) {
-      VectorXd better = this->refine(q, *goal, *lower, *upper);
-      if (auto c = robot_.feasible_clearance(better, margin_)) return {better, k, *c, true};
-    }
+    if (refine)
+      if (auto better = refined(q, k, *goal, *lower, *upper)) return *better;
     return {q, k, clearance, false};
   }
 
