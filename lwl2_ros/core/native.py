@@ -50,6 +50,16 @@ def require() -> None:
 KERNEL_CODES = {"inverse_distance": 0, "gaussian": 1, "uniform": 2}
 
 
+def _make(what: str, cls: str, *args) -> object:
+    """The extension's class `cls` made from `args` (after `require`); the ValueError it raises on a wrong size
+    as NativeError."""
+    require()
+    try:
+        return getattr(_native, cls)(*args)
+    except ValueError as err:
+        raise NativeError(f"native {what}: {err}") from None
+
+
 def native_robot(checker) -> object:
     """The extension's `Robot` for a `FeasibilityChecker`: its reduced model, capsule geometry and exact geometry
     (with their checked pairs), limits and joint order."""
@@ -66,29 +76,19 @@ def native_lookup(robot: object, rows: np.ndarray, latent_dim: int, k_max: int, 
     require()
     if kernel not in KERNEL_CODES:
         raise NativeError(f"unknown kernel {kernel!r}")
-    try:
-        return _native.Lookup(robot, np.ascontiguousarray(rows, dtype=float), int(latent_dim), int(k_max),
-                              KERNEL_CODES[kernel], bool(linear), int(k_fit), float(ridge))
-    except ValueError as err:
-        raise NativeError(f"native look-up: {err}") from None
+    return _make("look-up", "Lookup", robot, np.ascontiguousarray(rows, dtype=float), int(latent_dim),
+                 int(k_max), KERNEL_CODES[kernel], bool(linear), int(k_fit), float(ridge))
 
 
 def native_line(robot: object, bounds: np.ndarray, max_step: np.ndarray) -> object:
     """The extension's `Line` (`LineChecker.is_free`) with (n_pairs, n) motion bounds and (n,) control steps."""
-    require()
-    try:
-        return _native.Line(robot, np.ascontiguousarray(bounds, dtype=float), np.asarray(max_step, dtype=float))
-    except ValueError as err:
-        raise NativeError(f"native line check: {err}") from None
+    return _make("line check", "Line", robot, np.ascontiguousarray(bounds, dtype=float),
+                 np.asarray(max_step, dtype=float))
 
 
 def native_limiter(robot: object, vmax: np.ndarray, amax: float) -> object:
     """The extension's `Limiter` (`CommandLimiter.step`'s motion and fast check)."""
-    require()
-    try:
-        return _native.Limiter(robot, np.asarray(vmax, dtype=float), float(amax))
-    except ValueError as err:
-        raise NativeError(f"native limiter: {err}") from None
+    return _make("limiter", "Limiter", robot, np.asarray(vmax, dtype=float), float(amax))
 
 
 def native_frames(targets) -> object:
