@@ -25,7 +25,6 @@ NODE_MODULES = ("mocap_player", "retargeter", "transition_planner", "collision_g
 NODES = [(n, f"lwl2_ros.nodes.{n}:main") for n in NODE_MODULES]  # `ros2 run lwl2_ros <name>`
 
 
-
 def cmeel_prefix() -> Path:
     """The cmeel prefix of the installed Pinocchio wheel (`pin`): its headers and shared libraries."""
     for entry in sys.path:
@@ -37,7 +36,7 @@ def cmeel_prefix() -> Path:
 
 
 def native_extension() -> Extension:
-    """lwl2_ros.core._native (lwl2_ros/core/native/): the per-frame step over Pinocchio, coal and boost.geometry."""
+    """lwl2_ros.core._native (lwl2_ros/core/native/): the per-frame step over Pinocchio and coal."""
     import pybind11
 
     prefix = cmeel_prefix()
