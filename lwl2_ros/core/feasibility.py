@@ -1,8 +1,9 @@
 """The full feasibility check of a joint command: joint limits, velocity limits over a control period,
 capsules, and the exact URDF geometry (coal), with python-fcl as an optional second opinion.
 
-The fast verdicts (`feasible_clearance`, `capsule_distance`) run in the native extension when it is built
-(`native.py`: the same coal checks on the same models in one call); `native=False` keeps them in Python."""
+The fast verdicts (`feasible_clearance`, `capsule_distance`) run in the native extension (`native.py`: the same coal
+checks on the same models in one call), which is required unless LWL2_NATIVE=0 selects the Python path;
+`native=False` keeps one checker in Python."""
 
 from __future__ import annotations
 
@@ -33,7 +34,8 @@ class FeasibilityChecker:
         capsules: capsule model (built from the robot folder if omitted).
         exact: coal check of the URDF geometry (built if omitted).
         second_opinion: build the python-fcl check too and require it to agree (slower).
-        native: run the fast verdicts in the native extension (None: when it is available; True: required).
+        native: run the fast verdicts in the native extension (None: the process's verdict path,
+            `native.use_native()`, which raises when the extension is missing unless LWL2_NATIVE=0; True: required).
     """
 
     def __init__(self, kin: RobotKinematics, capsules: CapsuleModel | None = None,
@@ -44,7 +46,7 @@ class FeasibilityChecker:
         self.fcl = FclExactChecker(kin, self.exact) if second_opinion else None
         self._lower, self._upper = kin.lower, kin.upper
         self._limits = list(zip(kin.lower.tolist(), kin.upper.tolist()))  # [(lower, upper)] as floats
-        use_native = native_ext.available() if native is None else native
+        use_native = native_ext.use_native() if native is None else native
         self.native = native_ext.native_robot(self) if use_native else None  # the extension's Robot, or None
 
     def within_limits(self, q: np.ndarray) -> bool:

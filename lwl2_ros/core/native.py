@@ -9,7 +9,11 @@ command limiter's step, and a frame's features and refinement targets. It is bui
 own models (Pinocchio's serialisation), so both check the same geometry and pairs; the Python implementations
 stay the reference the tests compare it with.
 
-`LWL2_NATIVE=0` in the environment turns the native path off everywhere (the Python chain then runs alone).
+The verdict path is chosen once per process from the environment (`verdict_path`):
+- by default the extension is **required**: every checker built with `native=None` runs natively, and a missing
+  extension is a `NativeError` that names the fix (`pip install --no-build-isolation -e .`, or `make setup`), never
+  a silent switch to the Python chain;
+- `LWL2_NATIVE=0` selects the Python path explicitly (the nodes log it and report `verdict_path: python`).
 """
 
 from __future__ import annotations
@@ -33,16 +37,56 @@ class NativeError(Lwl2Error):
     """The native extension is missing or refused its input."""
 
 
+VERDICT_PATHS = ("native", "python")
+BUILD_HINT = ("build it with `pip install --no-build-isolation -e .` (or `make setup`; in a checkout also "
+              "`python setup.py build_ext --inplace`), or set LWL2_NATIVE=0 to run the Python verdicts instead")
+
+
+def built() -> bool:
+    """True when the extension could be imported."""
+    return _native is not None
+
+
+def python_selected() -> bool:
+    """True when `LWL2_NATIVE=0` selects the Python verdict path."""
+    return os.environ.get("LWL2_NATIVE", "1").strip() == "0"
+
+
 def available() -> bool:
-    """True when the extension is importable and not turned off by LWL2_NATIVE=0."""
-    return _native is not None and os.environ.get("LWL2_NATIVE", "1") != "0"
+    """True when the extension is importable and not turned off by LWL2_NATIVE=0 (never raises)."""
+    return built() and not python_selected()
+
+
+def _missing() -> NativeError:
+    return NativeError(f"the native extension lwl2_ros.core._native is not built ({_IMPORT_ERROR}); {BUILD_HINT}")
+
+
+def use_native() -> bool:
+    """The process's verdict path as a switch: True (native) unless LWL2_NATIVE=0; raises `NativeError` naming the
+    fix when the extension is missing and the Python path was not selected explicitly."""
+    if python_selected():
+        return False
+    if not built():
+        raise _missing()
+    return True
+
+
+def verdict_path() -> str:
+    """"native" or "python" (LWL2_NATIVE=0), as `use_native` decides (and raises)."""
+    return "native" if use_native() else "python"
+
+
+def verdict_path_note() -> str:
+    """One line for the start-up log: which verdict path runs and why."""
+    if verdict_path() == "native":
+        return "verdict path: native (lwl2_ros.core._native)"
+    return "verdict path: python (LWL2_NATIVE=0 selects the Python verdicts)"
 
 
 def require() -> None:
     """Raise `NativeError` (saying how to build it) when the extension is not available."""
     if _native is None:
-        raise NativeError(f"the native extension lwl2_ros.core._native is not built ({_IMPORT_ERROR}); "
-                          "run `pip install --no-build-isolation -e .` (or `make setup`)")
+        raise _missing()
     if not available():
         raise NativeError("the native extension is turned off (LWL2_NATIVE=0)")
 
