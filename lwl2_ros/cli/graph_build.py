@@ -1,6 +1,9 @@
 """`lwl2 graph build`: the pose graph of a model folder (paper §IV-C), built offline with progress:
 an LA-DPP subset of the pose bank as nodes, free straight-line edges to near neighbours, smaller
-components bridged to the largest; saved as `pose_graph.npz` in the model folder."""
+components bridged to the largest; saved as `pose_graph.npz` in the model folder and signed there: its sha256
+goes into the manifest's checksums (the planner refuses a graph that is not), beside the safety model the bank
+was verified for (the folder must record the robot's current one: `lwl2 model verify` first otherwise).
+"""
 
 from __future__ import annotations
 
@@ -28,23 +31,19 @@ def run(args: argparse.Namespace) -> int:
     from lwl2_ros.core.ladpp import ladpp_select
     from lwl2_ros.core.pose_features import hand_pose_features
     from lwl2_ros.core.pose_graph import bridge_components, build_pose_graph
+    from lwl2_ros.io.model_artifacts import load_model_folder
+    from lwl2_ros.io.model_verify import sign_graph
 
     from .main import print_json
     from .methods import Robot, model_folder
 
     robot = Robot.load(args.robot)
     folder = args.model or model_folder(robot.kin.spec.name, "lwl2", None)
-    bank_file = folder / "pose_bank.npz"
-    if not bank_file.is_file():
-        raise ConfigError(f"{bank_file} not found: train and export a model first (`lwl2 train --robot "
+    if not (folder / "pose_bank.npz").is_file():
+        raise ConfigError(f"{folder / 'pose_bank.npz'} not found: train and export a model first (`lwl2 train --robot "
                           f"{robot.kin.spec.name}`) or pass --model")
-    try:
-        with np.load(bank_file) as data:
-            bank = np.asarray(data["q"], dtype=float)  # (M, n) the bank's feasible poses
-    except (OSError, ValueError, KeyError) as err:
-        raise ConfigError(f"{bank_file}: not a readable pose bank ({err})") from None
-    if bank.ndim != 2 or bank.shape[1] != robot.kin.n:
-        raise ConfigError(f"{bank_file}: poses of shape {bank.shape}, robot has {robot.kin.n} joints")
+    # the bank's checksum and safety model verified (the graph about to be rebuilt is left out)
+    bank = load_model_folder(folder, robot=robot.kin, with_graph=False).bank_q  # (M, n) feasible, within limits
     if not 2 <= args.nodes <= len(bank):
         raise ConfigError(f"--nodes must be in [2, {len(bank)}], got {args.nodes}")
     out = console()
@@ -60,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         outside = int(round((1 - before["largest_component_share"]) * len(nodes)))
         task2 = bars.add_task("bridging components", total=max(outside, 1))
         graph = bridge_components(graph, robot.checker, progress=lambda n: bars.advance(task2, n))
-    path = graph.save(folder / "pose_graph.npz")
+    path = sign_graph(graph.save(folder / "pose_graph.npz"), robot.checker, "lwl2 graph build")
     summary = graph.summary() | {"seconds": time.perf_counter() - started, "file": str(path),
                                  "components_before_bridging": before["components"],
                                  "largest_share_before_bridging": before["largest_component_share"]}

@@ -26,6 +26,8 @@ COMMANDS: list[tuple[tuple[str, ...], str, str]] = [
      "write a rosbag2 of PoseArray skeletons from a BVH, DeepMimic clip or bag"),
     (("graph", "build"), "lwl2_ros.cli.graph_build",
      "build the pose graph of a model folder (LA-DPP nodes, free straight-line edges)"),
+    (("model", "verify"), "lwl2_ros.cli.model_verify",
+     "check a model folder's pose bank and graph against the robot's current safety model and re-sign it"),
     (("evaluate",), "lwl2_ros.cli.evaluate",
      "Tables I/II: tracking, bone direction and collision rates of lwl2, ale, decoder and ik on the same clips"),
     (("ik",), "lwl2_ros.cli.ik", "IK retargeter: tracking error and speed per clip"),

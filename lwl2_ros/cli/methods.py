@@ -111,7 +111,7 @@ class MethodRunner:
             self.art = load_model_folder(folder, robot=robot.kin)
             graph_file = folder / "pose_graph.npz"
             if method == "lwl2" and graph and graph_file.is_file():
-                self.graph = PoseGraph.load(graph_file)
+                self.graph = PoseGraph.load(graph_file, robot.checker)
         if method == "lwl2":
             self.bank = PoseBank(self.art.bank_q.astype(float), self.art.bank_z.astype(float), robot.checker)
             self.lookup = Lwl2Lookup(self.bank, robot.checker, k_max=k_max, knn_eps=knn_eps, **lookup)

@@ -5,6 +5,8 @@ paper) or Dijkstra (control periods)."""
 
 from __future__ import annotations
 
+import zipfile
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,6 +18,8 @@ from scipy.spatial import cKDTree
 
 from .errors import ConfigError, Lwl2Error
 from .feasibility import FeasibilityChecker
+from .model_manifest import MANIFEST, checked_file, read_manifest
+from .safety_model import SafetyModelError, check_recorded
 from .segment_check import line_is_free, steps_needed
 
 SCHEMA_VERSION = 1
@@ -115,15 +119,58 @@ class PoseGraph:
         return path
 
     @classmethod
-    def load(cls, path: Path) -> PoseGraph:
+    def load(cls, path: Path, checker: FeasibilityChecker | None = None, *, verify: bool = True) -> PoseGraph:
+        """Load a pose graph file; every problem is a `PoseGraphError` naming the file, never a traceback.
+
+        With `verify` (default) the file must be listed with its sha256 in the `manifest.json` beside it (the model
+        folder's, signed by `lwl2 graph build` or `lwl2 model verify`). With `checker` that manifest must be for the
+        checker's robot and record its current safety model (`safety_model.check_recorded`), the graph must fit the
+        robot's joints, and its nodes are clipped into the joint limits (stored bank poses that float32 rounding put
+        up to ~1e-7 rad outside a limit they lie on). `verify=False` only for graphs built in the same process."""
+        path = Path(path)
+        if verify:
+            _verify_file(path, checker)
         try:
             with np.load(path) as data:
                 if int(data["schema_version"]) != SCHEMA_VERSION:
                     raise PoseGraphError(f"{path}: pose graph schema {int(data['schema_version'])}, "
                                          f"expected {SCHEMA_VERSION}")
-                return cls(data["nodes"], data["edges"], data["costs"], data["max_step"])
-        except (OSError, ValueError, KeyError, EOFError) as err:
-            raise PoseGraphError(f"{path}: not a readable pose graph ({err})") from None
+                nodes, edges, costs, max_step = (np.asarray(data[k]) for k in ("nodes", "edges", "costs", "max_step"))
+        except (OSError, ValueError, KeyError, EOFError, TypeError, zipfile.BadZipFile, zlib.error) as err:
+            raise PoseGraphError(f"{path}: not a readable pose graph ({type(err).__name__}: {err})") from None
+        nodes, max_step = nodes.astype(float), max_step.astype(float)
+        if nodes.ndim != 2 or len(nodes) < 1 or max_step.shape != nodes.shape[1:]:
+            raise PoseGraphError(f"{path}: nodes {nodes.shape} and max_step {max_step.shape} do not fit together")
+        if not (np.isfinite(nodes).all() and np.isfinite(max_step).all() and (max_step > 0).all()
+                and np.isfinite(costs.astype(float)).all()):
+            raise PoseGraphError(f"{path}: non-finite nodes or costs, or a max_step that is not > 0")
+        if checker is not None:
+            kin = checker.kin
+            if nodes.shape[1] != kin.n:
+                raise PoseGraphError(f"{path}: poses of {nodes.shape[1]} joints, robot {kin.spec.name!r} has {kin.n}")
+            nodes = kin.clip(nodes)
+        return cls(nodes, edges, costs, max_step)
+
+
+def _verify_file(path: Path, checker: FeasibilityChecker | None) -> None:
+    """The graph file's sha256 against the manifest beside it; with `checker`, its robot and safety model."""
+    folder = path.parent
+    manifest = read_manifest(folder, PoseGraphError)
+    listed = checked_file(folder, manifest, "pose_graph", PoseGraphError)
+    if listed.name != path.name:
+        raise PoseGraphError(f"{folder / MANIFEST} lists the pose graph {listed.name!r}, not {path.name!r}; load the "
+                             "graph of a model folder, or rebuild it with `lwl2 graph build`")
+    if checker is None:
+        return
+    kin = checker.kin
+    robot, joints = manifest.get("robot"), manifest.get("joint_names")
+    if robot != kin.spec.name or list(joints or []) != list(kin.joint_names):
+        raise PoseGraphError(f"{folder / MANIFEST}: the pose graph is for robot {robot!r} with joints {joints}, not "
+                             f"{kin.spec.name!r} with {list(kin.joint_names)}")
+    try:
+        check_recorded(manifest, kin, path, folder)
+    except SafetyModelError as err:
+        raise PoseGraphError(str(err)) from None
 
 
 def build_pose_graph(checker: FeasibilityChecker, nodes: np.ndarray, neighbours: int = 10,

@@ -2,39 +2,54 @@
 for the mocap encoder, the robot encoder and the robot decoder, and the pose bank (feasible robot poses with
 their latent codes) for the LWL² look-up.
 
-Every file named in manifest.json is checked against its sha256; the robot and joint names must match the
-robot the caller runs. Problems raise `ModelArtifactError` naming the file and what to do.
+Integrity, fail loud: every model file is checked against its sha256 in manifest.json (`core/model_manifest.py`; the
+pose graph too when the folder has one, and a model file the manifest does not list is refused); the robot and joint
+names must match the robot the caller runs, and the manifest must record that robot's current safety model
+(`core/safety_model.py`: the bank's poses were checked against exactly these capsules, meshes, margin and limits).
+Problems raise `ModelArtifactError` naming the file and what to do; only a folder that does not exist at all is the
+separate `ModelFolderMissingError`.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import threading
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.features import FeatureError, FeatureStats
+from lwl2_ros.core.model_manifest import (
+    MODEL_FILES,
+    REQUIRED_FILES,
+    ModelFileError,
+    check_unlisted,
+    checked_file,
+    listed,
+    read_manifest,
+)
 
 MODEL_SCHEMA_VERSION = 1
-REQUIRED_FILES = ("encoder_human", "encoder_robot", "decoder_robot", "pose_bank")
 _REQUIRED_KEYS = ("schema_version", "method", "robot", "joint_names", "latent_dim", "statistics", "files")
 
 
-class ModelArtifactError(Lwl2Error):
+class ModelArtifactError(ModelFileError):
     """A missing, corrupt, tampered or mismatched model folder."""
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
+class ModelFolderMissingError(ModelArtifactError):
+    """The model folder does not exist (no model was trained or shipped there)."""
+
+
+def onnxruntime():
+    """The onnxruntime module with its telemetry off (`lwl2_ros/__init__.py` sets ORT_DISABLE_TELEMETRY before it
+    loads; the API call also stops the events of a process that imported onnxruntime first)."""
+    import onnxruntime as ort
+
+    ort.disable_telemetry_events()
+    return ort
 
 
 @dataclass
@@ -45,7 +60,7 @@ class ModelArtifacts:
     manifest: dict
     stats: dict[str, FeatureStats]  # "human_features" (15,), "robot_q" (n,)
     sessions: dict  # "encoder_human", "encoder_robot", "decoder_robot" → onnxruntime.InferenceSession
-    bank_q: np.ndarray  # (M, n) float32 feasible robot poses [rad]
+    bank_q: np.ndarray  # (M, n) float64 feasible robot poses [rad] (clipped into the limits when loaded for a robot)
     bank_z: np.ndarray  # (M, z) float32 their codes Q_r(q)
     _input_names: dict = field(default_factory=dict, repr=False)
     _single: dict = field(default_factory=dict, repr=False)  # key → (binding, input (1, d), output (1, m)) buffers
@@ -112,50 +127,43 @@ class ModelArtifacts:
         return self._run("decoder_robot", z, self.latent_dim, "latent codes")
 
 
-def load_model_folder(path: str | Path, robot=None) -> ModelArtifacts:
-    """Load and verify a model folder. `robot`: None, a robot name, or a `RobotKinematics` (name and joint
-    names must then match)."""
-    import onnxruntime as ort
+def load_model_folder(path: str | Path, robot=None, *, check_safety: bool = True,
+                      with_graph: bool = True) -> ModelArtifacts:
+    """Load and verify a model folder. `robot`: None (no robot checks), a robot name or a `RobotKinematics`: the
+    manifest's robot and joint names must match it, it must record the robot's current safety model (unless
+    `check_safety=False`, for `lwl2 model verify`, which checks the poses themselves), and the bank's stored float32
+    poses are clipped into its joint limits (float32 rounding puts a pose that lies on a limit up to ~1e-7 rad
+    outside it). `with_graph=False` leaves the pose graph file out of the checks (for the commands that rebuild or
+    verify it themselves)."""
+    from lwl2_ros.core.safety_model import SafetyModelError, check_recorded
 
+    ort = onnxruntime()
     folder = Path(path)
     if not folder.is_dir():
-        raise ModelArtifactError(f"model folder not found: {folder}; train one with `lwl2 train --robot R`")
+        raise ModelFolderMissingError(f"model folder not found: {folder}; train one with `lwl2 train --robot R`")
     manifest_path = folder / "manifest.json"
-    if not manifest_path.is_file():
-        raise ModelArtifactError(f"{folder} has no manifest.json; it is not a model folder written by `lwl2 train`")
-    try:
-        manifest = json.loads(manifest_path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ModelArtifactError(f"{manifest_path}: unreadable manifest ({err})") from None
-    if not isinstance(manifest, dict):
-        raise ModelArtifactError(f"{manifest_path}: expected a JSON object")
+    manifest = read_manifest(folder, ModelArtifactError)
     if manifest.get("schema_version") != MODEL_SCHEMA_VERSION:
         raise ModelArtifactError(f"{manifest_path}: model schema version {manifest.get('schema_version')!r}, this "
                                  f"lwl2_ros reads version {MODEL_SCHEMA_VERSION}; retrain with `lwl2 train`")
     missing = [k for k in _REQUIRED_KEYS if k not in manifest]
     if missing:
         raise ModelArtifactError(f"{manifest_path}: manifest lacks {missing}")
-    _check_robot(manifest, robot, manifest_path)
+    kin = _check_robot(manifest, robot, manifest_path)
     try:
         stats = {k: FeatureStats.from_dict(manifest["statistics"][k]) for k in ("human_features", "robot_q")}
     except (KeyError, TypeError, FeatureError) as err:
         raise ModelArtifactError(f"{manifest_path}: bad feature statistics ({err})") from None
 
-    files = manifest["files"]
-    paths = {}
-    for key in REQUIRED_FILES:
-        entry = files.get(key) if isinstance(files, dict) else None
-        if not isinstance(entry, dict) or "file" not in entry or "sha256" not in entry:
-            raise ModelArtifactError(f"{manifest_path}: files.{key} (file name and sha256) is missing")
-        p = folder / entry["file"]
-        if not p.is_file():
-            raise ModelArtifactError(f"model file missing: {p} (named in {manifest_path})")
-        digest = _sha256(p)
-        if digest != entry["sha256"]:
-            raise ModelArtifactError(f"{p}: sha256 {digest[:12]}… does not match the manifest's "
-                                     f"{str(entry['sha256'])[:12]}…; the file was changed or is incomplete, "
-                                     "export the model again")
-        paths[key] = p
+    optional = [k for k in MODEL_FILES if k not in REQUIRED_FILES and (with_graph or k != "pose_graph")]
+    check_unlisted(folder, manifest, ModelArtifactError, keys=[*REQUIRED_FILES, *optional])
+    keys = [*REQUIRED_FILES, *(k for k in optional if listed(manifest, k))]
+    paths = {key: checked_file(folder, manifest, key, ModelArtifactError) for key in keys}
+    if kin is not None and check_safety:
+        try:
+            check_recorded(manifest, kin, manifest_path, folder)
+        except SafetyModelError as err:
+            raise ModelArtifactError(str(err)) from None
 
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = 1
@@ -167,29 +175,45 @@ def load_model_folder(path: str | Path, robot=None) -> ModelArtifacts:
         except Exception as err:  # onnxruntime raises its own Fail / InvalidProtobuf / RuntimeException kinds
             raise ModelArtifactError(f"{paths[key]}: corrupt ONNX model ({type(err).__name__}: "
                                      f"{str(err).splitlines()[0][:200]})") from None
-    try:
-        with np.load(paths["pose_bank"]) as bank:
-            bank_q, bank_z = bank["q"].astype(np.float32), bank["z"].astype(np.float32)
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as err:
-        raise ModelArtifactError(f"{paths['pose_bank']}: corrupt pose bank ({type(err).__name__}: {err})") from None
+    bank_q, bank_z = read_pose_bank(paths["pose_bank"])
     n, z = len(manifest["joint_names"]), int(manifest["latent_dim"])
-    if bank_q.ndim != 2 or bank_q.shape[1] != n or bank_z.shape != (len(bank_q), z):
+    if bank_q.ndim != 2 or bank_q.shape[1] != n or bank_z.shape != (len(bank_q), z) or len(bank_q) == 0:
         raise ModelArtifactError(f"{paths['pose_bank']}: q {bank_q.shape} and z {bank_z.shape} do not fit "
                                  f"{n} joints and latent_dim {z}")
+    if not (np.isfinite(bank_q).all() and np.isfinite(bank_z).all()):
+        raise ModelArtifactError(f"{paths['pose_bank']}: the pose bank has NaN or infinite values")
+    bank_q = bank_q.astype(float)
+    if kin is not None:
+        bank_q = kin.clip(bank_q)
     art = ModelArtifacts(folder, manifest, stats, sessions, bank_q, bank_z)
     _check_graphs(art, n, z)
     return art
 
 
-def _check_robot(manifest: dict, robot, where: Path) -> None:
+def read_pose_bank(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(q (M, n), z (M, z)) float32 arrays of a pose bank file; `ModelArtifactError` naming it when unreadable."""
+    try:
+        with np.load(path) as bank:
+            return bank["q"].astype(np.float32), bank["z"].astype(np.float32)
+    except (OSError, ValueError, EOFError, KeyError, TypeError, zipfile.BadZipFile, zlib.error) as err:
+        raise ModelArtifactError(f"{path}: corrupt pose bank ({type(err).__name__}: {err})") from None
+
+
+def _check_robot(manifest: dict, robot, where: Path):
+    """The robot's `RobotKinematics` (None without a robot) after its name and joints matched the manifest's."""
     if robot is None:
-        return
+        return None
     name = robot if isinstance(robot, str) else robot.spec.name
     if manifest["robot"] != name:
         raise ModelArtifactError(f"{where}: model is for robot {manifest['robot']!r}, not {name!r}")
-    if not isinstance(robot, str) and list(manifest["joint_names"]) != list(robot.joint_names):
+    if isinstance(robot, str):
+        from lwl2_ros.core.kinematics import RobotKinematics
+
+        robot = RobotKinematics(name)
+    if list(manifest["joint_names"]) != list(robot.joint_names):
         raise ModelArtifactError(f"{where}: model joints {manifest['joint_names']} differ from robot {name!r}'s "
                                  f"{list(robot.joint_names)}; retrain for this robot")
+    return robot
 
 
 def _check_graphs(art: ModelArtifacts, n: int, z: int) -> None:

@@ -4,7 +4,13 @@
   encoder_robot.onnx   q (B, n) raw [rad]      → z (B, z)      the robot encoder Q_r
   decoder_robot.onnx   z (B, z)                → q (B, n) [rad] the robot decoder P_r (not clipped to limits)
   pose_bank.npz        q (M, n) float32 feasible robot-domain poses, z (M, z) float32 their codes Q_r(q)
-  manifest.json        schema, robot, joints, latent_dim, statistics, files with sha256, configs, metrics, data
+  manifest.json        schema, robot, joints, latent_dim, statistics, files with sha256, the safety model the bank
+                       was checked for (`safety_model`, `core/safety_model.py`), configs, metrics, data
+
+Every bank pose is stored as float32 values within the joint limits (rounded inwards where float32 rounding would
+put a pose on a limit outside it) and checked feasible (limits, capsules with the robot's margin, exact geometry)
+against the robot's current safety model; infeasible ones are left out (`pose_bank.infeasible_dropped`), so the
+look-up's k = 1 answer, a bank pose, is always feasible for the model recorded in the manifest.
 
 The z-scoring of inputs (and un-z-scoring of the decoder's output) is inside the ONNX graphs, so run-time
 code feeds raw features and joint angles; the statistics are in the manifest too. Each graph has a dynamic
@@ -15,7 +21,6 @@ Every file is written to a temporary name and renamed; the manifest is written l
 from __future__ import annotations
 
 import datetime
-import hashlib
 import io
 import json
 import os
@@ -28,14 +33,15 @@ from torch import nn
 
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.features import FeatureStats
+from lwl2_ros.core.model_manifest import MODEL_FILES, REQUIRED_FILES, sign_files, write_manifest
+from lwl2_ros.core.model_manifest import sha256_file as sha256_file  # (re-exported: the export tests use it)
 
 from .checkpoint import Checkpoint
 from .data import TrainData
 
 MODEL_SCHEMA_VERSION = 1
 ONNX_OPSET = 17
-FILES = {"encoder_human": "encoder_human.onnx", "encoder_robot": "encoder_robot.onnx",
-         "decoder_robot": "decoder_robot.onnx", "pose_bank": "pose_bank.npz"}
+FILES = {key: MODEL_FILES[key] for key in REQUIRED_FILES}
 IO_NAMES = {"encoder_human": ("features", "z"), "encoder_robot": ("q", "z"), "decoder_robot": ("z", "q")}
 
 
@@ -89,8 +95,9 @@ def onnx_bytes(module: nn.Module, in_dim: int, names: tuple[str, str], opset: in
 
 def onnx_max_diff(data: bytes, module: nn.Module, x: np.ndarray) -> float:
     """max |onnxruntime(x) − torch(x)| for x (B, in) float32."""
-    import onnxruntime as ort
+    from lwl2_ros.io.model_artifacts import onnxruntime
 
+    ort = onnxruntime()
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = 1
     sess = ort.InferenceSession(data, opts, providers=["CPUExecutionProvider"])
@@ -100,12 +107,18 @@ def onnx_max_diff(data: bytes, module: nn.Module, x: np.ndarray) -> float:
     return float(np.abs(got - want).max())
 
 
-def sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
+def float32_within(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """(M, n) poses as float32 values within [lower, upper] (n,): clipped, then each value that float32 rounding put
+    outside a limit moved one float32 step inwards."""
+    q32 = np.clip(np.asarray(q, dtype=float), lower, upper).astype(np.float32)  # (M, n)
+    for _ in range(4):  # one step suffices; a few for safety against odd limits
+        hi = q32.astype(float) > upper
+        lo = q32.astype(float) < lower
+        if not (hi.any() or lo.any()):
+            break
+        q32[hi] = np.nextafter(q32[hi], np.float32(-np.inf))
+        q32[lo] = np.nextafter(q32[lo], np.float32(np.inf))
+    return q32
 
 
 def _write_atomic(path: Path, data: bytes) -> None:
@@ -118,17 +131,30 @@ def _write_atomic(path: Path, data: bytes) -> None:
 
 
 def export_model_folder(model: nn.Module, checkpoint: Checkpoint, data: TrainData, out_dir: Path,
-                        metrics: dict | None = None, tol: float = 1e-5, check_rows: np.ndarray | None = None) -> dict:
+                        metrics: dict | None = None, tol: float = 1e-5, check_rows: np.ndarray | None = None,
+                        checker=None) -> dict:
     """Write the model folder of the module docstring; returns its manifest.
 
     `check_rows` picks the robot-domain rows (and, modulo its size, mocap rows) used for the torch/ONNX check;
-    default the first 512 of each set.
+    default the first 512 of each set. `checker`: the robot's `FeasibilityChecker` the bank is checked with (default
+    one built for `checkpoint.robot`).
     """
     import onnx
-    import onnxruntime as ort
 
     import lwl2_ros
+    from lwl2_ros.core.safety_model import signed
+    from lwl2_ros.io.model_artifacts import onnxruntime
 
+    ort = onnxruntime()
+    if checker is None:
+        from lwl2_ros.core.feasibility import FeasibilityChecker
+        from lwl2_ros.core.kinematics import RobotKinematics
+
+        checker = FeasibilityChecker(RobotKinematics(checkpoint.robot))
+    kin = checker.kin
+    if kin.spec.name != checkpoint.robot or list(kin.joint_names) != list(checkpoint.joint_names):
+        raise ExportError(f"the checker is for robot {kin.spec.name!r} with joints {list(kin.joint_names)}, the "
+                          f"checkpoint for {checkpoint.robot!r} with {list(checkpoint.joint_names)}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     stats = {k: FeatureStats.from_dict(v) for k, v in checkpoint.statistics.items()}
@@ -149,15 +175,19 @@ def export_model_folder(model: nn.Module, checkpoint: Checkpoint, data: TrainDat
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = 1
     enc = ort.InferenceSession(str(out_dir / FILES["encoder_robot"]), opts, providers=["CPUExecutionProvider"])
-    bank_q = data.robot_q.astype(np.float32)  # (M, n)
+    bank_q = float32_within(data.robot_q, kin.lower, kin.upper)  # (M, n)
+    feasible = np.fromiter((checker.is_feasible(q) for q in bank_q.astype(float)), bool, len(bank_q))  # (M,)
+    dropped = int((~feasible).sum())
+    bank_q = bank_q[feasible]
+    if not len(bank_q):
+        raise ExportError(f"no robot-domain pose of the dataset is feasible for robot {kin.spec.name!r}'s current "
+                          f"safety model; rebuild the dataset (`lwl2 dataset build --robot {kin.spec.name} --force`)")
     bank_z = np.concatenate([enc.run(None, {"q": bank_q[i:i + 65536]})[0]
                              for i in range(0, len(bank_q), 65536)]).astype(np.float32)  # (M, z)
     buf = io.BytesIO()
     np.savez(buf, q=bank_q, z=bank_z)
     _write_atomic(out_dir / FILES["pose_bank"], buf.getvalue())
 
-    files = {key: {"file": name, "sha256": sha256_file(out_dir / name), "bytes": (out_dir / name).stat().st_size}
-             for key, name in FILES.items()}
     manifest = {
         "schema_version": MODEL_SCHEMA_VERSION,
         "method": checkpoint.method,
@@ -166,11 +196,12 @@ def export_model_folder(model: nn.Module, checkpoint: Checkpoint, data: TrainDat
         "latent_dim": int(model.latent_dim),
         "feature_dim": int(checkpoint.dims["human"]),
         "statistics": {k: checkpoint.statistics[k] for k in ("human_features", "robot_q")},
-        "files": files,
+        "files": {},
         "onnx": {"opset": ONNX_OPSET, "io": {k: {"input": v[0], "output": v[1]} for k, v in IO_NAMES.items()},
                  "normalization": "inside the graphs: inputs are raw features / joint angles, outputs raw q",
                  "max_abs_diff_vs_torch": diffs, "tolerance": tol},
         "pose_bank": {"poses": int(len(bank_q)), "source": "robot_domain stage of the dataset store",
+                      "infeasible_dropped": dropped,
                       "arrays": {"q": "(M, n) float32 rad", "z": "(M, latent_dim) float32 = encoder_robot(q)"}},
         "model_config": checkpoint.model_config,
         "train_config": checkpoint.train_config,
@@ -182,7 +213,16 @@ def export_model_folder(model: nn.Module, checkpoint: Checkpoint, data: TrainDat
         "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "data": data.sources(),
     }
-    _write_atomic(out_dir / "manifest.json", json.dumps(finite(manifest), indent=2, default=_json_default).encode())
+    stale = out_dir / MODEL_FILES["pose_graph"]
+    if stale.exists():  # a graph of an earlier export is for another bank: `lwl2 graph build` makes a new one
+        stale.unlink()
+    manifest = sign_files(out_dir, manifest, list(FILES))
+    manifest = signed(manifest, kin, {"bank_poses": int(len(bank_q)), "graph_nodes": None, "graph_edges": None,
+                                      "infeasible": 0, "margin_m": float(checker.capsules.margin),
+                                      "verdict_path": "native" if checker.native is not None else "python",
+                                      "by": "lwl2 train (export)", "at": manifest["created"]})
+    manifest = json.loads(json.dumps(finite(manifest), default=_json_default))
+    write_manifest(out_dir, manifest)
     return manifest
 
 

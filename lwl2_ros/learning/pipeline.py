@@ -43,5 +43,8 @@ def train_and_export(store: DatasetStore, model_config: WaeConfig, train_config:
         "train_seconds": result.seconds, "ladpp": train_config.ladpp}
     result.checkpoint.metrics.update(metrics)
     save_checkpoint(result.checkpoint, out_dir / CHECKPOINT_NAME)
-    manifest = export_model_folder(result.model, result.checkpoint, data, out_dir, metrics)
+    from lwl2_ros.core.feasibility import FeasibilityChecker
+
+    manifest = export_model_folder(result.model, result.checkpoint, data, out_dir, metrics,
+                                   checker=FeasibilityChecker(kin))
     return TrainRun(result, metrics, manifest, out_dir)

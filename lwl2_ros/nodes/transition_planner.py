@@ -81,7 +81,7 @@ def load_graph(value: str, model_dir: str, models: RobotModels) -> PoseGraph | N
     if not value and not path.is_file():
         return None
     try:
-        graph = PoseGraph.load(path)
+        graph = PoseGraph.load(path, models.checker)  # checksum, robot and safety model checked
     except Lwl2Error as err:
         raise NodeConfigError(f"transition_planner: pose_graph {str(path)!r}: {err}") from None
     if graph.nodes.ndim != 2 or graph.nodes.shape[1] != models.kin.n:

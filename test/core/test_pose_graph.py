@@ -50,11 +50,48 @@ def test_summary_and_errors(tmp_path):
     with pytest.raises(PoseGraphError, match="not in the graph"):
         graph.shortest_path(0, 99)
     path = graph.save(tmp_path / "graph.npz")
-    again = PoseGraph.load(path)
+    with pytest.raises(PoseGraphError, match="has no manifest.json"):  # nothing to check its checksum against
+        PoseGraph.load(path)
+    again = PoseGraph.load(path, verify=False)
     np.testing.assert_array_equal(again.edges, graph.edges)
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(PoseGraphError, match="not a readable pose graph"):
-        PoseGraph.load(tmp_path / "bad.npz")
+        PoseGraph.load(tmp_path / "bad.npz", verify=False)
+    data = path.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(data[: len(data) // 2])
+    with pytest.raises(PoseGraphError, match="cut.npz: not a readable pose graph"):  # truncated: no traceback
+        PoseGraph.load(tmp_path / "cut.npz", verify=False)
+
+
+def test_signed_graph_loads_and_a_changed_one_or_another_safety_model_is_refused(models, rng, tmp_path):
+    """`sign_graph` (what `lwl2 graph build` calls) puts the graph's sha256 and the safety model into the manifest
+    beside it; a changed file, or a robot whose safety model differs (here: another clearance margin), is refused."""
+    import shutil
+
+    import yaml
+
+    from lwl2_ros.core.kinematics import RobotKinematics
+    from lwl2_ros.io.model_verify import sign_graph
+
+    kin, caps, exact = models("theo")
+    checker = FeasibilityChecker(kin, caps, exact)
+    poses = kin.random_poses(300, rng)
+    nodes = np.array([q for q in poses if checker.is_feasible(q)][:40])
+    path = build_pose_graph(checker, nodes, neighbours=4).save(tmp_path / "pose_graph.npz")
+    sign_graph(path, checker, "test")
+    assert PoseGraph.load(path, checker).n_nodes == len(nodes)
+    robot = tmp_path / "theo_wider"  # the same robot with a 30 mm clearance margin
+    shutil.copytree(kin.spec.folder, robot, ignore=shutil.ignore_patterns("lwl2", "ale"))
+    cfg = yaml.safe_load((robot / "robot.yaml").read_text())
+    cfg["collision"]["clearance_margin_m"] = 0.03
+    (robot / "robot.yaml").write_text(yaml.safe_dump(cfg))
+    wider = FeasibilityChecker(RobotKinematics(str(robot)))
+    with pytest.raises(PoseGraphError, match=r"another safety model .*collision section.*lwl2 model verify"):
+        PoseGraph.load(path, wider)
+    with open(path, "ab") as fh:
+        fh.write(b"\0")
+    with pytest.raises(PoseGraphError, match="pose_graph.npz: sha256 .* does not match"):
+        PoseGraph.load(path, checker)
 
 
 def test_real_graph_edges_are_free_at_control_resolution(models, rng):

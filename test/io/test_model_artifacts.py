@@ -15,7 +15,7 @@ import pytest
 from lwl2_ros.core.kinematics import RobotKinematics
 from lwl2_ros.io.dataset_build import BuildSettings, build_dataset
 from lwl2_ros.io.dataset_store import DatasetStore
-from lwl2_ros.io.model_artifacts import ModelArtifactError, load_model_folder
+from lwl2_ros.io.model_artifacts import ModelArtifactError, ModelFolderMissingError, load_model_folder
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -73,7 +73,10 @@ def test_api_and_robot_check(folder):
     kin = RobotKinematics("theo")
     art = load_model_folder(folder, kin)
     assert art.robot == "theo" and art.method == "lwl2" and art.joint_names == kin.joint_names
-    assert art.bank_q.shape == (300, 13) and art.bank_z.shape == (300, 3) and art.bank_q.dtype == np.float32
+    assert art.bank_q.shape[1] == 13 and art.bank_z.shape == (len(art.bank_q), 3) and len(art.bank_q) >= 290
+    assert art.manifest["pose_bank"]["poses"] + art.manifest["pose_bank"]["infeasible_dropped"] == 300
+    assert art.bank_q.dtype == np.float64  # the stored float32 poses, clipped into the limits
+    assert np.all(art.bank_q >= kin.lower) and np.all(art.bank_q <= kin.upper)
     assert art.sessions["encoder_human"].get_session_options().intra_op_num_threads == 1
     assert art.encode_human(np.full(15, 0.1)).shape == (1, 3)  # one pose as a (15,) vector
     with pytest.raises(ModelArtifactError, match=r"human features must have shape \(B, 15\)"):
@@ -99,7 +102,7 @@ def test_one_row_calls_match_batches_and_are_copies(folder, rng):
 
 
 def test_missing_folder_manifest_and_file(copy, tmp_path):
-    with pytest.raises(ModelArtifactError, match="model folder not found"):
+    with pytest.raises(ModelFolderMissingError, match="model folder not found"):
         load_model_folder(tmp_path / "nowhere")
     (copy / "decoder_robot.onnx").unlink()
     with pytest.raises(ModelArtifactError, match="model file missing: .*decoder_robot.onnx"):
@@ -143,3 +146,76 @@ def test_other_joint_names_schema_and_bad_manifest(copy):
     (copy / "manifest.json").write_text("{truncated")
     with pytest.raises(ModelArtifactError, match="unreadable manifest"):
         load_model_folder(copy)
+
+
+def test_stored_bank_poses_are_float32_values_within_the_limits(folder):
+    """Export rounds inwards where float32 rounding would put a pose on a limit outside it."""
+    kin = RobotKinematics("theo")
+    with np.load(folder / "pose_bank.npz") as bank:
+        q = bank["q"]
+    assert q.dtype == np.float32
+    assert np.all(q.astype(float) >= kin.lower) and np.all(q.astype(float) <= kin.upper)
+
+
+def _flip_byte(path: Path, at: float = 0.5) -> None:
+    data = bytearray(path.read_bytes())
+    data[int(len(data) * at)] ^= 0x40
+    path.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize("damage", ["truncated", "bit_flipped"])
+def test_a_damaged_bank_or_graph_is_a_clear_error_naming_the_file(copy, damage):
+    """A truncated or bit-flipped pose bank or pose graph fails its checksum; with the checksum forged to match, the
+    file itself is refused as corrupt: a ModelArtifactError (PoseGraphError for the graph) naming it, no traceback."""
+    from lwl2_ros.core.pose_graph import PoseGraph, PoseGraphError
+    from lwl2_ros.io.model_verify import sign_graph
+    from lwl2_ros.nodes.common import RobotModels
+
+    models = RobotModels.load("theo")
+    art = load_model_folder(copy, models.kin)
+    step = models.kin.velocity_limit * models.kin.spec.control_period_s
+    PoseGraph(art.bank_q[:40], np.zeros((0, 2)), np.zeros(0), step).save(copy / "pose_graph.npz")  # feasible nodes
+    sign_graph(copy / "pose_graph.npz", models.checker, "test")
+    assert load_model_folder(copy, models.kin).manifest["files"]["pose_graph"]["file"] == "pose_graph.npz"
+    assert PoseGraph.load(copy / "pose_graph.npz", models.checker).n_nodes >= 2
+    for key, name in (("pose_bank", "pose_bank.npz"), ("pose_graph", "pose_graph.npz")):
+        path = copy / name
+        good = path.read_bytes()
+        if damage == "truncated":
+            path.write_bytes(good[: len(good) // 2])
+        else:
+            _flip_byte(path, 0.3 if key == "pose_bank" else 0.6)
+        with pytest.raises(ModelArtifactError, match=f"{name}: sha256 .* does not match"):
+            load_model_folder(copy, models.kin)
+        if key == "pose_graph":
+            with pytest.raises(PoseGraphError, match=f"{name}: sha256 .* does not match"):
+                PoseGraph.load(path, models.checker)
+        rehash(copy, key)  # the checksum forged to match the damaged file: the reader itself must refuse it
+        if key == "pose_bank":
+            with pytest.raises(ModelArtifactError, match=f"{name}: (corrupt pose bank|q .* do not fit)"):
+                load_model_folder(copy, models.kin)
+        else:
+            with pytest.raises(PoseGraphError, match=f"{name}: (not a readable pose graph|nodes|non-finite)"):
+                PoseGraph.load(path, models.checker)
+        path.write_bytes(good)
+        rehash(copy, key)
+    load_model_folder(copy, models.kin)  # intact again
+
+
+def test_an_unlisted_pose_graph_and_a_foreign_safety_model_are_refused(copy):
+    kin = RobotKinematics("theo")
+    (copy / "pose_graph.npz").write_bytes(b"anything")
+    with pytest.raises(ModelArtifactError, match="pose_graph.npz is not in .*checksums"):
+        load_model_folder(copy, kin)
+    (copy / "pose_graph.npz").unlink()
+    doc = json.loads((copy / "manifest.json").read_text())
+    recorded = doc["safety_model"]
+    doc["safety_model"] = {**recorded, "digest": "0" * 64, "parts": {**recorded["parts"], "capsules": "0" * 64}}
+    (copy / "manifest.json").write_text(json.dumps(doc))
+    with pytest.raises(ModelArtifactError, match=r"another safety model .*the capsule file.*lwl2 model verify"):
+        load_model_folder(copy, kin)
+    del doc["safety_model"]
+    (copy / "manifest.json").write_text(json.dumps(doc))
+    with pytest.raises(ModelArtifactError, match="records no safety-model digest.*lwl2 model verify"):
+        load_model_folder(copy, kin)
+    load_model_folder(copy)  # no robot given: the files alone (for tools that inspect a folder)
