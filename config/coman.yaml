@@ -28,7 +28,7 @@ retargeter:
     robot: coman
     method: lwl2                    # lwl2 or ik
     model_dir: ""                   # "" = models/coman/lwl2
-    fallback_to_ik: true            # no trained model: use the IK retargeter (and say so)
+    fallback_to_ik: false           # true: the IK retargeter when no model folder exists (never on a bad model)
     k_max: 3
     kernel: inverse_distance        # inverse_distance, gaussian or uniform
     knn_eps: 1.0                    # approximate k-NN (0 = exact); see the README
@@ -39,7 +39,10 @@ retargeter:
     refine_posture: 0.03            # pull of the refinement back to the LWL² pose
     refine_box: 0.8                 # refined target within 0.8 x velocity limits x frame interval of the last
     skeleton.hip_joints: [r_hip, l_hip]
-    stamp_reset_s: 1.0
+    stamp_reset_s: 1.0              # stamps never order or drop frames; odd ones are counted (`stamp`)
+    future_stamp_s: 0.5
+    # allowed_frame_ids and plausibility.* (bone lengths, body scale, distance from the origin): the defaults
+    # of lwl2_ros/core/plausibility.py; set them here for another capture setup (read-only: restart to change)
     diagnostics_period_s: 1.0
 
 transition_planner:

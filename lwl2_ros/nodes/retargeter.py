@@ -5,18 +5,30 @@ Methods (parameter `method`):
 - `lwl2`: 15-D features → the exported mocap encoder (onnxruntime) → LWL² look-up in the pose bank
   (`fit` linear: the locally weighted linear fit over `k_fit` neighbours when feasible; then, as with
   `fit` average, the largest feasible k ≤ `k_max`) → up to `refine_iterations` Gauss–Newton steps towards the
-  frame's joint-of-interest targets (DESIGN §4), within `refine_box` × velocity limits × the stamp
-  interval of the last target, kept only when the refined pose is feasible. The model folder is
-  `model_dir` (default `models/<robot>/lwl2`, relative paths resolved against the package's models
-  folders). With `fallback_to_ik` a missing model falls back to `ik` (and says so).
+  frame's joint-of-interest targets (DESIGN §4), within `refine_box` × velocity limits × the interval since the
+  last target, kept only when the refined pose is feasible. The model folder is `model_dir` (default
+  `models/<robot>/lwl2`, relative paths resolved against the package's models folders).
 - `ik`: the IK retargeter on the targets of DESIGN §4 (no model needed; the evaluation baseline),
   warm-started from the previous target, pushed out of collision by `resolve` when needed.
 
+Model integrity, fail loud: a model folder whose files do not match their checksums, that is corrupt, for another
+robot or for another safety model stops the node with the error (`io/model_artifacts.py`). `fallback_to_ik`
+(default false) only covers a model folder that does not exist at all: the ik method then runs, and says so.
+
+Stamps cannot steer: frames are processed in arrival order and every frame that passes the checks gives a target;
+the header stamp is carried to the target for latency measurement. A stamp that is not after the previous frame's,
+jumps ahead by more than `stamp_reset_s`, or lies more than `future_stamp_s` ahead of this node's clock is counted
+(`stamp` on /diagnostics, `odd_stamps` in the status) and the frame is used all the same. The interval that bounds
+the refinement is the stamp interval when it is positive and at most `stamp_reset_s`, else the arrival interval.
+
+Plausibility (`core/plausibility.py`, read-only parameters `plausibility.*` and `allowed_frame_ids`): a frame whose
+frame_id is not allowed, or whose bones, body scale, left/right symmetry or distance from the frame origin are
+implausible for a human, is refused (`implausible` on /diagnostics, with the reason).
+
 Joint names: parameter `skeleton.joints` when set, else the latched `/mocap/skeleton_info` JSON;
 `skeleton.keypoints` (7 names, KEYPOINTS order) maps them, default: the info's keypoints or the KEYPOINTS
-names themselves. A bad frame (NaN, missing joints, wrong array length, a stamp not after the last one,
-no joint names) is logged, reported on `/diagnostics` and produces no target: the planner keeps the last.
-A stamp that jumps back by more than `stamp_reset_s` starts a new stream (a restarted source).
+names themselves. A refused frame (NaN, missing joints, wrong array length, implausible, no joint names) is logged,
+reported on `/diagnostics` and produces no target: the planner keeps the last.
 """
 
 from __future__ import annotations
@@ -34,6 +46,13 @@ from std_msgs.msg import String
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.joi_refine import DEFAULT_REFINE_BOX, DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
 from lwl2_ros.core.lwl2_lookup import DEFAULT_FIT, DEFAULT_K_FIT, DEFAULT_K_MAX, DEFAULT_KNN_EPS, DEFAULT_RIDGE, FITS
+from lwl2_ros.core.plausibility import (
+    DEFAULT_BOUNDS,
+    DEFAULT_FRAME_IDS,
+    PlausibilityBounds,
+    frame_id_problem,
+    why_implausible,
+)
 from lwl2_ros.core.skeleton import KEYPOINTS
 
 from .cdr import read_pose_array
@@ -155,7 +174,8 @@ class Retargeter(Node):
             robot_param(),
             Param("method", "lwl2", "retargeting method", choices=METHODS, read_only=True),
             Param("model_dir", "", "trained model folder ('' = models/<robot>/lwl2)", read_only=True),
-            Param("fallback_to_ik", True, "use the ik method when the lwl2 model cannot be loaded", read_only=True),
+            Param("fallback_to_ik", False, "use the ik method when the lwl2 model folder does not exist (never when "
+                  "a model file fails its integrity check: that stops the node)", read_only=True),
             Param("k_max", DEFAULT_K_MAX, "K: largest number of blended neighbours tried", low=1, high=16,
                   read_only=True),
             Param("kernel", "inverse_distance", "neighbour weights", choices=("inverse_distance", "gaussian",
@@ -182,11 +202,20 @@ class Retargeter(Node):
                   "or the keypoint names themselves)", kind="string_array", check=_seven),
             Param("skeleton.hip_joints", ["r_hip", "l_hip"], "right and left hip joints (facing direction), used "
                   "when present", check=_two),
-            Param("stamp_reset_s", 1.0, "a stamp this much older than the last starts a new stream (0 = never)",
-                  low=0.0, high=3600.0),
+            Param("stamp_reset_s", 1.0, "a stamp this much older than the last starts a new stream (0 = never); "
+                  "a stamp interval above it is odd (stamps never order or drop frames)", low=0.0, high=3600.0,
+                  read_only=True),
+            Param("future_stamp_s", 0.5, "a stamp this far ahead of this node's clock is counted as odd [s]",
+                  low=0.0, high=3600.0, read_only=True),
+            Param("allowed_frame_ids", list(DEFAULT_FRAME_IDS), "header frame_ids a skeleton may have (z up)",
+                  read_only=True),
+            *_bound_params(),
             Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
         ], cross_check=_names_agree, on_change=self._on_params)
         p = self.params
+        values = {k: p[f"plausibility.{k}"] for k in PlausibilityBounds.names()}
+        self.bounds = PlausibilityBounds(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+        self.allowed_frame_ids = tuple(p["allowed_frame_ids"])
         self.models = RobotModels.load(p["robot"])
         self.joints = JointMap(self.models.kin.joint_names)
         self.report = Reporter(self, hardware_id=self.models.kin.spec.name)
@@ -195,7 +224,8 @@ class Retargeter(Node):
         self.map: SkeletonMap | None = None
         self.map_error = ""
         self._remap()
-        self.last_ns: int | None = None
+        self.last_ns: int | None = None  # stamp [ns] of the last frame that gave a target
+        self.last_arrival: float | None = None  # its arrival [s, steady clock]
         self.frames = self.targets = 0
         self._window: list[tuple[float, int, float, bool]] = []  # (latency s, k, clearance m, refined) since the
         # last status
@@ -204,22 +234,27 @@ class Retargeter(Node):
         # raw: the CDR bytes are read straight into numpy (cdr.py), without building a Pose object per joint
         self.create_subscription(PoseArray, SKELETON, self._on_frame, PIPELINE_QOS, raw=True)
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
-        self.get_logger().info(f"method {self.method.name} for robot {self.models.kin.spec.name}")
+        self.get_logger().info(f"method {self.method.name} for robot {self.models.kin.spec.name}; skeleton frames "
+                               f"{list(self.allowed_frame_ids)}")
 
     def _make_method(self):
         p = self.params
         if p["method"] == "ik":
             return IkMethod(self.models)
+        from lwl2_ros.io.model_artifacts import ModelFolderMissingError
+
         folder = model_folder(p["model_dir"], self.models.kin.spec.folder)
         try:
             return Lwl2Method(self.models, folder, p["k_max"], p["kernel"], p["knn_eps"], p["fit"], p["k_fit"],
                               p["ridge"], p["refine_iterations"], p["refine_posture"], p["refine_box"])
-        except Lwl2Error as err:
+        except ModelFolderMissingError as err:
             if not p["fallback_to_ik"]:
-                raise NodeConfigError(f"retargeter: cannot load the lwl2 model: {err}") from None
-            self.report.problem("model", f"cannot load the lwl2 model ({err}); using the ik method "
-                                "(fallback_to_ik)", level=WARN)
+                raise NodeConfigError(f"retargeter: no lwl2 model: {err} (or set fallback_to_ik: true, or method: "
+                                      "ik)") from None
+            self.report.problem("model", f"no lwl2 model ({err}); using the ik method (fallback_to_ik)", level=WARN)
             return IkMethod(self.models)
+        except Lwl2Error as err:  # an integrity error: never replaced by another method
+            raise NodeConfigError(f"retargeter: the lwl2 model {folder} cannot be used: {err}") from None
 
     # ------------------------------------------------------------------ joint-name mapping
     def _on_params(self, changed: set[str]) -> None:
@@ -267,21 +302,21 @@ class Retargeter(Node):
             self.report.problem("bad_frame", f"{err}: no target (the last one is kept)")
             return
         (stamp, ns), frame_id = frame_stamp(frame), frame.frame_id
+        why = frame_id_problem(frame_id, self.allowed_frame_ids)
+        if why is not None:
+            self.report.problem("implausible", f"{why}: frame dropped (the last target is kept)")
+            return
         if self.map is None:
             self.report.problem("joint_names", self.map_error or "no skeleton joint names yet")
             return
-        dt = None if self.last_ns is None else (ns - self.last_ns) / 1e9  # since the last target's frame
-        if self.last_ns is not None and ns <= self.last_ns:
-            reset = self.params["stamp_reset_s"]
-            if reset > 0 and self.last_ns - ns > reset * 1e9:
-                self.get_logger().info("skeleton stamps jumped back: a new stream")
-                dt = None
-            else:
-                self.report.problem("out_of_order", f"stamp {ns / 1e9:.6f} s is not after the last accepted "
-                                    f"{self.last_ns / 1e9:.6f} s: frame dropped")
-                return
+        arrival = t0  # (perf_counter: monotonic)
         try:
             kp, hips = self.map.read(frame.positions)
+            why = why_implausible(kp, hips, self.bounds)
+            if why is not None:
+                self.report.problem("implausible", f"{why}: frame dropped (the last target is kept)")
+                return
+            dt = self._interval(ns, arrival)
             q, k, clearance, refined = self.method(kp, hips, dt)
         except (NodeInputError, Lwl2Error) as err:
             self.report.problem("bad_frame", f"{err}: no target (the last one is kept)")
@@ -292,15 +327,39 @@ class Retargeter(Node):
         if q.shape != (self.joints.n,) or not np.isfinite(q).all():
             self.report.problem("bad_target", "method returned a non-finite pose: no target", level=ERROR)
             return
-        self.last_ns = ns
+        self.last_ns, self.last_arrival = ns, arrival
         self.pub.publish(self.joints.cdr(q, stamp=stamp, frame_id=frame_id))  # serialized: no message built
         self.targets += 1
         self._window.append((time.perf_counter() - t0, k, clearance, refined))
 
+    def _interval(self, ns: int, arrival: float) -> float | None:
+        """The interval [s] since the last target's frame that bounds the refinement (None: a new stream): the stamp
+        interval when it is positive and at most `stamp_reset_s`, else the arrival interval. A frame with an odd stamp
+        is counted once (`stamp`); it is used all the same."""
+        reset, ahead = self.params["stamp_reset_s"], self.params["future_stamp_s"]
+        odd = []
+        early = (ns - self.get_clock().now().nanoseconds) / 1e9
+        if early > ahead:
+            odd.append(f"{early:.3f} s ahead of this node's clock")
+        dt = None
+        if self.last_ns is not None:
+            step = (ns - self.last_ns) / 1e9
+            if 0 < step and (reset <= 0 or step <= reset):
+                dt = step
+            elif step <= 0 and reset > 0 and -step > reset:
+                self.get_logger().info("skeleton stamps jumped back: a new stream")
+                odd.append(f"{-step:.3f} s before the last target's (a new stream)")
+            else:
+                odd.append(f"{step:+.3f} s from the last target's")
+                dt = max(arrival - self.last_arrival, 1e-6)
+        if odd:
+            self.report.note("stamp", f"stamp {ns / 1e9:.6f} s is {'; '.join(odd)}: the frame is used in arrival order")
+        return dt
+
     def _diagnose(self) -> None:
         w, self._window = self._window, []
         values = {"method": self.method.name, "frames": self.frames, "targets": self.targets,
-                  "rejected": sum(self.report.counts.values())}
+                  "rejected": sum(self.report.counts.values()), "odd_stamps": self.report.noted["stamp"]}
         values.update({f"rejected_{k}": v for k, v in self.report.counts.items()})
         if w:
             lat = np.array([x[0] for x in w]) * 1e3
@@ -312,6 +371,27 @@ class Retargeter(Node):
         message = "retargeting" if w else ("waiting for skeleton frames" if self.map else
                                            (self.map_error or "no joint names"))
         self.report.status(OK if self.map else WARN, message, values)
+
+
+def _bound_params() -> list[Param]:
+    """`plausibility.<bound>` parameters, read-only, defaults from `core.plausibility.DEFAULT_BOUNDS`."""
+    out = []
+    for name in PlausibilityBounds.names():
+        default = getattr(DEFAULT_BOUNDS, name)
+        if isinstance(default, tuple):
+            out.append(Param(f"plausibility.{name}", [float(v) for v in default], f"[low, high] of a plausible "
+                             f"human's {name.replace('_', ' ')}", low=0.0, check=_range(name), read_only=True))
+        else:
+            out.append(Param(f"plausibility.{name}", float(default), f"plausible human: {name.replace('_', ' ')}",
+                             low=1.0 if name == "left_right_ratio" else 1e-6, high=1e9, read_only=True))
+    return out
+
+
+def _range(name: str):
+    def check(value: list[float]) -> str | None:
+        v = list(value)
+        return None if len(v) == 2 and v[0] < v[1] else f"plausibility.{name} needs [low, high], low < high: {v}"
+    return check
 
 
 def _unique(value: list[str]) -> str | None:

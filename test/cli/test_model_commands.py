@@ -68,3 +68,71 @@ def test_model_for_another_robot_is_refused(models, tmp_path, capsys):
                  "--out", str(tmp_path), "--no-sim"]) == 1
     err = capsys.readouterr().err
     assert "theo" in err and "coman" in err
+
+
+def _wider_theo(tmp_path, margin_m: float):
+    """A copy of Theo's robot folder with another clearance margin (a changed safety model)."""
+    import yaml
+
+    from lwl2_ros.core.robot_spec import load_robot
+
+    robot = tmp_path / "theo_margin"
+    shutil.copytree(load_robot("theo").folder, robot, ignore=shutil.ignore_patterns("lwl2", "ale"))
+    cfg = yaml.safe_load((robot / "robot.yaml").read_text())
+    cfg["collision"]["clearance_margin_m"] = margin_m
+    (robot / "robot.yaml").write_text(yaml.safe_dump(cfg))
+    return robot
+
+
+def test_model_verify_signs_refuses_and_drops(tiny_model, tmp_path, capsys):
+    """`lwl2 model verify`: a folder for the current safety model passes (and stays signed); for a robot with a 40 mm
+    margin the bank's closer poses fail: exit 1 with the counts and nothing changed, the folder still refused there;
+    `--drop-infeasible` removes them and signs, after which the folder loads for that robot and not for the old one."""
+    from lwl2_ros.core.kinematics import RobotKinematics
+    from lwl2_ros.io.model_artifacts import ModelArtifactError, load_model_folder
+
+    folder = tmp_path / "lwl2"
+    shutil.copytree(tiny_model("theo"), folder)
+    assert main(["graph", "build", "--robot", "theo", "--model", str(folder), "--nodes", "60",
+                 "--neighbours", "4"]) == 0
+    capsys.readouterr()
+    assert main(["model", "verify", "--robot", "theo", "--model", str(folder), "--json"]) == 0
+    ok = last_json(capsys)
+    assert ok["ok"] and ok["signed"] and ok["was_current"] and ok["graph_nodes"] == 60 and ok["bank_poses"] > 300
+
+    robot = _wider_theo(tmp_path, 0.04)
+    with pytest.raises(ModelArtifactError, match="another safety model .*collision section.*lwl2 model verify"):
+        load_model_folder(folder, RobotKinematics(str(robot)))
+    before = (folder / "manifest.json").read_text()
+    assert main(["model", "verify", "--robot", str(robot), "--model", str(folder), "--json"]) == 1
+    out = capsys.readouterr().out
+    failed = json.loads(out.strip().splitlines()[-1])
+    assert failed["infeasible_bank_poses"] > 0 and not failed["signed"] and "--drop-infeasible" in out
+    assert (folder / "manifest.json").read_text() == before  # nothing signed
+
+    assert main(["model", "verify", "--robot", str(robot), "--model", str(folder), "--drop-infeasible", "--json"]) == 0
+    dropped = last_json(capsys)
+    assert dropped["signed"] and dropped["dropped"]["bank_poses"] == failed["infeasible_bank_poses"]
+    art = load_model_folder(folder, RobotKinematics(str(robot)))
+    assert len(art.bank_q) == failed["bank_poses"] - failed["infeasible_bank_poses"]
+    checker = _checker(robot)
+    assert all(checker.is_feasible(q) for q in art.bank_q)  # k = 1, a bank pose, is feasible again
+    assert PoseGraph.load(folder / "pose_graph.npz", checker).n_nodes == 60 - failed["infeasible_graph_nodes"]
+    with pytest.raises(ModelArtifactError, match="another safety model"):
+        load_model_folder(folder, RobotKinematics("theo"))
+
+
+def _checker(robot):
+    from lwl2_ros.core.feasibility import FeasibilityChecker
+    from lwl2_ros.core.kinematics import RobotKinematics
+
+    return FeasibilityChecker(RobotKinematics(str(robot)))
+
+
+def test_model_verify_never_signs_a_changed_file(tiny_model, tmp_path, capsys):
+    folder = tmp_path / "lwl2"
+    shutil.copytree(tiny_model("theo"), folder)
+    with open(folder / "pose_bank.npz", "ab") as fh:
+        fh.write(b"\0")
+    assert main(["model", "verify", "--robot", "theo", "--model", str(folder)]) == 1
+    assert "pose_bank.npz: sha256" in capsys.readouterr().err
