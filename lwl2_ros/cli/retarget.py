@@ -4,7 +4,9 @@ rosbag2 of sensor_msgs/JointState commands at the robot's control rate, plus the
 The command stream is the streaming retargeter's (LWL² lookup with the largest feasible k, refined towards
 the joint-of-interest targets when feasible, straight-line or pose-graph transitions, velocity/acceleration
 limits), so every command was checked for limits and self-collision by capsules and the exact URDF geometry
-before it was written.
+before it was written. Frames with NaN joints and frames that are implausible for a human (`core/plausibility.py`,
+the retargeter node's default bounds) are held through: they keep the last good frame's pose (`held_frames`,
+`implausible_frames` in the JSON).
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
     from lwl2_ros.core.errors import ConfigError
     from lwl2_ros.core.features import skeleton_hip_line
     from lwl2_ros.core.metrics import collision_flags, tracking_error
+    from lwl2_ros.core.plausibility import implausible_frames
     from lwl2_ros.core.targets import TargetBuilder
     from lwl2_ros.io.bags import write_joint_state_bag
     from lwl2_ros.io.mocap import is_bag, load_clip
@@ -59,8 +62,14 @@ def run(args: argparse.Namespace) -> int:
     good = np.all(np.isfinite(kp), axis=(1, 2))
     if hips is not None:
         good &= np.all(np.isfinite(hips), axis=(1, 2))
+    implausible = implausible_frames(kp, hips)  # [(frame, reason)] of the finite frames
+    good[[t for t, _ in implausible]] = False
+    if implausible:
+        console().print(f"{len(implausible)} implausible frames held through (first: frame {implausible[0][0]}, "
+                        f"{implausible[0][1]})")
     if not good.any():
-        raise ConfigError(f"{args.clip}: no frame has all keypoints finite; nothing to retarget")
+        raise ConfigError(f"{args.clip}: no frame has all keypoints finite and plausible for a human; nothing to "
+                          "retarget")
     held = held_frames(good)  # (T,) the frame each one is retargeted from
     kp, hips = kp[held], None if hips is None else hips[held]
     targets = TargetBuilder(kin).targets(kp, hips)  # (T, 6, 3)
@@ -77,7 +86,8 @@ def run(args: argparse.Namespace) -> int:
     collisions = int(np.any(np.stack(list(flags.values())), axis=0).sum())
     err_mm = float(tracking_error(kin.joi_positions_many(stream.commands), targets[stream.frame_of_tick]).mean() * 1e3)
     result = {"robot": kin.spec.name, "method": args.method, "clip": skel.source, "frames": int(len(kp)),
-              "held_frames": int((~good).sum()), "commands": int(len(stream.commands)), "period_s": period,
+              "held_frames": int((~good).sum()), "implausible_frames": len(implausible),
+              "commands": int(len(stream.commands)), "period_s": period,
               "collision_commands": collisions, "tracking_mm": err_mm, "held": int(stream.held),
               "bag": str(out_dir), "csv": str(csv)}
     console().print(f"{Path(skel.source).name} → {kin.spec.name} ({args.method}): {len(kp)} frames → "

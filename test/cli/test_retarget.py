@@ -80,3 +80,25 @@ def test_held_frames_take_the_last_good_one():
 
     good = np.array([False, True, True, False, False, True, False])
     assert held_frames(good).tolist() == [1, 1, 2, 2, 2, 5, 5]
+
+
+def test_implausible_frames_are_held_through_like_lost_ones(tiny_model, tmp_path, capsys):
+    """Frames 10–14 of a bag moved 1e6 m away and frames 20–22 shrunk to a hundredth: held through (the last good
+    frame's pose), counted, and the commands stay safe and within reach."""
+    from dataclasses import replace
+
+    from lwl2_ros.io.bags import write_skeleton_bag
+    from lwl2_ros.io.mocap import load_clip
+
+    skel = load_clip("walk")
+    pts = skel.positions.copy()
+    pts[10:15] += [1e6, 0.0, 0.0]
+    centre = pts[20:23, :1]
+    pts[20:23] = (pts[20:23] - centre) * 0.01 + centre
+    bag = write_skeleton_bag(replace(skel, positions=pts), tmp_path / "odd")
+    assert main(["retarget", str(bag), "--robot", "theo", "-o", str(tmp_path / "cmds"), "--models",
+                 str(tiny_model("theo").parent), "--json"]) == 0
+    out = capsys.readouterr().out
+    row = json.loads(out.strip().splitlines()[-1])
+    assert row["implausible_frames"] == 8 and row["held_frames"] == 8 and row["collision_commands"] == 0
+    assert "8 implausible frames held through" in out
