@@ -25,6 +25,7 @@ from .common import add_robot_argument, console
 
 CHAIN = ("retargeter", "transition_planner", "collision_guard")
 PHASES = ("nodes", "relay", "inprocess")
+DEFAULT_LOG_DIR = Path("lwl2_out") / "bench_pipeline" / "logs"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,7 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--hops", action="store_true", help="also time the intermediate topics")
     parser.add_argument("--raw-relay", action="store_true", help="relays forward CDR bytes (no deserialisation)")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: random)")
-    parser.add_argument("--log-dir", type=Path, default=None, help="folder for the process logs (default: temporary)")
+    parser.add_argument("--log-dir", type=Path, default=DEFAULT_LOG_DIR,
+                        help=f"folder for the process logs (default {DEFAULT_LOG_DIR})")
     parser.add_argument("--warmup-timeout", type=float, default=90.0,
                         help="give up on a phase when nothing came back after this long [s] (default 90)")
     parser.add_argument("--latencies", action="store_true", help="include every latency [ms] in the JSON")
@@ -141,8 +143,6 @@ def verdict(payload: dict) -> tuple[bool, bool, str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    import tempfile
-
     from lwl2_ros.core.errors import ConfigError
 
     from .main import print_json
@@ -156,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--phases: unknown {bad or 'empty'}; choose from {list(PHASES)}")
     out = console()
     args.executor = args.executor or os.environ.get("LWL2_EXECUTOR", "events").strip().lower() or "events"
-    log_root = args.log_dir or Path(tempfile.mkdtemp(prefix="lwl2_bench_pipeline_"))
+    log_root = Path(args.log_dir)
     log_root.mkdir(parents=True, exist_ok=True)
     domain_id = args.domain_id if args.domain_id is not None else random_domain_id()
     results: dict[str, dict] = {}

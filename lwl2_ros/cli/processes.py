@@ -81,13 +81,17 @@ def random_domain_id(rng: random.Random | None = None) -> int:
     return (rng or random.SystemRandom()).randint(1, 101)
 
 
-def ros_env(domain_id: int, loopback: bool = True, base: Mapping[str, str] | None = None) -> dict[str, str]:
+def ros_env(domain_id: int, loopback: bool = True, base: Mapping[str, str] | None = None,
+            log_dir: Path | str | None = None) -> dict[str, str]:
     """The environment of a node process: `base` (default os.environ) with ROS_DOMAIN_ID and, with
-    `loopback`, FASTRTPS_DEFAULT_PROFILES_FILE; unbuffered Python output so logs are current."""
+    `loopback`, FASTRTPS_DEFAULT_PROFILES_FILE; unbuffered Python output so logs are current; with `log_dir`,
+    ROS_LOG_DIR = `<log_dir>/ros` (rcl's own log files go there instead of `~/.ros/log`)."""
     if not 0 <= int(domain_id) <= 232:
         raise ProcessError(f"ROS_DOMAIN_ID must be in 0..232, got {domain_id}")
     env = dict(os.environ if base is None else base)
     env["ROS_DOMAIN_ID"] = str(int(domain_id))
+    if log_dir is not None:
+        env["ROS_LOG_DIR"] = str(Path(log_dir).resolve() / "ros")
     env["PYTHONUNBUFFERED"] = "1"
     env["RCUTILS_COLORIZED_OUTPUT"] = "0"
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
@@ -213,7 +217,7 @@ _LIVE_GROUPS: weakref.WeakSet[ProcessGroup] = weakref.WeakSet()
 
 def _stop_live_groups() -> None:
     for group in list(_LIVE_GROUPS):
-        group.stop_all()
+        group.close()
 
 
 atexit.register(_stop_live_groups)
@@ -223,7 +227,8 @@ class ProcessGroup:
     """Node processes started and stopped together; a context manager (leaving it stops them all).
 
     Args:
-        log_dir: folder of the `<name>.log` files (a new temporary folder if None).
+        log_dir: folder of the `<name>.log` files and of rcl's own logs (`ros/`); None: a new temporary folder,
+            removed again when the group is closed (leaving the `with` block, `close()`, or at exit).
         domain_id: ROS_DOMAIN_ID of every child (a random one if None).
         loopback: load the loopback Fast DDS profile.
         stop_waits_s: waits after SIGINT, SIGTERM and SIGKILL [s].
@@ -235,10 +240,11 @@ class ProcessGroup:
         if len(stop_waits_s) != 3 or any(w < 0 for w in stop_waits_s):
             raise ProcessError(f"stop_waits_s needs 3 non-negative waits (SIGINT, SIGTERM, SIGKILL), got "
                                f"{list(stop_waits_s)}")
+        self._temporary = log_dir is None  # our own temporary folder: removed by close()
         self.log_dir = Path(log_dir) if log_dir is not None else Path(tempfile.mkdtemp(prefix="lwl2_logs_"))
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.domain_id = random_domain_id() if domain_id is None else int(domain_id)
-        self.env = ros_env(self.domain_id, loopback)
+        self.env = ros_env(self.domain_id, loopback, log_dir=self.log_dir)
         self.env.update(env or {})
         self.stop_waits_s = tuple(float(w) for w in stop_waits_s)
         self.children: dict[str, Child] = {}
@@ -374,15 +380,23 @@ class ProcessGroup:
             if c.stopped_by:
                 _signal_group(c, signal.SIGKILL, leader_too=False)
 
+    def close(self) -> None:
+        """Stop every child; a temporary log folder (no `log_dir` given) is removed with its logs."""
+        self.stop_all()
+        if self._temporary:
+            import shutil
+
+            shutil.rmtree(self.log_dir, ignore_errors=True)
+
     def __enter__(self) -> ProcessGroup:
         return self
 
     def __exit__(self, *exc) -> None:
-        self.stop_all()
+        self.close()
 
     def __del__(self) -> None:  # pragma: no cover - a forgotten group still stops its children
         try:
-            self.stop_all()
+            self.close()
         except Exception:
             pass
 

@@ -2,7 +2,9 @@
 mocap clip or bag to the simulated robot (`pybullet_sim`) or a real one (`robot_driver`).
 
 Parameters come from `config/<robot>.yaml` (when present), then from a generated params file with this
-command's choices (`<log dir>/params.yaml`), then from `--param node.name=value`. Downstream nodes start
+command's choices (`<log dir>/params.yaml`), then from `--param node.name=value`. The process logs (and rcl's own,
+`<log dir>/ros/`) go to `--log-dir`, default `<--out>/logs` (`lwl2_out/puppeteer/logs`): a run leaves nothing in
+the home or temporary folders. Downstream nodes start
 first; the mocap player waits for the retargeter before it plays. It runs until the clip ends (or for
 `--seconds`, looping the clip), or Ctrl-C / SIGTERM, then stops every process: SIGINT, SIGTERM, SIGKILL.
 """
@@ -23,6 +25,7 @@ START_ORDER = ("recorder", "pybullet_sim", "robot_driver", "collision_guard", "t
                "mocap_player")
 ROBOT_NODES = ("retargeter", "transition_planner", "collision_guard", "pybullet_sim", "robot_driver")
 DEFAULT_SOURCE = "humanoid3d_punch"
+DEFAULT_OUT = Path("lwl2_out") / "puppeteer"
 READY = {  # the log line each node writes once it is built (the planner's: once it has /joint_states)
     "recorder": r"\[recorder\]: recording",
     "pybullet_sim": r"\[pybullet_sim\]: .* in PyBullet",
@@ -50,7 +53,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: random, printed)")
     parser.add_argument("--in-process", action="store_true", help="run all nodes in one `suite` process")
-    parser.add_argument("--log-dir", type=Path, default=None, help="folder of the process logs (default: temporary)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                        help=f"output folder of the run: its logs go to <out>/logs (default {DEFAULT_OUT})")
+    parser.add_argument("--log-dir", type=Path, default=None,
+                        help="folder of the process logs (default <out>/logs)")
     parser.add_argument("--record", type=Path, default=None,
                         help="record skeletons, targets, /joint_commands and /joint_states to this new bag folder")
     parser.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
@@ -223,7 +229,7 @@ def run(args: argparse.Namespace) -> int:
     per_node = chain_parameters(nodes, args.robot, model=args.model, method=args.method, source=args.source,
                                 loop=args.seconds is not None, rate=args.rate, record=args.record,
                                 extra=parse_param_overrides(args.param))
-    group = ProcessGroup(args.log_dir, domain_id=args.domain_id, loopback=not args.no_loopback)
+    group = ProcessGroup(log_folder(args), domain_id=args.domain_id, loopback=not args.no_loopback)
     stop = StopSignals()
     started = time.monotonic()
     reason = "?"
@@ -253,6 +259,11 @@ def run(args: argparse.Namespace) -> int:
                     "exit_codes": codes, "stopped_by": how,
                     "record": str(args.record) if args.record is not None else None})
     return 1 if failed else 0
+
+
+def log_folder(args: argparse.Namespace) -> Path:
+    """`--log-dir`, else `<--out>/logs`."""
+    return args.log_dir if args.log_dir is not None else Path(args.out) / "logs"
 
 
 class StopSignals:
