@@ -222,7 +222,9 @@ def test_blocked_line_holds_without_a_graph_and_goes_around_with_one(ros, judge,
     step = kin.velocity_limit * kin.spec.control_period_s
     graph = PoseGraph(np.array([a, m, b]), np.array([[0, 1], [1, 2]]),
                       np.array([steps_needed(a, m, step), steps_needed(m, b, step)], float), step)
-    path = graph.save(tmp_path / "pose_graph.npz")
+    from lwl2_ros.io.model_verify import sign_graph
+
+    path = sign_graph(graph.save(tmp_path / "pose_graph.npz"), judge.checker, "test")  # the planner loads signed graphs
 
     straight = start(ros, a, lookahead_steps=0)  # the whole line at once: held before moving at all
     diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
