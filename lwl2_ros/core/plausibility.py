@@ -68,44 +68,46 @@ class PlausibilityBounds:
 DEFAULT_BOUNDS = PlausibilityBounds()
 
 
-def _dist(a: list[float], b: list[float]) -> float:
-    return math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2)
-
-
 def _outside(value: float, rng: Range) -> bool:
     return not rng[0] <= value <= rng[1]  # (NaN is outside)
+
+
+_ORIGIN = (0.0, 0.0, 0.0)
 
 
 def why_implausible(kp: np.ndarray, hips: np.ndarray | None = None,
                     bounds: PlausibilityBounds = DEFAULT_BOUNDS) -> str | None:
     """Why one frame is not a plausible human (None: it is): (7, 3) keypoints in KEYPOINTS order, optional (2, 3)
-    right and left hip joints. Plain floats: one frame of a live stream costs a few microseconds."""
-    (h, rs, re, rh, ls, le, lh) = np.asarray(kp, dtype=float).tolist()
+    right and left hip joints. Plain floats (`math.dist`): one frame of a live stream costs a few microseconds."""
+    points = kp.tolist() if isinstance(kp, np.ndarray) else [list(p) for p in kp]
+    h, rs, re, rh, ls, le, lh = points
     b = bounds
-    far = max(math.sqrt(p[0] ** 2 + p[1] ** 2 + p[2] ** 2) for p in (h, rs, re, rh, ls, le, lh))
+    dist = math.dist
+    far = max(dist(p, _ORIGIN) for p in points)
     if not far <= b.max_distance_m:
         return f"a keypoint is {far:.4g} m from the frame origin (at most {b.max_distance_m:g} m)"
-    neck = [(rs[i] + ls[i]) * 0.5 for i in range(3)]
-    bones = (("right upper arm", _dist(rs, re), b.upper_arm_m), ("left upper arm", _dist(ls, le), b.upper_arm_m),
-             ("right forearm", _dist(re, rh), b.forearm_m), ("left forearm", _dist(le, lh), b.forearm_m),
-             ("shoulder width", _dist(rs, ls), b.shoulder_width_m), ("hip to neck", _dist(h, neck), b.hip_neck_m))
-    scale = sum(length for _, length, _ in bones)
+    neck = ((rs[0] + ls[0]) * 0.5, (rs[1] + ls[1]) * 0.5, (rs[2] + ls[2]) * 0.5)
+    r_upper, l_upper, r_fore, l_fore = dist(rs, re), dist(ls, le), dist(re, rh), dist(le, lh)
+    shoulders, torso = dist(rs, ls), dist(h, neck)
+    scale = r_upper + l_upper + r_fore + l_fore + shoulders + torso
     if _outside(scale, b.body_scale_m):
         return (f"body scale {scale:.4g} m (the six bones together) is outside [{b.body_scale_m[0]:g}, "
                 f"{b.body_scale_m[1]:g}] m")
-    for name, length, rng in bones:
+    for name, length, rng in (("right upper arm", r_upper, b.upper_arm_m), ("left upper arm", l_upper, b.upper_arm_m),
+                              ("right forearm", r_fore, b.forearm_m), ("left forearm", l_fore, b.forearm_m),
+                              ("shoulder width", shoulders, b.shoulder_width_m), ("hip to neck", torso, b.hip_neck_m)):
         if _outside(length, rng):
             return f"{name} {length:.4g} m is outside [{rng[0]:g}, {rng[1]:g}] m"
-    for name, (right, left) in (("upper arms", (bones[0][1], bones[1][1])), ("forearms", (bones[2][1], bones[3][1]))):
+    for name, right, left in (("upper arms", r_upper, l_upper), ("forearms", r_fore, l_fore)):
         ratio = max(right, left) / min(right, left)
         if not ratio <= b.left_right_ratio:
             return f"the {name} differ by a factor {ratio:.3g} (at most {b.left_right_ratio:g})"
     if hips is not None:
-        r_hip, l_hip = np.asarray(hips, dtype=float).tolist()
-        width = _dist(r_hip, l_hip)
+        r_hip, l_hip = hips.tolist() if isinstance(hips, np.ndarray) else [list(p) for p in hips]
+        width = dist(r_hip, l_hip)
         if _outside(width, b.hip_width_m):
             return f"hip width {width:.4g} m is outside [{b.hip_width_m[0]:g}, {b.hip_width_m[1]:g}] m"
-        far = max(math.sqrt(p[0] ** 2 + p[1] ** 2 + p[2] ** 2) for p in (r_hip, l_hip))
+        far = max(dist(r_hip, _ORIGIN), dist(l_hip, _ORIGIN))
         if not far <= b.max_distance_m:
             return f"a hip joint is {far:.4g} m from the frame origin (at most {b.max_distance_m:g} m)"
     return None
