@@ -9,7 +9,9 @@ current model and records its digest again.
 The digest covers, each by its sha256 or its values:
 - the URDF text and every mesh file it names (collision and visual `<mesh filename=...>`);
 - the capsule file;
-- the `collision` section of robot.yaml (pair filter, allowed pairs, clearance margin) as written;
+- the `collision` section of robot.yaml (pair filter, allowed pairs, clearance margin) as written, and the whole
+  robot.yaml file;
+- every other file of the robot folder (meshes, pair lists, ...; not the model folders, READMEs and licenses);
 - the base link, the controlled joints, the locked joint values, the control period;
 - the controlled joints' position and velocity limits as the kinematics reads them.
 """
@@ -63,6 +65,27 @@ def mesh_files(urdf_path: Path, robot_folder: Path) -> dict[str, Path]:
     return out
 
 
+DOC_NAMES = ("README", "LICENSE", "COPYING", "NOTICE")
+
+
+def folder_files(folder: Path, skip: set[Path]) -> dict[str, Path]:
+    """The robot folder's files that can matter to its safety model ({relative path: path}): everything but
+    model folders (those holding a manifest.json), documentation (README*, LICENSE*, *.md), hidden and cache
+    files, and the paths in `skip`."""
+    folder = Path(folder)
+    out: dict[str, Path] = {}
+    models = {p.parent for p in folder.rglob("manifest.json")}
+    for path in sorted(folder.rglob("*")):
+        rel = path.relative_to(folder)
+        if (not path.is_file() or path.resolve() in skip or any(part.startswith(".") or part == "__pycache__"
+                                                                for part in rel.parts)
+                or any(m == path.parent or m in path.parents for m in models)
+                or path.name.upper().startswith(DOC_NAMES) or path.suffix.lower() == ".md"):
+            continue
+        out[rel.as_posix()] = path
+    return out
+
+
 def _floats(values) -> list[str]:
     return [repr(float(v)) for v in values]
 
@@ -79,6 +102,7 @@ def safety_parts(kin) -> dict:
         if not Path(path).is_file():
             raise SafetyModelError(f"robot {spec.name!r}: {what} {path} not found")
     meshes = mesh_files(Path(spec.urdf_path), Path(spec.folder))
+    covered = {Path(p).resolve() for p in (spec.urdf_path, spec.capsules_path, cfg_path, *meshes.values())}
     return {
         "schema": SAFETY_SCHEMA,
         "robot": spec.name,
@@ -86,6 +110,8 @@ def safety_parts(kin) -> dict:
         "meshes": {name: sha256_file(path) for name, path in meshes.items()},
         "capsules": sha256_file(Path(spec.capsules_path)),
         "collision": json.loads(json.dumps(cfg.get("collision") or {}, sort_keys=True, default=str)),
+        "robot_yaml": sha256_file(cfg_path),
+        "folder_files": {rel: sha256_file(path) for rel, path in folder_files(Path(spec.folder), covered).items()},
         "base_link": spec.base_link,
         "controlled_joints": list(spec.controlled_joints),
         "locked_joint_values": {k: repr(float(v)) for k, v in sorted(spec.locked_joint_values.items())},
@@ -106,7 +132,8 @@ def safety_model(kin) -> dict:
 
 
 PART_NAMES = {"urdf": "the URDF", "meshes": "the URDF's mesh files", "capsules": "the capsule file",
-              "collision": "robot.yaml's collision section (pair filter, margin)", "base_link": "the base link",
+              "collision": "robot.yaml's collision section (pair filter, margin)", "robot_yaml": "robot.yaml",
+              "folder_files": "other files of the robot folder", "base_link": "the base link",
               "controlled_joints": "the controlled joints", "locked_joint_values": "the locked joint values",
               "control_period_s": "the control period", "limits": "the joint limits", "robot": "the robot",
               "schema": "the digest schema"}
@@ -115,8 +142,16 @@ PART_NAMES = {"urdf": "the URDF", "meshes": "the URDF's mesh files", "capsules":
 def changed_parts(recorded: dict, current: dict) -> list[str]:
     """What differs between a recorded and the current safety model (readable names)."""
     old, new = recorded.get("parts") or {}, current.get("parts") or {}
-    keys = sorted(set(old) | set(new))
-    return [PART_NAMES.get(k, k) for k in keys if old.get(k) != new.get(k)] or ["the digest"]
+    out = []
+    for key in sorted(set(old) | set(new)):
+        if old.get(key) != new.get(key):
+            name = PART_NAMES.get(key, key)
+            if key in ("folder_files", "meshes") and isinstance(old.get(key), dict) and isinstance(new.get(key), dict):
+                a, b = old[key], new[key]
+                names = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+                name += f" ({', '.join(names[:4])}{', ...' if len(names) > 4 else ''})"
+            out.append(name)
+    return out or ["the digest"]
 
 
 def verify_hint(robot: str, folder: Path | str) -> str:

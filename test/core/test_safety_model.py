@@ -50,6 +50,15 @@ def test_digest_is_stable_and_each_part_changes_it(robot_copy):
     with pytest.raises(SafetyModelError, match="records no safety-model digest"):
         check_recorded({}, RobotKinematics(str(robot_copy)), "m", robot_copy)
 
+    (robot_copy / "README.md").write_text("notes")  # documentation and model folders do not count
+    (robot_copy / "lwl2").mkdir()
+    (robot_copy / "lwl2" / "manifest.json").write_text("{}")
+    assert safety_model(RobotKinematics(str(robot_copy)))["digest"] == slower["digest"]
+    (robot_copy / "meshes").mkdir()
+    (robot_copy / "meshes" / "hand.stl").write_bytes(b"solid hand")  # any other file of the folder does
+    with_mesh = safety_model(RobotKinematics(str(robot_copy)))
+    assert changed_parts(slower, with_mesh) == ["other files of the robot folder (meshes/hand.stl)"]
+
 
 def test_every_mesh_the_urdf_names_is_found_and_hashed(tmp_path):
     (tmp_path / "meshes").mkdir()
