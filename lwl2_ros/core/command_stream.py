@@ -127,6 +127,18 @@ class CommandLimiter:
         self.q, self.clearance = q_next, report.min_distance
         return Command(self.q.copy(), self.v.copy(), False)
 
+    def stopping_pose(self) -> np.ndarray:
+        """(n,) where `step` towards it comes to rest from the current velocity without braking harder than the
+        acceleration limit: along the current velocity, far enough that the braking speed of the line
+        (`step`: at most alpha·dt·(sqrt(0.25 + 2·reach/(alpha·dt²)) - 0.5) of full speed, reach R in seconds at
+        full speed) is no lower than the current speed m (a fraction of full speed): R >= m²/(2·alpha) + m·dt/2,
+        one period more for rounding; clipped into the joint limits. The pose itself when at rest."""
+        m = float((np.abs(self.v) / self.vmax).max())
+        if m < 1e-12:
+            return self.q.copy()
+        tau = m / (2.0 * self._alpha) + 1.5 * self.period  # seconds at the current velocity: R = m·tau
+        return np.minimum(np.maximum(self.q + self.v * tau, self._lower), self._upper)
+
     @property
     def q(self) -> np.ndarray:
         """(n,) the last command (the pose the stream stands at)."""

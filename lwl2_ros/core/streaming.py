@@ -132,6 +132,18 @@ class StreamingRetargeter:
         self.target, self.waypoints, self.mode, self._pending = None, [], "hold", False
         self.limiter.v = np.zeros_like(self.limiter.v)
 
+    def brake(self) -> None:
+        """Come to rest along the current motion within the acceleration limit (`CommandLimiter.stopping_pose`),
+        then stand there: no target after it, no line check left to do. Every command is still checked."""
+        self.target, self.mode, self._pending = None, "hold", False
+        self.waypoints = [self.limiter.stopping_pose()]
+
+    def continue_from(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Stand at q moving at v (another stream's last command, within this one's limits), no target."""
+        self.target, self.waypoints, self.mode, self._pending = None, [], "hold", False
+        self.limiter.q = np.array(q, dtype=float)
+        self.limiter.v = np.minimum(np.maximum(np.asarray(v, dtype=float), -self.limiter.vmax), self.limiter.vmax)
+
     def restart_from(self, q: np.ndarray) -> str:
         """Stand at q at rest (e.g. where the robot or the safety gate stands) and plan again to the current
         target, if any; returns why if held."""

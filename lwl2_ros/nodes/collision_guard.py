@@ -37,7 +37,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, ColorRGBA, Header
+from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from lwl2_ros.core.capsules import _z_to
@@ -47,9 +47,7 @@ from .common import (
     CAPSULES,
     COMMANDS,
     ERROR,
-    ESTOP,
     GUARD_HOLD,
-    LATCHED_QOS,
     OK,
     PLANNED,
     PLANNED_QOS,
@@ -70,6 +68,7 @@ from .common import (
     steady_clock,
     velocity_scale_param,
 )
+from .estop import EstopLatch
 
 MARKER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
@@ -146,12 +145,12 @@ class CollisionGuard(Node):
         self.marker_pub = self.create_publisher(MarkerArray, CAPSULES, MARKER_QOS)
         self.create_subscription(JointState, PLANNED, self._on_planned, PLANNED_QOS, raw=True)
         self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
-        self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)
         if p["markers_period_s"] > 0:
             self.create_timer(p["markers_period_s"], self._publish_markers, clock=steady_clock())
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
         self._pace_timer = self.create_timer(0.001, self._on_pace, clock=steady_clock())  # runs while one waits
         self._pace_timer.cancel()
+        self.latch = EstopLatch(self, self.report, self._on_estop)  # nodes/estop.py: any QoS, services, re-arm
         self.get_logger().info(f"guarding {kin.spec.name}: {len(self.models.caps.pairs)} capsule pairs, "
                                f"{len(self.models.exact.pairs)} exact pairs (coal + python-fcl)")
 
@@ -162,16 +161,12 @@ class CollisionGuard(Node):
         except NodeInputError as err:
             self.report.problem("bad_state", f"{STATES}: {err}: ignored")
 
-    def _on_estop(self, msg: Bool) -> None:
-        if bool(msg.data) != self.estop:
-            self.estop = bool(msg.data)
-            if self.estop:
-                self.get_logger().warning("e-stop: holding")
-                self._flush()
-            else:
-                self.get_logger().info("e-stop released")
-            self.report.status(WARN if self.estop else OK, "e-stop active" if self.estop else "e-stop released")
-            if self.estop and self.last_msg is not None:
+    def _on_estop(self, latched: bool) -> None:
+        """The e-stop latch closed (nothing that waits goes out; hold) or was re-armed (forward again)."""
+        self.estop = latched
+        if latched:
+            self._flush()
+            if self.last_msg is not None:
                 self.pub.publish(self.last_msg)
 
     def _on_planned(self, raw: bytes) -> None:

@@ -43,6 +43,8 @@ GUARD_HOLD = "/lwl2/guard_hold"
 STATES = "/joint_states"
 DESCRIPTION = "/robot_description"
 ESTOP = "/lwl2/estop"
+REARM = "/lwl2/rearm"
+ESTOP_STATE = "/lwl2/estop_state"
 CAPSULES = "/lwl2/capsules"
 DIAGNOSTICS = "/diagnostics"
 CLOCK = "/clock"
@@ -66,7 +68,8 @@ targets comes at once all reach the guard, which paces what comes late and judge
 reaches the robot faster than the velocity limits."""
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-"""E-stop, robot description, skeleton info: reliable, transient local (late joiners get the last one)."""
+"""The e-stop state, robot description, skeleton info: reliable, transient local (late joiners get the last one).
+(`/lwl2/estop` itself is subscribed volatile, reliable and best effort: `nodes/estop.py`.)"""
 DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 

@@ -7,8 +7,8 @@ controlled are held at their `locked_joint_values`. Publishes `/joint_states` (e
 controlled ones first) every `publish_period_s`, the URDF on `/robot_description` (latched), and counts
 self-contacts between the pairs the exact check filters in, reported on `/diagnostics`.
 
-Refused commands (malformed, outside the joint limits) are reported and the last target kept; under
-`/lwl2/estop` the joints hold where they are.
+Refused commands (malformed, outside the joint limits) are reported and the last target kept; under e-stop
+(`nodes/estop.py`) the joints hold where they are and commands are ignored until a re-arm.
 """
 
 from __future__ import annotations
@@ -19,14 +19,13 @@ import numpy as np
 import pybullet as pb
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, String
+from std_msgs.msg import String
 
 from lwl2_ros.sim.pybullet_robot import PyBulletRobot
 
 from .common import (
     COMMANDS,
     DESCRIPTION,
-    ESTOP,
     LATCHED_QOS,
     OK,
     STATES,
@@ -43,6 +42,7 @@ from .common import (
     spin_nodes,
     steady_clock,
 )
+from .estop import EstopLatch
 
 
 class PyBulletSim(Node):
@@ -110,7 +110,7 @@ class PyBulletSim(Node):
             self.description_pub = self.create_publisher(String, DESCRIPTION, LATCHED_QOS)
             self.description_pub.publish(String(data=kin.spec.urdf_path.read_text()))
         self.create_subscription(JointState, COMMANDS, self._on_command, STREAM_QOS)
-        self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)
+        self.latch = EstopLatch(self, self.report, self._on_estop)
         self.create_timer(p["publish_period_s"], self._tick, clock=steady_clock())
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
         self.get_logger().info(f"{kin.spec.name} in PyBullet ({'GUI' if p['gui'] else 'DIRECT'}, {p['mode']} mode)")
@@ -142,14 +142,12 @@ class PyBulletSim(Node):
         self.commands += 1
         self._drive(q)
 
-    def _on_estop(self, msg: Bool) -> None:
-        if bool(msg.data) == self.estop:
-            return
-        self.estop = bool(msg.data)
-        if self.estop:  # hold where the joints are now
+    def _on_estop(self, latched: bool) -> None:
+        """The e-stop latch closed (the joints hold where they are now) or was re-armed (commands again)."""
+        self.estop = latched
+        if latched:
             self.target = self.positions()[: self.joints.n].copy()
             self._drive(self.target)
-        self.report.status(WARN if self.estop else OK, "e-stop active: holding" if self.estop else "e-stop released")
 
     # ------------------------------------------------------------------ simulation
     def positions(self) -> np.ndarray:

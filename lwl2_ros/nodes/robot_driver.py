@@ -8,7 +8,8 @@ capsules and exact geometry (`check_collisions`), and the velocity limits agains
 velocity/acceleration limiter (every step checked) and then relays again. Watchdog: when no valid command
 came for `watchdog_s`, the last output is held; after `ease_after_s` more, the driver eases to `safe_pose`
 at `ease_velocity_scale` of the velocity limits (stopping short, holding, where a step would not be safe).
-Under `/lwl2/estop` it holds the last output and ignores commands. While holding or easing the output is
+Under e-stop (`nodes/estop.py`: `/lwl2/estop` of any QoS, `~/estop`, `/lwl2/estop_state`) it holds the last
+output and ignores commands until a re-arm (`/lwl2/rearm`, `~/rearm`). While holding or easing the output is
 repeated every control period.
 
 `/joint_states`: with `state_topic` empty the driver publishes its own output (open loop), and before
@@ -26,7 +27,7 @@ import numpy as np
 from builtin_interfaces.msg import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, Float64MultiArray, MultiArrayDimension, String
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from lwl2_ros.core.command_stream import CommandLimiter
@@ -34,7 +35,6 @@ from lwl2_ros.core.command_stream import CommandLimiter
 from .common import (
     COMMANDS,
     DESCRIPTION,
-    ESTOP,
     LATCHED_QOS,
     OK,
     STATES,
@@ -54,6 +54,7 @@ from .common import (
     steady_clock,
     velocity_scale_param,
 )
+from .estop import EstopLatch
 
 OUTPUT_TYPES = {"joint_state": JointState, "float64_multi_array": Float64MultiArray,
                 "joint_trajectory": JointTrajectory}
@@ -135,7 +136,7 @@ class RobotDriver(Node):
             self.description_pub = self.create_publisher(String, DESCRIPTION, LATCHED_QOS)
             self.description_pub.publish(String(data=kin.spec.urdf_path.read_text()))
         self.create_subscription(JointState, COMMANDS, self._on_command, STREAM_QOS)
-        self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)
+        self.latch = EstopLatch(self, self.report, self._on_estop)  # nodes/estop.py: any QoS, services, re-arm
         self.create_timer(self.period, self._tick, clock=steady_clock())
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
         self.get_logger().info(f"{kin.spec.name}: {COMMANDS} → {p['output_topic']} ({p['output_type']})")
@@ -177,20 +178,16 @@ class RobotDriver(Node):
                                 "output: ramping there within the limits", level=OK)
         self.state, self.goal = "catch_up", q
 
-    def _on_estop(self, msg: Bool) -> None:
-        if bool(msg.data) == self.estop:
-            return
-        self.estop = bool(msg.data)
-        if self.estop:
+    def _on_estop(self, latched: bool) -> None:
+        """The e-stop latch closed (hold the last output at once) or was re-armed (hold until a command)."""
+        self.estop = latched
+        if latched:
             self.state, self.goal, self.limiter = "estop", None, None
-            self.get_logger().warning("e-stop: holding")
             if self.last_out is not None:
                 self._output(self.last_out, time.monotonic())
         else:
             self.state = "hold" if self.last_out is not None else "waiting"
-            self.last_cmd_t = time.monotonic()  # the watchdog counts from the release
-            self.get_logger().info("e-stop released")
-        self.report.status(WARN if self.estop else OK, "e-stop active" if self.estop else "e-stop released")
+            self.last_cmd_t = time.monotonic()  # the watchdog counts from the re-arm
 
     def _on_hw_state(self, msg: JointState) -> None:
         try:

@@ -15,37 +15,50 @@ targets come. A periodic command is left out when the next target of a regular s
 `merge_window_s` (120 Hz targets at a 125 Hz control rate: one command per target, not a second one 0.3 ms
 before it). Every command carries the header stamp of the latest target.
 
-Refused input (NaN or missing joints, wrong array lengths, unknown joint names, infeasible targets, stamps
-not after the last target's) is logged and reported on `/diagnostics`; the planner keeps going towards the
-last accepted target. `/lwl2/estop` (std_msgs/Bool, latched) true: the next command, sent at once, repeats
-the last one with zero velocity, targets are ignored until it is released, then motion resumes with the
-next target. With `follow_guard`, when the collision guard holds (its notice on `/lwl2/guard_hold` carries
-the command it holds), the planner re-plans from that command, so the stream can go on; a notice without
-positions (the guard has forwarded nothing yet, e.g. it had no `/joint_states` for the first command) makes
-the planner start again from the next `/joint_states`. Targets are read and commands written as CDR bytes
-(`cdr.py`): no Python message is built on the 240 Hz path.
+Refused input (NaN or missing joints, wrong array lengths, unknown joint names, infeasible targets) is logged
+and reported on `/diagnostics`; the planner keeps going towards the last accepted target. Targets are taken in
+the order they arrive: a header stamp only travels on with the commands (for latency), it never decides
+whether a target is planned; a stamp not after the last one, or more than `stamp_ahead_s` ahead of the
+node's clock, is counted (`stamp` on /diagnostics).
+
+Dropout: when no target was accepted for `dropout_s`, the planner holds: it brakes along its motion within the
+acceleration limit, then sends zero-velocity commands. After `ease_after_s` more it eases to `safe_pose`
+(default the robot's neutral pose, checked at start) at `ease_velocity_scale` of the velocity limits, by the
+straight line or the pose graph, every step checked by the limiter. When targets come again it goes on from
+where it stands, at the velocity it has (ramped, never a jump). Reported as `dropout` on /diagnostics.
+
+E-stop (`nodes/estop.py`: `/lwl2/estop` of any QoS, `~/estop`, `/lwl2/estop_state`): the next command, sent
+at once, repeats the last one with zero velocity, and so do all commands after it; targets are ignored.
+Only a re-arm (`/lwl2/rearm`, `~/rearm`) ends it, never the release: the planner then stands where the robot
+is — the command the collision guard held during the e-stop (its `/lwl2/guard_hold` notices), else the
+latest `/joint_states` that came during the e-stop (listened to then), else its own last command — and moves again only
+with the next target, ramping from there. With `follow_guard`, when the collision guard holds (its notice
+on `/lwl2/guard_hold` carries the command it holds), the planner re-plans from that command, so the stream
+can go on; a notice without positions (the guard has forwarded nothing yet, e.g. it had no `/joint_states`
+for the first command) makes the planner start again from the next `/joint_states`. Every limit, tolerance,
+check switch and watchdog time is read-only (a change means a restart). Targets are read and commands
+written as CDR bytes (`cdr.py`): no Python message is built on the 240 Hz path.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
 
 from lwl2_ros.core.command_stream import DEFAULT_ACCELERATION, Command
 from lwl2_ros.core.errors import Lwl2Error
+from lwl2_ros.core.limits import LIMIT_TOLERANCE, STEP_TOLERANCE
 from lwl2_ros.core.pose_graph import PoseGraph
 from lwl2_ros.core.streaming import DEFAULT_LOOKAHEAD_STEPS, StreamingRetargeter
 
 from .common import (
     ERROR,
-    ESTOP,
     GUARD_HOLD,
-    LATCHED_QOS,
     OK,
     PIPELINE_QOS,
     PLANNED,
@@ -68,6 +81,10 @@ from .common import (
     steady_clock,
     velocity_scale_param,
 )
+from .estop import EstopLatch
+
+NOTICES = ("stamp", "dropout")
+"""Kinds on /diagnostics that count events, not refused input."""
 
 
 def load_graph(value: str, model_dir: str, models: RobotModels) -> PoseGraph | None:
@@ -97,7 +114,7 @@ class TransitionPlanner(Node):
         super().__init__("transition_planner", **kwargs)
         self.params = Params(self, [
             robot_param(),
-            period_param(),
+            replace(period_param(), read_only=True),
             velocity_scale_param("the commands"),
             Param("acceleration", DEFAULT_ACCELERATION, "acceleration limit of every joint [rad/s²]", low=0.1,
                   high=10000.0, read_only=True),
@@ -109,13 +126,14 @@ class TransitionPlanner(Node):
             Param("pose_graph", "", "pose graph file ('' = <model_dir>/pose_graph.npz when present, 'none' = "
                   "straight lines only)", read_only=True),
             Param("start_tolerance_rad", 0.02, "/joint_states this far outside the joint limits are clipped into "
-                  "them for the start (further out: refused)", low=0.0, high=0.5),
-            Param("stamp_reset_s", 1.0, "a target stamp this much older than the last starts a new stream "
-                  "(0 = never)", low=0.0, high=3600.0),
+                  "them for the start (further out: refused)", low=0.0, high=0.5, read_only=True),
+            Param("stamp_ahead_s", 0.5, "a target stamp this far ahead of the node's clock is counted as odd "
+                  "(`stamp` on /diagnostics; targets are planned by arrival whatever their stamps) [s] (0 = never)",
+                  low=0.0, high=3600.0, read_only=True),
             Param("follow_guard", True, "re-plan from the collision guard's command when it holds one (listens "
                   "to /lwl2/guard_hold)", read_only=True),
             Param("resync_window_s", 0.05, "after re-planning from a held command, repeats of it within this time "
-                  "are taken for refusals of commands still in flight [s]", low=0.0, high=10.0),
+                  "are taken for refusals of commands still in flight [s]", low=0.0, high=10.0, read_only=True),
             Param("states_window_s", 1.0, "listen to /joint_states until the commands have gone out this long "
                   "without the guard refusing them for want of a pose (again after such a refusal); 0 = always "
                   "(each state message costs a callback; the tracking error on /diagnostics needs them)", low=0.0,
@@ -123,6 +141,14 @@ class TransitionPlanner(Node):
             Param("merge_window_s", 0.0015, "leave a periodic command out when the next target is due within this "
                   "long (its command follows at once): targets at 105–125 Hz then give one command each, not two "
                   "0.3 ms apart at 120 Hz; 0 = never [s]", low=0.0, high=0.01, read_only=True),
+            Param("dropout_s", 0.1, "no target for this long: hold (brake within the acceleration limit, then "
+                  "zero-velocity commands) [s]", low=0.01, high=60.0, read_only=True),
+            Param("ease_after_s", 2.0, "held for a dropout this long: ease to safe_pose [s]", low=0.0, high=3600.0,
+                  read_only=True),
+            Param("ease_velocity_scale", 0.2, "fraction of the velocity limits for easing to safe_pose", low=0.01,
+                  high=1.0, read_only=True),
+            Param("safe_pose", [], "pose eased to after a dropout ([] = the robot's neutral pose); must be safe",
+                  kind="double_array", read_only=True),
             Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
         ])
         p = self.params
@@ -132,23 +158,34 @@ class TransitionPlanner(Node):
         self.joints = JointMap(kin.joint_names)
         self.report = Reporter(self, hardware_id=kin.spec.name)
         self.graph = load_graph(p["pose_graph"], p["model_dir"], self.models)
-        self.step_limit = kin.velocity_limit * p["velocity_scale"] * self.period + 1e-12  # (n,)
+        reason = self.models.pose_check("safe_pose")(p["safe_pose"])
+        self.safe_pose = np.asarray(p["safe_pose"], dtype=float) if p["safe_pose"] else kin.neutral()  # (n,)
+        self._safe_clearance = self.models.checker.feasible_clearance(self.safe_pose)
+        if reason or self._safe_clearance is None:
+            raise NodeConfigError(f"transition_planner: {reason or 'the neutral pose (safe_pose []) is not safe'}")
+        self.step_limit = kin.velocity_limit * p["velocity_scale"] * self.period  # (n,)
         # the last-line check of each command, as floats: (lower, upper, step limit) per joint
-        self._sanity = list(zip((kin.lower - 1e-9).tolist(), (kin.upper + 1e-9).tolist(), self.step_limit.tolist()))
+        self._sanity = list(zip((kin.lower - LIMIT_TOLERANCE).tolist(), (kin.upper + LIMIT_TOLERANCE).tolist(),
+                                self.step_limit.tolist()))
         self.stream: StreamingRetargeter | None = None
+        self.ease: StreamingRetargeter | None = None  # the stream at ease_velocity_scale, to the safe pose
+        self.dropout = ""  # "", "hold" (braking, then standing), "ease" (to the safe pose), "safe" (there), "stuck"
+        self.dropouts = 0
         self.measured: np.ndarray | None = None  # (n,) latest /joint_states
         self.last_sent: np.ndarray | None = None  # (n,) the last command published
         self.estop = False
         self._estop_hold: np.ndarray | None = None  # (n,) the command the guard held during the e-stop
+        self._estop_state: np.ndarray | None = None  # (n,) the latest /joint_states during the e-stop
         self._restart = False  # the guard has nothing to hold: start again from the next /joint_states
-        self.last_target_ns: int | None = None
+        self.last_target_ns: int | None = None  # the last stamp that was not far ahead of the clock
         self.stamp = None  # header stamp of the commands: the last target's
         self.targets = self.commands = self.held = self.resyncs = self.restarts = 0
         self._resync_key: bytes | None = None  # the held command the planner last re-planned from
-        self._resync_t = 0.0  # when the planner last re-planned from a held command (steady clock)
+        self._resync_t = 0.0  # when the planner last re-planned from a held command (command clock)
         self._times: list[float] = []  # planning + tick seconds since the last status
         self._emitted_at: float | None = None  # when the last command went out (monotonic clock)
-        self._target_at: float | None = None  # when the last target was accepted (the same clock)
+        self._target_at: float | None = None  # when the last target was accepted (the same clock; None: waiting
+        # for the first target, or for a new one after a re-arm)
         self._target_gap: float | None = None  # the time between the last two accepted targets [s]
         self.merged = 0  # periodic commands left out because a target was due
         self._now = time.monotonic  # the clock of the command timing (a test can step it)
@@ -156,11 +193,11 @@ class TransitionPlanner(Node):
         self.create_subscription(JointState, TARGET, self._on_target, PIPELINE_QOS, raw=True)
         self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
         self._running_since: float | None = None  # first command after the last (re)start (monotonic clock)
-        self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)
         if p["follow_guard"]:
             self.create_subscription(JointState, GUARD_HOLD, self._on_guard_hold, STREAM_QOS)
         self.timer = self.create_timer(self.period, self._tick, clock=steady_clock())
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
+        self.latch = EstopLatch(self, self.report, self._on_estop)
         self.get_logger().info(f"robot {kin.spec.name}, period {self.period * 1e3:.1f} ms, "
                                + (f"pose graph of {self.graph.n_nodes} nodes" if self.graph else "no pose graph")
                                + "; waiting for /joint_states")
@@ -173,6 +210,8 @@ class TransitionPlanner(Node):
             self.report.problem("bad_state", f"{STATES}: {err}: ignored")
             return
         self.measured = q
+        if self.estop:
+            self._estop_state = q  # where the robot stands, for the re-arm
         # before the first command, and when the guard had nothing to hold: start from the robot's pose, so
         # commands the guard refused (e.g. sent before it had /joint_states) never pile up
         if self.stream is None or self.commands == 0 or self._restart:
@@ -196,18 +235,25 @@ class TransitionPlanner(Node):
                                 "not starting; move it to a collision-free pose", level=ERROR)
             return
         if self.stream is not None:  # not moved yet: start from the robot's latest pose
-            if np.any(self.stream.q != q):
-                self.stream.restart_from(q)
+            if np.any(self._active().q != q):
+                self._active().restart_from(q)
                 self.last_sent = q.copy()
             return
-        p = self.params
-        # the planner uses only set_target/tick: no look-up and no encoder
-        self.stream = StreamingRetargeter(self.models.checker, None, None, graph=self.graph, q0=q,  # type: ignore[arg-type]
-                                          period_s=self.period, velocity_scale=p["velocity_scale"],
-                                          acceleration=p["acceleration"],
-                                          lookahead_steps=p["lookahead_steps"] or None)
+        self.stream = self._new_stream(q, self.params["velocity_scale"])
+        self.ease = self._new_stream(q, self.params["ease_velocity_scale"])
         self.last_sent = q.copy()
         self.get_logger().info("started from /joint_states: " + ", ".join(f"{x:.3f}" for x in q))
+
+    def _new_stream(self, q: np.ndarray, velocity_scale: float) -> StreamingRetargeter:
+        p = self.params
+        # the planner uses only set_target/tick: no look-up and no encoder
+        return StreamingRetargeter(self.models.checker, None, None, graph=self.graph, q0=q,  # type: ignore[arg-type]
+                                   period_s=self.period, velocity_scale=velocity_scale,
+                                   acceleration=p["acceleration"], lookahead_steps=p["lookahead_steps"] or None)
+
+    def _active(self) -> StreamingRetargeter:
+        """The stream the commands come from: the easing one while it eases to (or stands at) the safe pose."""
+        return self.ease if self.dropout in ("ease", "safe") else self.stream
 
     def _on_target(self, raw: bytes) -> None:
         """One target, as the serialized JointState of the raw subscription."""
@@ -224,25 +270,21 @@ class TransitionPlanner(Node):
             self.report.problem("bad_target", f"{err}: ignored (going on to the last target)")
             return
         stamp, ns = frame_stamp(frame)
-        if self.last_target_ns is not None and ns <= self.last_target_ns:
-            reset = self.params["stamp_reset_s"]
-            if not (reset > 0 and self.last_target_ns - ns > reset * 1e9):
-                self.report.problem("out_of_order", f"target stamp {ns / 1e9:.6f} s is not after the last "
-                                    f"{self.last_target_ns / 1e9:.6f} s: ignored")
-                return
-            self.get_logger().info("target stamps jumped back: a new stream")
         checker = self.models.checker
         clearance = checker.feasible_clearance(q)
         if clearance is None:
             reasons = checker.check(q).reasons
             self.report.problem("infeasible_target", f"{'; '.join(reasons[:3])}: ignored")
             return
+        self._note_stamp(ns)
+        if self.dropout:
+            self._end_dropout()
         # the target's capsule clearance serves the line check too, which runs after the next command went out,
         # at most once per control period
         reason = self.stream.set_target(q, clearance - checker.capsules.margin, defer=True)
         if reason:
             self.report.problem("no_transition", reason)
-        self.last_target_ns, self.stamp = ns, stamp
+        self.stamp = stamp  # carried for latency only: the latest target's
         self.targets += 1
         now = self._now()
         self._target_gap = None if self._target_at is None else now - self._target_at
@@ -250,26 +292,59 @@ class TransitionPlanner(Node):
         self._emit(t0)
         self.timer.reset()  # the next periodic command one full period from now
 
-    def _on_estop(self, msg: Bool) -> None:
-        active = bool(msg.data)
-        if active == self.estop:
-            return
-        self.estop = active
-        if active:
-            self.get_logger().warning("e-stop: holding")
-            self._estop_hold = None
+    def _note_stamp(self, ns: int) -> None:
+        """Count an odd stamp (never refused: targets are planned in the order they arrive): one not after the
+        last, or one far ahead of this node's clock (not taken as the reference for the next ones)."""
+        ahead = self.params["stamp_ahead_s"]
+        if ahead > 0:
+            now_ns = self.get_clock().now().nanoseconds
+            if now_ns > 0 and ns - now_ns > ahead * 1e9:
+                self.report.problem("stamp", f"target stamp {ns / 1e9:.6f} s is {(ns - now_ns) / 1e9:.3f} s ahead "
+                                    "of this node's clock: planned by arrival (stamps only carry latency)")
+                return
+        if self.last_target_ns is not None and ns <= self.last_target_ns:
+            self.report.problem("stamp", f"target stamp {ns / 1e9:.6f} s is not after the last "
+                                f"{self.last_target_ns / 1e9:.6f} s: planned by arrival (stamps only carry latency)")
+        self.last_target_ns = ns
+
+    def _on_estop(self, latched: bool) -> None:
+        """The e-stop latch closed (hold at once, zero velocity) or was re-armed (stand where the robot is,
+        wait for a new target)."""
+        self.estop = latched
+        if latched:
+            self._estop_hold = self._estop_state = None
             if self.stream is not None:
+                if self.dropout in ("ease", "safe"):
+                    self.stream.continue_from(self.ease.q, np.zeros(self.joints.n))
+                self.dropout = ""
                 self.stream.hold()
                 if self.stamp is not None:
                     self._emit(time.perf_counter())
                     self.timer.reset()
-        else:
-            self.get_logger().info("e-stop released: waiting for the next target")
-            if self.stream is not None and self._estop_hold is not None:  # go on from where the guard stands
-                self.stream.restart_from(self._estop_hold)  # (no target after the e-stop: nothing to plan)
-                self.last_sent = self._estop_hold.copy()
-                self._resync_key = None
-        self.report.status(WARN if active else OK, "e-stop active" if active else "e-stop released")
+            if self._states_sub is None:  # where the robot stands, for the re-arm
+                self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
+            return
+        self._target_at = self._target_gap = None  # no dropout before a new target
+        if self.stream is None:
+            return
+        q, where = self._rearm_pose()
+        self.stream.restart_from(q)  # (no target since the e-stop: nothing to plan)
+        self.last_sent, self._resync_key, self._running_since = q.copy(), None, None
+        self.get_logger().info(f"re-armed: standing at {where}, waiting for the next target")
+
+    def _rearm_pose(self) -> tuple[np.ndarray, str]:
+        """Where the robot stands after an e-stop: (pose, what it is)."""
+        if self._estop_hold is not None:
+            return self._estop_hold.copy(), "the command the collision guard held"
+        if self._estop_state is not None:
+            kin = self.models.kin
+            tol = self.params["start_tolerance_rad"]
+            q = kin.clip(self._estop_state)
+            if np.all(np.abs(q - self._estop_state) <= tol) and self.models.checker.is_feasible(q):
+                return q, STATES
+            self.report.problem("start_pose", f"{STATES} after the e-stop are not a safe pose: standing at the last "
+                                "command", level=ERROR)
+        return self.stream.q.copy(), "the last command"
 
     def _on_guard_hold(self, msg: JointState) -> None:
         """The guard refused a command and holds the one in the notice: re-plan from there."""
@@ -290,15 +365,47 @@ class TransitionPlanner(Node):
             return
         # notices of the hold we already re-planned from are the guard refusing commands still in flight, for a
         # short while; after that, the guard still holds (e.g. a command of ours was lost): re-plan again
-        key, now = q.tobytes(), time.monotonic()
+        key, now = q.tobytes(), self._now()
         if key == self._resync_key and now - self._resync_t < self.params["resync_window_s"]:
             return
         self.resyncs += 1
         self._resync_key, self._resync_t = key, now
-        reason = self.stream.restart_from(q)
+        reason = self._active().restart_from(q)
         self.last_sent = q.copy()
         self.report.problem("guard_hold", "the collision guard held an earlier command: re-planning from it"
                             + (f" ({reason})" if reason else ""))
+
+    # ------------------------------------------------------------------ dropout
+    def _check_dropout(self) -> None:
+        """No target for `dropout_s`: hold (brake); `ease_after_s` later: ease to the safe pose."""
+        if self.estop or self._target_at is None or self.dropout in ("ease", "safe", "stuck"):
+            return
+        p = self.params
+        silence = self._now() - self._target_at
+        if not self.dropout and silence > p["dropout_s"]:
+            self.dropout = "hold"
+            self.dropouts += 1
+            self.stream.brake()
+            self.report.problem("dropout", f"no target for {silence:.3f} s: holding (braking within the "
+                                "acceleration limit)")
+        elif self.dropout == "hold" and silence > p["dropout_s"] + p["ease_after_s"]:
+            self.ease.continue_from(self.stream.q, self.stream.limiter.v)  # (at rest: it braked long ago)
+            reason = self.ease.set_target(self.safe_pose, self._safe_clearance - self.models.checker.capsules.margin)
+            if reason:
+                self.dropout = "stuck"
+                self.report.problem("dropout", f"no target for {silence:.2f} s and no safe way to the safe pose "
+                                    f"({reason}): holding", level=ERROR)
+                return
+            self.dropout = "ease"
+            self.report.problem("dropout", f"no target for {silence:.2f} s: easing to the safe pose at "
+                                f"{p['ease_velocity_scale']:g} of the velocity limits")
+
+    def _end_dropout(self) -> None:
+        """A target again: go on from where the active stream stands, at its velocity."""
+        if self.dropout in ("ease", "safe"):
+            self.stream.continue_from(self.ease.q, self.ease.limiter.v)
+        self.get_logger().info(f"targets again after a dropout ({self.dropout}): resuming")
+        self.dropout = ""
 
     # ------------------------------------------------------------------ output
     def _tick(self) -> None:
@@ -306,6 +413,7 @@ class TransitionPlanner(Node):
             if self._target_due():
                 self.merged += 1  # the target's own command goes out when it comes, one period after the last
                 return
+            self._check_dropout()
             self._emit(time.perf_counter())
 
     def _target_due(self) -> bool:
@@ -318,19 +426,19 @@ class TransitionPlanner(Node):
         return 0.0 <= at + gap - self._now() <= window
 
     def _sane(self, q: np.ndarray, dt: float) -> bool:
-        """The last line before a command goes out: n finite values within the limits (1e-9 tolerance) and
-        within the velocity limits' step for dt from the last command sent (plain floats: a dozen numpy calls
-        per command would cost more)."""
+        """The last line before a command goes out: n finite values within the limits and
+        within the velocity limits' step for dt from the last command sent, with the tolerances of every
+        verdict (`core/limits.py`; plain floats: a dozen numpy calls per command would cost more)."""
         if q.shape != (self.joints.n,):
             return False
         scale = dt / self.period
         for x, last, (lo, hi, step) in zip(q.tolist(), self.last_sent.tolist(), self._sanity):
-            if not (lo <= x <= hi and abs(x - last) <= step * scale + 1e-12):  # (NaN fails every comparison)
+            if not (lo <= x <= hi and abs(x - last) <= step * scale + STEP_TOLERANCE):  # (NaN fails every comparison)
                 return False
         return True
 
     def _emit(self, t0: float) -> None:
-        stream = self.stream
+        stream = self._active()
         now = self._now()
         # a command sent before a full period is up (on a new target) moves only as far as the time allows,
         # so the robot never goes faster than the limits however often targets come
@@ -350,6 +458,9 @@ class TransitionPlanner(Node):
         self.pub.publish(self.joints.cdr(q, v, stamp=self.stamp))
         self.last_sent, self._emitted_at = q.copy(), now
         self.commands += 1
+        if self.dropout == "ease" and np.all(np.abs(q - self.safe_pose) < 1e-9):
+            self.dropout = "safe"
+            self.get_logger().info("dropout: at the safe pose")
         if not self.estop:
             reason = stream.check_pending()  # the line to a new target, off the critical path
             if reason:
@@ -357,34 +468,48 @@ class TransitionPlanner(Node):
         window = self.params["states_window_s"]
         if self._running_since is None:
             self._running_since = now
-        elif window > 0 and self._states_sub is not None and now - self._running_since > window:
+        elif window > 0 and self._states_sub is not None and now - self._running_since > window and not self.estop:
             self.destroy_subscription(self._states_sub)  # running: /joint_states only after a refusal
             self._states_sub, self.measured = None, None
         self._times.append(time.perf_counter() - t0)
 
     def _diagnose(self) -> None:
         times, self._times = self._times, []
+        counts = self.report.counts
         values: dict = {"period_ms": self.period * 1e3, "commands": self.commands, "targets": self.targets,
                         "merged": self.merged,
                         "held": self.held, "guard_holds": self.resyncs,
-                        "restarts": self.restarts, "rejected": sum(self.report.counts.values()),
+                        "restarts": self.restarts, "rejected": sum(n for k, n in counts.items() if k not in NOTICES),
+                        "odd_stamps": counts.get("stamp", 0), "dropouts": self.dropouts,
+                        "dropout": self.dropout or "none", "estop": self.estop,
                         "pose_graph_nodes": self.graph.n_nodes if self.graph else 0}
-        values.update({f"rejected_{k}": n for k, n in self.report.counts.items()})
+        values.update({f"rejected_{k}": n for k, n in counts.items() if k not in NOTICES})
         if times:
             ms = np.array(times) * 1e3
             values.update({"step_p50_ms": float(np.median(ms)), "step_max_ms": float(ms.max())})
         if self.stream is None:
             self.report.status(WARN, f"waiting for a safe pose on {STATES}", values)
             return
-        values["mode"] = self.stream.mode
+        stream = self._active()
+        values["mode"] = stream.mode
         values["clearance_mm"] = float(self.models.caps.min_distance(self.last_sent)[0] * 1e3)
-        if self.stream.target is not None:
-            values["to_target_rad"] = float(np.max(np.abs(self.stream.target - self.last_sent)))
+        if stream.target is not None:
+            values["to_target_rad"] = float(np.max(np.abs(stream.target - self.last_sent)))
         if self.measured is not None:
             values["tracking_error_rad"] = float(np.max(np.abs(self.measured - self.last_sent)))
-        message = ("e-stop: holding" if self.estop else f"planning ({self.stream.mode})" if self.stamp is not None
-                   else "waiting for the first target")
-        self.report.status(WARN if self.estop else OK, message, values)
+        dropout = {"hold": "dropout: holding", "ease": "dropout: easing to the safe pose",
+                   "safe": "dropout: at the safe pose", "stuck": "dropout: holding (no safe way to the safe pose)"}
+        if self.estop:
+            message = "e-stop: holding until a re-arm"
+        elif self.dropout:
+            message = dropout[self.dropout]
+        elif self.stamp is None:
+            message = "waiting for the first target"
+        elif self._target_at is None:
+            message = "re-armed: waiting for a new target"
+        else:
+            message = f"planning ({stream.mode})"
+        self.report.status(WARN if self.estop or self.dropout else OK, message, values)
 
 
 def main(args: list[str] | None = None) -> None:

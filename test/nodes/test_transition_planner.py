@@ -1,5 +1,7 @@
 """transition_planner in rclpy: ramps from /joint_states, limited and collision-free commands, the target's
-stamp carried at once, e-stop within one period, malformed input reported and never followed."""
+stamp carried at once (targets planned by arrival, whatever their stamps), e-stop within one period and
+restart only by a re-arm (from where the robot stands), dropout (hold, then ease to the safe pose, resume
+smoothly), read-only safety parameters, malformed input reported and never followed."""
 
 from __future__ import annotations
 
@@ -9,9 +11,11 @@ from diagnostic_msgs.msg import DiagnosticArray
 from node_harness import ARMS_CROSSED, PublishLog, diagnostics_text, last_values
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Empty
 
-from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS, RobotModels, to_stamp
+from lwl2_ros.core.limits import STEP_TOLERANCE
+from lwl2_ros.nodes.common import DIAG_QOS, NodeConfigError, RobotModels, to_stamp
+from lwl2_ros.nodes.estop import COMMAND_QOS
 from lwl2_ros.nodes.transition_planner import TransitionPlanner
 
 NAME = "lwl2_ros/transition_planner"
@@ -31,6 +35,9 @@ def pose(kin, **joints) -> np.ndarray:
 
 
 def start(ros, q0: np.ndarray, **params) -> TransitionPlanner:
+    """A planner started at q0; tests that send a few targets and wait leave the dropout hold out of it
+    (`dropout_s` 30 s unless given)."""
+    params.setdefault("dropout_s", 30.0)
     planner = ros.make(TransitionPlanner, robot="theo", pose_graph="none", diagnostics_period_s=0.2, **params)
     states = ros.publisher(JointState, "/joint_states")
     assert ros.wait_matched(states)
@@ -96,15 +103,19 @@ def test_ramps_from_joint_states_to_the_target(ros, judge):
     assert "mode=direct" in diagnostics_text(diags)
 
 
-def test_estop_holds_within_one_period(ros, judge):
+def test_estop_holds_within_one_period_and_only_a_rearm_restarts(ros, judge):
+    """An e-stop from a default (reliable, volatile: `ros2 topic pub`) publisher: the command sent at once
+    repeats the last one with zero velocity, and so do all after it; targets are ignored; the release alone
+    restarts nothing; after the re-arm nothing moves until a new target, then the motion ramps from the hold."""
     kin = judge.kin
     planner = start(ros, kin.neutral())
     log = PublishLog(planner.pub)
     planner.pub = log
     target = pose(kin, r_arm_sh_p1=-1.2, l_arm_sh_p1=1.2)
     pub = ros.publisher(JointState, "/lwl2/target")
-    estop = ros.publisher(Bool, "/lwl2/estop", LATCHED_QOS)
-    assert ros.wait_matched(pub) and ros.wait_matched(estop)
+    estop = ros.publisher(Bool, "/lwl2/estop", COMMAND_QOS[0])
+    rearm = ros.publisher(Empty, "/lwl2/rearm", COMMAND_QOS[0])
+    assert ros.wait_matched(pub) and ros.wait_matched(estop, 2) and ros.wait_matched(rearm, 2)
     pub.publish(target_msg(planner, target, 10))
     assert ros.spin_until(lambda: len([e for e in log.log if np.any(np.abs(e[1].velocity) > 0.5)]) >= 5)
     estop.publish(Bool(data=True))
@@ -120,12 +131,60 @@ def test_estop_holds_within_one_period(ros, judge):
     pub.publish(target_msg(planner, kin.neutral(), 11))  # ignored under e-stop
     ros.spin_for(0.1)
     assert np.array_equal(log.log[-1][1].position, hold)
-    estop.publish(Bool(data=False))
-    assert ros.spin_until(lambda: not planner.estop)
+    estop.publish(Bool(data=False))  # released, not re-armed: still holding, targets still ignored
+    assert ros.spin_until(lambda: not planner.latch.asserted)
     pub.publish(target_msg(planner, kin.neutral(), 12))
+    ros.spin_for(0.5)
+    assert planner.estop and all(np.array_equal(e[1].position, hold) for e in log.log[stopped:])
+    rearm.publish(Empty())
+    assert ros.spin_until(lambda: not planner.estop)
+    n = len(log.log)
+    ros.spin_for(0.3)  # re-armed: nothing moves until a new target
+    assert len(log.log) > n + 10 and all(np.array_equal(e[1].position, hold) for e in log.log[stopped:])
+    pub.publish(target_msg(planner, kin.neutral(), 13))
     assert ros.spin_until(lambda: np.allclose(log.log[-1][1].position, kin.neutral(), atol=1e-9), timeout=5.0)
     q = np.array([e[1].position for e in log.log])
     assert_safe_stream(q, np.array([e[1].velocity for e in log.log]), judge, planner.period)
+
+
+@pytest.mark.parametrize("where", ["guard_hold", "joint_states"])
+def test_after_a_rearm_it_stands_where_the_robot_is(ros, judge, where):
+    """After the re-arm the planner stands at the command the collision guard held during the e-stop (its
+    notices), else at the /joint_states that came during the e-stop; it moves again only with a new target, ramping from
+    there."""
+    kin = judge.kin
+    planner = start(ros, kin.neutral(), states_window_s=0.2)
+    log = PublishLog(planner.pub)
+    planner.pub = log
+    pub = ros.publisher(JointState, "/lwl2/target")
+    notice = ros.publisher(JointState, "/lwl2/guard_hold")
+    states = ros.publisher(JointState, "/joint_states")
+    assert ros.wait_matched(pub) and ros.wait_matched(notice)
+    pub.publish(target_msg(planner, pose(kin, r_arm_sh_p1=-1.2, l_arm_sh_p1=1.2), 10))
+    assert ros.spin_until(lambda: len(log.log) >= 30)
+    assert ros.spin_until(lambda: planner._states_sub is None)  # running: no longer listening to /joint_states
+    robot = np.array(log.log[20][1].position)  # where the robot is: some commands behind the planner
+    assert planner.latch.latch("test: a fault injected by hand")
+    assert ros.wait_matched(states)  # listening again during the e-stop
+    if where == "guard_hold":
+        notice.publish(planner.joints.msg(robot))
+        assert ros.spin_until(lambda: planner._estop_hold is not None)
+    else:
+        states.publish(planner.joints.msg(robot))
+        assert ros.spin_until(lambda: planner.measured is not None and np.allclose(planner.measured, robot))
+    hold = np.array(log.log[-1][1].position)
+    assert np.max(np.abs(hold - robot)) > 0.05
+    done, message = planner.latch.rearm("test")
+    assert done and "re-armed" in message and not planner.estop
+    n = len(log.log)
+    ros.spin_for(0.3)
+    assert len(log.log) > n + 10  # holds at the robot's pose, never moving by itself
+    assert all(np.array_equal(e[1].position, robot) and not np.any(e[1].velocity) for e in log.log[n:])
+    target = pose(kin, r_arm_sh_p1=-0.2)
+    pub.publish(target_msg(planner, target, 11))
+    assert ros.spin_until(lambda: np.allclose(log.log[-1][1].position, target, atol=1e-9), timeout=5.0)
+    q = np.array([e[1].position for e in log.log[n:]])
+    assert_safe_stream(np.vstack([robot, q]), np.array([e[1].velocity for e in log.log[n:]]), judge, planner.period)
 
 
 def test_malformed_input_is_reported_and_never_followed(ros, judge):
@@ -146,11 +205,10 @@ def test_malformed_input_is_reported_and_never_followed(ros, judge):
     unknown.name[2] = "no_such_joint"
     missing = target_msg(planner, pose(kin, r_arm_sh_p1=-0.5), 54)
     missing.name, missing.position = missing.name[:-1], missing.position[:-1]
-    older = target_msg(planner, pose(kin, r_arm_sh_p1=-0.5), 49)  # out of order
     crossed = target_msg(planner, np.array(ARMS_CROSSED["theo"]), 55)  # collides
     out = target_msg(planner, pose(kin, r_arm_sh_p1=3.0), 56)  # beyond the joint limit
     garbage = b"\x00\x01\x00\x00" + bytes(range(60))  # bytes that are no JointState, sent as one
-    for msg in (nan, short, unknown, missing, older, crossed, out, garbage):
+    for msg in (nan, short, unknown, missing, crossed, out, garbage):
         ros.publish_refused(pub, msg, planner)
     bad_state = planner.joints.msg(kin.neutral())
     bad_state.position[0] = float("nan")
@@ -160,9 +218,9 @@ def test_malformed_input_is_reported_and_never_followed(ros, judge):
                           and "rejected_bad_state" in last_values(diags, NAME), timeout=4.0)
     assert ros.spin_until(lambda: planned and np.allclose(planned[-1].position, good, atol=1e-9), timeout=3.0)
     values = last_values(diags, NAME)
-    assert values["rejected_out_of_order"] == "1" and values["rejected_infeasible_target"] == "2"
+    assert values["rejected_infeasible_target"] == "2" and "rejected_out_of_order" not in values
     text = diagnostics_text(diags)
-    for words in ("NaN", "wrong array length", "unknown joint names", "missing joints", "not after", "capsules",
+    for words in ("NaN", "wrong array length", "unknown joint names", "missing joints", "capsules",
                   "joint limit", "JointState frame_id of"):
         assert words in text, words
     q = np.array([m.position for m in planned])
@@ -235,7 +293,7 @@ def test_blocked_line_holds_without_a_graph_and_goes_around_with_one(ros, judge,
     assert planned and all(np.allclose(msg.position, a) for msg in planned)  # held where it was
     ros.executor.remove_node(straight)
 
-    around = ros.make(TransitionPlanner, robot="theo", pose_graph=str(path), diagnostics_period_s=0.2,
+    around = ros.make(TransitionPlanner, robot="theo", pose_graph=str(path), diagnostics_period_s=0.2, dropout_s=30.0,
                       lookahead_steps=0)
     log = PublishLog(around.pub)
     around.pub = log
@@ -252,10 +310,14 @@ def test_blocked_line_holds_without_a_graph_and_goes_around_with_one(ros, judge,
 
 
 def test_replans_from_the_command_the_guard_held(ros, judge):
+    import time
+
     kin = judge.kin
-    planner = start(ros, kin.neutral())
+    planner = start(ros, kin.neutral(), resync_window_s=1.0)
     log = PublishLog(planner.pub)
     planner.pub = log
+    ahead = [0.0]  # the planner's command clock: real time, stepped on by the test
+    planner._now = lambda: time.monotonic() + ahead[0]
     diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
     pub = ros.publisher(JointState, "/lwl2/target")
     notice = ros.publisher(JointState, "/lwl2/guard_hold")
@@ -273,11 +335,10 @@ def test_replans_from_the_command_the_guard_held(ros, judge):
     assert np.all(step <= kin.velocity_limit * planner.period + 1e-9)  # continues from the held command
     assert ros.spin_until(lambda: np.allclose(log.log[-1][1].position, target, atol=1e-9), timeout=4.0)
     assert ros.spin_until(lambda: "guard_hold" in diagnostics_text(diags))
-    planner.set_parameters([Parameter("resync_window_s", value=10.0)])
     notice.publish(held)  # a repeat of the same hold within the window: refusals in flight, nothing changes
     ros.spin_for(0.05)
-    assert planner.resyncs == 1
-    planner.set_parameters([Parameter("resync_window_s", value=0.0)])
+    assert planner.resyncs == 1 and planner._now() - planner._resync_t < 1.0
+    ahead[0] += 1.0
     notice.publish(held)  # after it: the guard still holds, re-plan again
     assert ros.spin_until(lambda: planner.resyncs == 2)
 
@@ -379,7 +440,7 @@ def test_targets_near_the_control_rate_give_one_command_each(ros, judge, window)
 
 def test_estop_with_a_deferred_line_check_pending(ros, judge):
     """An e-stop while the line to a new target is still to be checked drops that check with the target:
-    after the release the planner holds and goes on with the next target."""
+    after the re-arm the planner holds and goes on with the next target."""
     from rclpy.serialization import serialize_message
 
     kin = judge.kin
@@ -387,10 +448,11 @@ def test_estop_with_a_deferred_line_check_pending(ros, judge):
     for sec in (10, 11, 12):  # the last one's line check is deferred: less than a period since the one before
         clock[0] += 0.003
         planner._on_target(serialize_message(target_msg(planner, pose(kin, r_arm_sh_p1=-0.1 * (sec - 9)), sec)))
-    planner._on_estop(Bool(data=True))
-    planner._on_estop(Bool(data=False))
-    clock[0] += 0.01
-    planner._tick()  # a periodic command after the release: holds, nothing left to check
+    assert planner.latch.latch("test: a fault injected by hand")
+    assert planner.latch.rearm("test")[0]
+    for _ in range(2):
+        clock[0] += 0.01
+        planner._tick()  # periodic commands after the re-arm: hold, nothing left to check
     assert planner.stream.mode == "hold" and planner.stream.target is None
     np.testing.assert_array_equal(log.log[-1][1].position, log.log[-2][1].position)
     clock[0] += 0.003
@@ -413,7 +475,7 @@ def test_the_last_line_check_agrees_with_the_array_rule(ros, rng):
             q[i] = kin.upper[i] + 1e-6 if rng.uniform() < 0.5 else np.nan
         planner.last_sent = last
         expected = bool(np.isfinite(q).all() and kin.within_limits(q)
-                        and not (np.abs(q - last) > planner.step_limit * (dt / period) + 1e-12).any())
+                        and not (np.abs(q - last) > planner.step_limit * (dt / period) + STEP_TOLERANCE).any())
         assert planner._sane(q, dt) == expected
         verdicts.append(expected)
     assert 100 < sum(verdicts) < 1900
