@@ -162,12 +162,19 @@ class CollisionGuard(Node):
             self.report.problem("bad_state", f"{STATES}: {err}: ignored")
 
     def _on_estop(self, latched: bool) -> None:
-        """The e-stop latch closed (nothing that waits goes out; hold) or was re-armed (forward again)."""
+        """The e-stop latch closed (nothing that waits goes out; hold; listen to /joint_states) or was re-armed:
+        the robot may stand elsewhere than the last forwarded command (commands the driver dropped under the
+        e-stop, a robot moved by hand), so the next command is checked against /joint_states, as a first one."""
         self.estop = latched
         if latched:
             self._flush()
             if self.last_msg is not None:
                 self.pub.publish(self.last_msg)
+            self.measured = None  # only states that come during the e-stop
+            if self._states_sub is None:
+                self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
+        else:
+            self.gate.reset()
 
     def _on_planned(self, raw: bytes) -> None:
         t0 = time.perf_counter()

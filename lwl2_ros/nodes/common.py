@@ -565,6 +565,11 @@ class StepGate:
         self._history.append((self.t, self._q))
         self._in_force(now)  # (trims the history)
 
+    def reset(self) -> None:
+        """Forget the stream: the next command is a first one (no velocity reference)."""
+        self.q, self._q, self.t = None, [], 0.0
+        self._history.clear()
+
 
 # ------------------------------------------------------------------------------------------ running nodes
 EXECUTORS = ("events", "single", "multi")

@@ -28,16 +28,19 @@ straight line or the pose graph, every step checked by the limiter. When targets
 where it stands, at the velocity it has (ramped, never a jump). Reported as `dropout` on /diagnostics.
 
 E-stop (`nodes/estop.py`: `/lwl2/estop` of any QoS, `~/estop`, `/lwl2/estop_state`): the next command, sent
-at once, repeats the last one with zero velocity, and so do all commands after it; targets are ignored.
-Only a re-arm (`/lwl2/rearm`, `~/rearm`) ends it, never the release: the planner then stands where the robot
-is — the command the collision guard held during the e-stop (its `/lwl2/guard_hold` notices), else the
-latest `/joint_states` that came during the e-stop (listened to then), else its own last command — and moves again only
-with the next target, ramping from there. With `follow_guard`, when the collision guard holds (its notice
-on `/lwl2/guard_hold` carries the command it holds), the planner re-plans from that command, so the stream
-can go on; a notice without positions (the guard has forwarded nothing yet, e.g. it had no `/joint_states`
-for the first command) makes the planner start again from the next `/joint_states`. Every limit, tolerance,
-check switch and watchdog time is read-only (a change means a restart). Targets are read and commands
-written as CDR bytes (`cdr.py`): no Python message is built on the 240 Hz path.
+at once, repeats the last one with zero velocity, and so do all commands after it, at the robot's pose as soon
+as `/joint_states` (listened to during the e-stop) give it; targets are ignored. Only a re-arm (`/lwl2/rearm`,
+`~/rearm`) ends it, never the release: the planner then stands where the robot is — the latest
+`/joint_states` of the e-stop (the collision guard checks the first command after a re-arm against them too),
+else the command the collision guard held during the e-stop (its `/lwl2/guard_hold` notices), else its own
+last command — and moves again only with the next target, ramping from there.
+
+With `follow_guard`, when the collision guard holds (its notice on `/lwl2/guard_hold` carries the command it
+holds), the planner re-plans from that command, so the stream can go on; a notice without positions (the
+guard has forwarded nothing yet, e.g. it had no `/joint_states` for the first command) makes the planner
+start again from the next `/joint_states`. Every limit, tolerance, check switch and watchdog time is
+read-only (a change means a restart). Targets are read and commands written as CDR bytes (`cdr.py`): no
+Python message is built on the 240 Hz path.
 """
 
 from __future__ import annotations
@@ -176,6 +179,8 @@ class TransitionPlanner(Node):
         self.estop = False
         self._estop_hold: np.ndarray | None = None  # (n,) the command the guard held during the e-stop
         self._estop_state: np.ndarray | None = None  # (n,) the latest /joint_states during the e-stop
+        self._stale_hold: np.ndarray | None = None  # (n,) the guard's hold of the last e-stop: its notices of
+        # it after the re-arm are refusals from the e-stop still on their way (until it holds elsewhere)
         self._restart = False  # the guard has nothing to hold: start again from the next /joint_states
         self.last_target_ns: int | None = None  # the last stamp that was not far ahead of the clock
         self.stamp = None  # header stamp of the commands: the last target's
@@ -211,7 +216,8 @@ class TransitionPlanner(Node):
             return
         self.measured = q
         if self.estop:
-            self._estop_state = q  # where the robot stands, for the re-arm
+            self._hold_at_robot(q)
+            return
         # before the first command, and when the guard had nothing to hold: start from the robot's pose, so
         # commands the guard refused (e.g. sent before it had /joint_states) never pile up
         if self.stream is None or self.commands == 0 or self._restart:
@@ -312,7 +318,7 @@ class TransitionPlanner(Node):
         wait for a new target)."""
         self.estop = latched
         if latched:
-            self._estop_hold = self._estop_state = None
+            self._estop_hold = self._estop_state = self._stale_hold = None
             if self.stream is not None:
                 if self.dropout in ("ease", "safe"):
                     self.stream.continue_from(self.ease.q, np.zeros(self.joints.n))
@@ -328,22 +334,32 @@ class TransitionPlanner(Node):
         if self.stream is None:
             return
         q, where = self._rearm_pose()
+        self._stale_hold = self._estop_hold
         self.stream.restart_from(q)  # (no target since the e-stop: nothing to plan)
         self.last_sent, self._resync_key, self._running_since = q.copy(), None, None
         self.get_logger().info(f"re-armed: standing at {where}, waiting for the next target")
 
+    def _hold_at_robot(self, q: np.ndarray) -> None:
+        """Under e-stop, /joint_states: hold where the robot stands (a safe pose within the start tolerance of the
+        limits), so the commands still on their way when the e-stop is re-armed are the robot's pose too."""
+        kin = self.models.kin
+        clipped = kin.clip(q)
+        if not (np.all(np.abs(clipped - q) <= self.params["start_tolerance_rad"])
+                and self.models.checker.is_feasible(clipped)):
+            self.report.problem("start_pose", f"{STATES} during the e-stop are not a safe pose: not holding there",
+                                level=ERROR)
+            return
+        self._estop_state = clipped
+        if self.stream is not None and not np.array_equal(clipped, self.stream.q):
+            self.stream.restart_from(clipped)  # (held: no target, nothing to plan)
+            self.last_sent = clipped.copy()
+
     def _rearm_pose(self) -> tuple[np.ndarray, str]:
         """Where the robot stands after an e-stop: (pose, what it is)."""
+        if self._estop_state is not None:
+            return self._estop_state.copy(), STATES
         if self._estop_hold is not None:
             return self._estop_hold.copy(), "the command the collision guard held"
-        if self._estop_state is not None:
-            kin = self.models.kin
-            tol = self.params["start_tolerance_rad"]
-            q = kin.clip(self._estop_state)
-            if np.all(np.abs(q - self._estop_state) <= tol) and self.models.checker.is_feasible(q):
-                return q, STATES
-            self.report.problem("start_pose", f"{STATES} after the e-stop are not a safe pose: standing at the last "
-                                "command", level=ERROR)
         return self.stream.q.copy(), "the last command"
 
     def _on_guard_hold(self, msg: JointState) -> None:
@@ -361,6 +377,10 @@ class TransitionPlanner(Node):
         if self.estop:
             self._estop_hold = q
             return
+        if self._stale_hold is not None:
+            if np.array_equal(q, self._stale_hold):
+                return
+            self._stale_hold = None
         if self.stream is None or np.array_equal(q, self.last_sent):
             return
         # notices of the hold we already re-planned from are the guard refusing commands still in flight, for a

@@ -149,9 +149,9 @@ def test_estop_holds_within_one_period_and_only_a_rearm_restarts(ros, judge):
 
 @pytest.mark.parametrize("where", ["guard_hold", "joint_states"])
 def test_after_a_rearm_it_stands_where_the_robot_is(ros, judge, where):
-    """After the re-arm the planner stands at the command the collision guard held during the e-stop (its
-    notices), else at the /joint_states that came during the e-stop; it moves again only with a new target, ramping from
-    there."""
+    """After the re-arm the planner stands at the /joint_states that came during the e-stop, else at the
+    command the collision guard held during the e-stop (its notices); it moves again only with a new target,
+    ramping from there."""
     kin = judge.kin
     planner = start(ros, kin.neutral(), states_window_s=0.2)
     log = PublishLog(planner.pub)
@@ -165,15 +165,15 @@ def test_after_a_rearm_it_stands_where_the_robot_is(ros, judge, where):
     assert ros.spin_until(lambda: planner._states_sub is None)  # running: no longer listening to /joint_states
     robot = np.array(log.log[20][1].position)  # where the robot is: some commands behind the planner
     assert planner.latch.latch("test: a fault injected by hand")
+    hold = np.array(log.log[-1][1].position)
+    assert np.max(np.abs(hold - robot)) > 0.05
     assert ros.wait_matched(states)  # listening again during the e-stop
     if where == "guard_hold":
         notice.publish(planner.joints.msg(robot))
         assert ros.spin_until(lambda: planner._estop_hold is not None)
     else:
-        states.publish(planner.joints.msg(robot))
-        assert ros.spin_until(lambda: planner.measured is not None and np.allclose(planner.measured, robot))
-    hold = np.array(log.log[-1][1].position)
-    assert np.max(np.abs(hold - robot)) > 0.05
+        states.publish(planner.joints.msg(robot))  # the holds go on at the robot's pose at once
+        assert ros.spin_until(lambda: np.array_equal(log.log[-1][1].position, robot))
     done, message = planner.latch.rearm("test")
     assert done and "re-armed" in message and not planner.estop
     n = len(log.log)
@@ -480,3 +480,178 @@ def test_the_last_line_check_agrees_with_the_array_rule(ros, rng):
         verdicts.append(expected)
     assert 100 < sum(verdicts) < 1900
     assert not planner._sane(np.zeros(kin.n - 1), period)
+
+
+def test_a_future_stamp_cannot_suppress_genuine_targets(ros, judge):
+    """One target stamped 0.9 s ahead, then genuine ones (and one stamped before the last): every one is
+    planned in the order it came, each carries its stamp on at once, the odd stamps are counted."""
+    kin = judge.kin
+    planner = start(ros, kin.neutral())
+    log = PublishLog(planner.pub)
+    planner.pub = log
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    pub = ros.publisher(JointState, "/lwl2/target")
+    assert ros.wait_matched(pub)
+
+    def now_ns() -> int:
+        return planner.get_clock().now().nanoseconds
+
+    spoofed = now_ns() + 900_000_000
+    pub.publish(planner.joints.msg(pose(kin, r_arm_sh_p1=-0.3), stamp=to_stamp(spoofed)))
+    assert ros.spin_until(lambda: planner.targets == 1)
+    genuine = []
+    for k in range(20):
+        ns = now_ns() if k != 10 else genuine[-1] - 1  # one stamped before the last: counted, planned
+        genuine.append(ns)
+        pub.publish(planner.joints.msg(pose(kin, r_arm_sh_p1=-0.3 - 0.03 * k), stamp=to_stamp(ns)))
+        assert ros.spin_until(lambda k=k: planner.targets == k + 2)
+        ros.spin_for(0.01)
+    last = pose(kin, r_arm_sh_p1=-0.3 - 0.03 * 19)
+    assert ros.spin_until(lambda: np.allclose(log.log[-1][1].position, last, atol=1e-9), timeout=5.0)
+    sent = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m, _ in log.log}
+    assert set(genuine) <= sent and spoofed in sent  # every target's stamp went out on its command
+    assert planner.report.counts["stamp"] == 2  # the spoofed one and the one before the last
+    assert ros.spin_until(lambda: last_values(diags, NAME).get("targets") == "21")
+    values = last_values(diags, NAME)
+    assert values["odd_stamps"] == "2" and values["rejected"] == "0"
+    assert "ahead of this node's clock" in diagnostics_text(diags)
+
+
+def path_pose(kin, t: float) -> np.ndarray:
+    """A slow swing of both arms (at most 0.8 rad/s) at time t [s]."""
+    s = 0.25 * np.sin(np.pi * t)
+    return pose(kin, r_arm_sh_p1=-0.3 + s, l_arm_sh_p1=0.3 - s, torso_y=0.5 * s)
+
+
+def stream_targets(ros, planner, pub, t_from: float, t_to: float, rate: float = 50.0) -> float:
+    """Targets along `path_pose` for path times [t_from, t_to), in real time, stamped now; the publish time
+    (time.monotonic()) of the last."""
+    import time
+
+    last = time.monotonic()
+    for t in np.arange(t_from, t_to, 1.0 / rate):
+        pub.publish(planner.joints.msg(path_pose(planner.models.kin, t), stamp=planner.get_clock().now().to_msg()))
+        last = time.monotonic()
+        ros.spin_for(1.0 / rate)
+    return last
+
+
+def assert_smooth(entries, kin, period: float, acceleration: float) -> None:
+    """Every command within one period's step of the one before, and no velocity change above the
+    acceleration limit (nothing braked harder or jumped)."""
+    q = np.array([e[1].position for e in entries])
+    v = np.array([e[1].velocity for e in entries])
+    assert np.all(np.abs(np.diff(q, axis=0)) <= kin.velocity_limit * period + 1e-9)
+    assert np.all(np.abs(np.diff(v, axis=0)) <= acceleration * period + 1e-6), np.abs(np.diff(v, axis=0)).max()
+
+
+def test_a_short_dropout_holds_and_resumes_smoothly(ros, judge):
+    """Targets stop for 0.3 s: after `dropout_s` (0.1 s) the planner brakes within the acceleration limit and
+    sends zero-velocity commands; when the targets come again it goes on from there without a jump."""
+    import time
+
+    kin = judge.kin
+    planner = start(ros, path_pose(kin, 0.0), dropout_s=0.1, ease_after_s=2.0)
+    log = PublishLog(planner.pub)
+    planner.pub = log
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    pub = ros.publisher(JointState, "/lwl2/target")
+    assert ros.wait_matched(pub)
+    t_last = stream_targets(ros, planner, pub, 0.0, 0.7)
+    ros.spin_for(0.3)
+    t_resume = time.monotonic()
+    stream_targets(ros, planner, pub, 1.0, 1.6)
+    end = path_pose(kin, np.arange(1.0, 1.6, 1 / 50.0)[-1])
+    assert ros.spin_until(lambda: np.allclose(log.log[-1][1].position, end, atol=1e-9), timeout=3.0)
+    assert planner.dropouts == 1 and planner.dropout == ""
+    quiet = [e for e in log.log if t_last + 0.22 < e[0] < t_resume]  # braked by then
+    assert len(quiet) >= 5
+    held = np.array(quiet[0][1].position)
+    assert all(np.array_equal(e[1].position, held) and not np.any(e[1].velocity) for e in quiet)
+    assert np.max(np.abs(held - kin.neutral())) > 0.1  # held where it stopped, not eased anywhere
+    assert any(np.any(np.abs(e[1].velocity) > 0.01) for e in log.log if t_last - 0.1 < e[0] <= t_last)  # moving
+    assert_smooth(log.log, kin, planner.period, planner.params["acceleration"])
+    assert_safe_stream(np.array([e[1].position for e in log.log]), np.array([e[1].velocity for e in log.log]),
+                       judge, planner.period)
+    assert ros.spin_until(lambda: "dropout: no target for" in diagnostics_text(diags))
+
+
+def test_a_long_dropout_eases_to_the_safe_pose_and_resumes_from_there(ros, judge):
+    """Targets stop for 3 s: the planner holds, after `ease_after_s` (2 s) eases to the safe pose (the neutral
+    pose) at `ease_velocity_scale` of the velocity limits, stands there, and resumes from there smoothly."""
+    import time
+
+    kin = judge.kin
+    planner = start(ros, path_pose(kin, 1.0), dropout_s=0.1)  # ease_after_s 2 s, ease_velocity_scale 0.2
+    log = PublishLog(planner.pub)
+    planner.pub = log
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    pub = ros.publisher(JointState, "/lwl2/target")
+    assert ros.wait_matched(pub)
+    t_last = stream_targets(ros, planner, pub, 1.0, 1.5)  # to the far end of the swing
+    assert ros.spin_until(lambda: planner.dropout == "safe", timeout=4.0)
+    assert time.monotonic() - t_last > 2.1  # not before dropout_s + ease_after_s
+    ros.spin_until(lambda: time.monotonic() > t_last + 3.0, timeout=4.0)
+    t_resume = time.monotonic()
+    stream_targets(ros, planner, pub, 4.5, 5.1)
+    end = path_pose(kin, np.arange(4.5, 5.1, 1 / 50.0)[-1])
+    assert ros.spin_until(lambda: np.allclose(log.log[-1][1].position, end, atol=1e-9), timeout=3.0)
+    entries = log.log
+    before = [e for e in entries if e[0] < t_resume]
+    assert np.allclose(before[-1][1].position, planner.safe_pose, atol=1e-9) and not np.any(before[-1][1].velocity)
+    easing = [e for e in entries if t_last + 2.0 < e[0] < t_resume]
+    q = np.array([e[1].position for e in easing])
+    assert np.max(np.abs(q[0] - planner.safe_pose)) > 0.2  # it did move there
+    assert np.all(np.abs(np.diff(q, axis=0)) <= 0.2 * kin.velocity_limit * planner.period + 1e-9)  # at 0.2
+    held = [e for e in entries if t_last + 0.3 < e[0] < t_last + 2.0]
+    assert len(held) > 100 and all(np.array_equal(e[1].position, held[0][1].position) for e in held)
+    assert_smooth(entries, kin, planner.period, planner.params["acceleration"])
+    assert_safe_stream(np.array([e[1].position for e in entries]), np.array([e[1].velocity for e in entries]),
+                       judge, planner.period)
+    text = diagnostics_text(diags)
+    assert "easing to the safe pose" in text and "dropout: at the safe pose" in text
+
+
+def test_safety_parameters_are_read_only(ros):
+    """Every limit, tolerance, check switch and watchdog time is read-only: `set_parameters` from a parameter
+    client is refused and the node keeps its value; only the diagnostics period may change."""
+    from rclpy.parameter_client import AsyncParameterClient
+
+    planner = ros.make(TransitionPlanner, robot="theo", pose_graph="none")
+    client = AsyncParameterClient(ros.probe, "transition_planner")
+    assert ros.spin_until(client.services_are_ready, timeout=5.0)
+    writable = {"diagnostics_period_s"}
+    safety = {"robot", "control_period_s", "velocity_scale", "acceleration", "lookahead_steps", "model_dir",
+              "pose_graph", "start_tolerance_rad", "stamp_ahead_s", "follow_guard", "resync_window_s",
+              "states_window_s", "merge_window_s", "dropout_s", "ease_after_s", "ease_velocity_scale", "safe_pose"}
+    assert set(planner.params.specs) == safety | writable
+    for name, spec in planner.params.specs.items():
+        before = planner.params[name]
+        if spec.type == "bool":
+            value = not before
+        elif spec.type == "int":
+            value = before + 1
+        elif spec.type == "double":
+            value = spec.low if spec.low is not None and spec.low != before else spec.high
+        elif spec.type == "string":
+            value = "coman" if name == "robot" else "none"
+        else:
+            value = [0.0] * planner.joints.n
+        future = client.set_parameters([Parameter(name, value=value)])
+        assert ros.spin_until(future.done, timeout=5.0), name
+        result = future.result().results[0]
+        if name in writable:
+            assert result.successful and planner.params[name] == value
+        else:
+            assert not result.successful and "read-only" in result.reason, (name, result.reason)
+            assert planner.params[name] == before, name
+            if before != []:  # (an empty array parameter stays unset)
+                got = planner.get_parameter(name).value
+                assert (list(got) if isinstance(before, list) else got) == before, name
+
+
+def test_an_unsafe_safe_pose_is_refused_at_start(ros):
+    with pytest.raises(NodeConfigError, match="safe_pose is not safe"):
+        ros.make(TransitionPlanner, robot="theo", pose_graph="none", safe_pose=list(ARMS_CROSSED["theo"]))
+    with pytest.raises(NodeConfigError, match="safe_pose needs 13 values"):
+        ros.make(TransitionPlanner, robot="theo", pose_graph="none", safe_pose=[0.0, 0.0])
