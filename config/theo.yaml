@@ -4,6 +4,8 @@
 # Types, bounds and descriptions are declared in the nodes (`ros2 param describe <node> <name>`); a bad value
 # is refused at start-up with the reason. Empty lists (e.g. skeleton.joints: []) cannot be typed in YAML:
 # leave such parameters out to keep their defaults.
+# Safety parameters (limits, tolerances, check switches, watchdog times) are read-only at run time: change them
+# here and restart the node.
 
 mocap_player:
   ros__parameters:
@@ -52,9 +54,12 @@ transition_planner:
     model_dir: ""
     pose_graph: ""                  # "" = <model_dir>/pose_graph.npz when present, "none" = straight lines only
     start_tolerance_rad: 0.02
-    stamp_reset_s: 1.0
+    stamp_ahead_s: 0.5              # a target stamp this far ahead of the clock is counted (never refused)
     resync_window_s: 0.05           # repeats of a held command within this time after re-planning: in flight
     merge_window_s: 0.0015          # leave a periodic command out when the next target is due within this [s]
+    dropout_s: 0.1                  # no target this long: hold (brake, then zero-velocity commands) [s]
+    ease_after_s: 2.0               # held this long: ease to safe_pose ([] = the neutral pose) [s]
+    ease_velocity_scale: 0.2        # fraction of the velocity limits for easing
     diagnostics_period_s: 1.0
 
 collision_guard:

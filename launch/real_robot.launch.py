@@ -4,8 +4,12 @@
         output_type:=joint_state source:=''        # '' = a live mocap bridge publishes /mocap/skeleton
 
 Parameters come from config/<robot>.yaml (or `params_file:=...`); `suite:=true` runs the nodes in one
-process. Publish `std_msgs/Bool true` on /lwl2/estop (latched) to stop. `launch` and `launch_ros` are
-imported inside generate_launch_description, so this file can be compiled and checked without them.
+process. E-stop: `ros2 topic pub /lwl2/estop std_msgs/msg/Bool "{data: true}"` (any QoS) or
+`ros2 service call /collision_guard/estop std_srvs/srv/Trigger`; it latches until a re-arm, after the release
+(`ros2 topic pub -t 3 /lwl2/estop std_msgs/msg/Bool "{data: false}"`):
+`ros2 service call /collision_guard/rearm std_srvs/srv/Trigger` (or `/lwl2/rearm`, std_msgs/Empty).
+`launch` and `launch_ros` are imported inside generate_launch_description, so this file can be compiled and
+checked without them.
 """
 
 ROBOT_NODES = ("retargeter", "transition_planner", "collision_guard", "robot_driver")

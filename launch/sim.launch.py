@@ -3,8 +3,9 @@
     ros2 launch lwl2_ros sim.launch.py robot:=theo source:=humanoid3d_punch gui:=false suite:=false
 
 Parameters come from config/<robot>.yaml (or `params_file:=...`); `suite:=true` runs all nodes in one
-process (lowest latency). `launch` and `launch_ros` are imported inside generate_launch_description, so
-this file can be compiled and checked without them.
+process (lowest latency). E-stop and re-arm as in real_robot.launch.py (`/lwl2/estop`, `/lwl2/rearm`, the
+nodes' `~/estop` and `~/rearm` services). `launch` and `launch_ros` are imported inside
+generate_launch_description, so this file can be compiled and checked without them.
 """
 
 SIM_NODES = ("mocap_player", "retargeter", "transition_planner", "collision_guard", "pybullet_sim")

@@ -1,8 +1,8 @@
 """End-to-end helpers: an in-test rclpy observer of the pipeline's topics, and bounded waits.
 
 The observer is an rclpy node in the test process, on its own rclpy Context with the same domain id and
-Fast DDS profile as the node processes; it records what arrives (receive time, message) and can publish the
-e-stop.
+Fast DDS profile as the node processes; it records what arrives (receive time, message), can publish the
+e-stop and call the nodes' services (re-arm).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ class Observer:
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Bool
 
-        from lwl2_ros.nodes.common import DIAG_QOS, DIAGNOSTICS, ESTOP, LATCHED_QOS
+        from lwl2_ros.nodes.common import DIAG_QOS, DIAGNOSTICS, ESTOP
 
         self.node = rclpy.create_node("e2e_observer", context=self.context)
         self.lock = threading.Lock()
@@ -53,7 +53,10 @@ class Observer:
         for topic in topics:
             self.watch(topic)
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self._keep(DIAGNOSTICS), DIAG_QOS)
-        self.estop_pub = self.node.create_publisher(Bool, ESTOP, LATCHED_QOS)
+        # the e-stop as `ros2 topic pub` sends it: reliable, volatile
+        self.estop_pub = self.node.create_publisher(Bool, ESTOP, QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE))
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._stop = threading.Event()
@@ -86,6 +89,21 @@ class Observer:
         wall = time.time()
         self.estop_pub.publish(self._bool(data=bool(on)))
         return wall
+
+    def trigger(self, service: str, timeout_s: float = 10.0):
+        """Call a std_srvs/Trigger service (e.g. `/collision_guard/rearm`); its response."""
+        from std_srvs.srv import Trigger
+
+        client = self.node.create_client(Trigger, service)
+        try:
+            if not wait_until(client.service_is_ready, timeout_s):
+                raise AssertionError(f"service {service} is not there")
+            future = client.call_async(Trigger.Request())
+            if not wait_until(future.done, timeout_s):
+                raise AssertionError(f"service {service} did not answer")
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
 
     def get(self, topic: str, since: float = 0.0) -> list[tuple[float, object]]:
         """(source time, message) of everything published on `topic` from `since` (time.time()) on."""

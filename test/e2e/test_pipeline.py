@@ -4,7 +4,8 @@ One chain for the module (starting six processes costs seconds on two cores): a 
 mocap_player → retargeter (a tiny trained model) → transition_planner → collision_guard → robot_driver →
 pybullet_sim as the robot's hardware (it takes the driver's output and publishes /joint_states). The tests
 run in file order on it and each first waits for the state it needs: safe commands from the bag, a
-restarted retargeter picked up, e-stop, a killed mocap source (hold), a killed guard (driver watchdog).
+restarted retargeter picked up, e-stop (release, re-arm), a killed mocap source (hold, then ease to the safe
+pose), a killed guard (driver watchdog).
 """
 
 from __future__ import annotations
@@ -122,14 +123,18 @@ def test_restarted_retargeter_is_picked_up(chain):
 
 
 def test_estop_stops_motion_within_one_period(chain, models_theo):
+    """An e-stop from a default (volatile) publisher stops the guard within one control period of reaching it
+    and the driver's output; the release alone keeps it stopped; a re-arm is refused while it is asserted;
+    after the release and the re-arm the motion comes back (the bag goes on)."""
     group, obs = chain
     kin, _ = models_theo
     period = kin.spec.control_period_s
     assert wait_until(lambda: _moving(obs, "/joint_commands", time.time() - 0.3), 15.0), "no motion to stop"
     log_from = len(group.get("collision_guard").log())
     t_e = obs.estop(True)
+    released = False
     try:
-        got = group.wait_for_log("collision_guard", r"\[(\d+\.\d+)\] \[collision_guard\]: e-stop: holding", 5.0,
+        got = group.wait_for_log("collision_guard", r"\[(\d+\.\d+)\] \[collision_guard\]: e-stop latched", 5.0,
                                  since=log_from)
         assert got, "the guard did not log the e-stop"
         delivery = float(got.group(1)) - t_e  # publish → the guard's callback (DDS on loaded CPUs)
@@ -148,10 +153,25 @@ def test_estop_stops_motion_within_one_period(chain, models_theo):
                                              f"e-stop, which reached the guard after {delivery * 1e3:.0f} ms")
         _, hw_q, _ = obs.positions(HW_TOPIC, t_e + delivery + period + 0.05)
         assert len(hw_q) > 10 and np.ptp(hw_q, axis=0).max() < 1e-12, "the driver's output moved under e-stop"
-    finally:
+        answer = obs.trigger("/collision_guard/rearm")
+        assert not answer.success and "still asserted" in answer.message, answer.message
         obs.estop(False)
+        released = True
+        t_rel = time.time()
+        time.sleep(1.0)  # released, not re-armed: still stopped
+        _, q, _ = obs.positions("/joint_commands", t_rel + 0.05)
+        _, hw_q, _ = obs.positions(HW_TOPIC, t_rel + 0.05)
+        assert len(q) > 10 and np.ptp(q, axis=0).max() < 1e-12, "the release alone restarted /joint_commands"
+        assert len(hw_q) > 10 and np.ptp(hw_q, axis=0).max() < 1e-12, "the release alone restarted the driver"
+    finally:
+        if not released:
+            obs.estop(False)
+    answer = obs.trigger("/collision_guard/rearm")
+    assert answer.success, answer.message
     t_r = time.time()
-    assert wait_until(lambda: _moving(obs, "/joint_commands", t_r), 15.0), "no motion after releasing the e-stop"
+    assert wait_until(lambda: _moving(obs, "/joint_commands", t_r), 15.0), "no motion after the re-arm"
+    _, q, _ = obs.positions(HW_TOPIC, t_r)
+    assert np.all(np.abs(np.diff(q, axis=0)) <= kin.velocity_limit * period + 1e-9)  # ramped, no jump
 
 
 def _still(obs: Observer, topic: str, since: float) -> bool:
@@ -159,14 +179,17 @@ def _still(obs: Observer, topic: str, since: float) -> bool:
     return len(q) > 10 and float(np.ptp(q, axis=0).max()) < 1e-9
 
 
-def test_killed_mocap_source_holds(chain, models_theo):
+def test_killed_mocap_source_holds_then_eases_to_the_safe_pose(chain, models_theo):
+    """Mocap dropout: the planner holds (`dropout_s`), then after `ease_after_s` eases to the safe pose (the
+    neutral pose) at `ease_velocity_scale` of the velocity limits and stays there."""
     group, obs = chain
     kin, checker = models_theo
+    period = kin.spec.control_period_s
     group.signal("mocap_player", 9)
     assert group.wait("mocap_player", 5.0) is not None
     t_kill = time.time()
-    # the planner reaches the last target and holds it: commands keep coming, unchanged
-    held = wait_until(lambda: _still(obs, "/joint_commands", time.time() - 0.5), 8.0, 0.1)
+    # the planner brakes and holds: commands keep coming, unchanged
+    held = wait_until(lambda: _still(obs, "/joint_commands", time.time() - 0.3), 8.0, 0.05)
     if not held:
         all_t, all_q, _ = obs.positions("/joint_commands", t_kill)
         steps = np.abs(np.diff(all_q, axis=0)).max(axis=1)
@@ -175,11 +198,23 @@ def test_killed_mocap_source_holds(chain, models_theo):
         _print_tails(group)
     assert held, "the commands still move (or stopped coming) without a mocap source"
     t_held = time.time()
-    time.sleep(1.0)
-    assert _still(obs, "/joint_commands", t_held), "the held commands moved again"
-    _, q, _ = obs.positions("/joint_commands", t_held)
-    assert checker.check(q[-1]).ok
-    print(f"killed mocap source: holding {t_held - t_kill:.2f} s after the kill")
+    safe = kin.neutral()
+
+    def at_safe_pose() -> bool:
+        _, q, _ = obs.positions("/joint_commands", time.time() - 0.3)
+        return len(q) > 10 and bool(np.all(np.abs(q - safe) < 1e-9))
+
+    assert wait_until(at_safe_pose, 10.0, 0.05), "the planner did not ease to the safe pose"
+    times, q, _ = obs.positions("/joint_commands", t_held - 0.3)
+    moved = np.flatnonzero(np.any(np.abs(np.diff(q, axis=0)) > 1e-12, axis=1))
+    assert moved.size, "no easing motion"
+    t_ease, t_safe = times[moved[0] + 1], times[moved[-1] + 1]
+    print(f"killed mocap source: holding {t_held - t_kill:.2f} s after the kill, easing from "
+          f"{t_ease - t_kill:.2f} s, at the safe pose {t_safe - t_kill:.2f} s")
+    t_last = obs.get("/lwl2/target")[-1][0]  # the last target (its publication time)
+    assert t_ease - t_last >= 0.1 + 2.0 - 0.005  # held for dropout_s + ease_after_s first
+    assert np.all(np.abs(np.diff(q, axis=0)) <= 0.2 * kin.velocity_limit * period + 1e-9)  # at 0.2 of the limits
+    assert all(checker.check(x).ok for x in q)
     assert not obs.get("/lwl2/target", t_kill + 0.2)
 
 

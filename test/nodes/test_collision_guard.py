@@ -8,7 +8,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from node_harness import ARMS_CROSSED, crossing, diagnostics_text, last_values
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Empty
 from visualization_msgs.msg import MarkerArray
 
 from lwl2_ros.core.exact_collision import FclExactChecker
@@ -261,15 +261,22 @@ def test_malformed_and_estop(ros):
     assert len(rig.out) == n + 5 and all(m.header.stamp == good.header.stamp for m in rig.out[n:])
 
     estop = ros.publisher(Bool, "/lwl2/estop", LATCHED_QOS)
-    assert ros.wait_matched(estop)
+    rearm = ros.publisher(Empty, "/lwl2/rearm")
+    assert ros.wait_matched(estop) and ros.wait_matched(rearm)
     estop.publish(Bool(data=True))
     assert ros.spin_until(lambda: rig.guard.estop)
     q = kin.neutral() + 0.5 * rig.step
     rig.send(q)
     assert all(np.array_equal(m.position, kin.neutral()) for m in rig.out)  # held under e-stop
-    estop.publish(Bool(data=False))
-    assert ros.spin_until(lambda: not rig.guard.estop)
+    estop.publish(Bool(data=False))  # released: still held until a re-arm
+    assert ros.spin_until(lambda: not rig.guard.latch.asserted)
     rig.send(q)
+    assert rig.guard.estop and all(np.array_equal(m.position, kin.neutral()) for m in rig.out)
+    rig.states.publish(rig.guard.joints.msg(kin.neutral()))  # where the robot stands (listened to under e-stop)
+    assert ros.spin_until(lambda: rig.guard.measured is not None)
+    rearm.publish(Empty())
+    assert ros.spin_until(lambda: not rig.guard.estop)
+    rig.send(q)  # checked against /joint_states, as a first command
     np.testing.assert_array_equal(rig.out[-1].position, q)
     for msg in rig.out:
         assert checker.is_feasible(np.array(msg.position))

@@ -1,5 +1,5 @@
 """pybullet_sim in rclpy: /joint_states follow /joint_commands, /robot_description latched, self-contacts
-counted, malformed commands reported and ignored, e-stop holds."""
+counted, malformed commands reported and ignored, e-stop holds until a re-arm."""
 
 from __future__ import annotations
 
@@ -48,13 +48,34 @@ def test_joint_states_follow_commands(ros):
     ros.spin_for(0.3)
     assert np.max(np.abs(controlled(states[-1], names) - target)) < 0.02  # still at the last good command
 
-    estop = ros.publisher(Bool, "/lwl2/estop", LATCHED_QOS)
-    assert ros.wait_matched(estop)
+    estop = ros.publisher(Bool, "/lwl2/estop")  # a default (volatile) publisher, as `ros2 topic pub`
+    assert ros.wait_matched(estop, 2)
     estop.publish(Bool(data=True))
     assert ros.spin_until(lambda: sim.estop)
     cmd.publish(sim.joints.msg(sim.models.kin.neutral()))
     ros.spin_for(0.3)
     assert np.max(np.abs(controlled(states[-1], names) - target)) < 0.02  # held under e-stop
+    estop.publish(Bool(data=False))  # released: still held until a re-arm
+    assert ros.spin_until(lambda: not sim.latch.asserted)
+    cmd.publish(sim.joints.msg(sim.models.kin.neutral()))
+    ros.spin_for(0.3)
+    assert sim.estop and np.max(np.abs(controlled(states[-1], names) - target)) < 0.02
+    answer = call_trigger(ros, "/pybullet_sim/rearm")
+    assert answer.success and not sim.estop
+    cmd.publish(sim.joints.msg(sim.models.kin.neutral()))
+    assert ros.spin_until(lambda: np.max(np.abs(controlled(states[-1], names) - sim.models.kin.neutral())) < 0.02,
+                          timeout=5.0)
+
+
+def call_trigger(ros, name: str):
+    """Call a std_srvs/Trigger service from the probe, spinning until the answer."""
+    from std_srvs.srv import Trigger
+
+    client = ros.probe.create_client(Trigger, name)
+    assert ros.spin_until(client.service_is_ready)
+    future = client.call_async(Trigger.Request())
+    assert ros.spin_until(future.done)
+    return future.result()
 
 
 def test_counts_self_contacts(ros):

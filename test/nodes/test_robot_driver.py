@@ -7,7 +7,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from node_harness import ARMS_CROSSED, diagnostics_text
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, Float64MultiArray
+from std_msgs.msg import Bool, Empty, Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS
@@ -115,7 +115,14 @@ def test_refuses_malformed_and_unsafe_commands_and_obeys_estop(ros):
     ros.spin_for(0.2)
     assert all(np.array_equal(m.position, good) for m in out) and driver.state == "estop"
     assert len(out) > 5  # the hold is repeated every period
-    estop.publish(Bool(data=False))
+    estop.publish(Bool(data=False))  # released: still holding until a re-arm
+    assert ros.spin_until(lambda: not driver.latch.asserted)
+    cmd.publish(driver.joints.msg(moved))
+    ros.spin_for(0.2)
+    assert driver.estop and all(np.array_equal(m.position, good) for m in out)
+    rearm = ros.publisher(Empty, "/lwl2/rearm")
+    assert ros.wait_matched(rearm)
+    rearm.publish(Empty())
     assert ros.spin_until(lambda: not driver.estop)
     cmd.publish(driver.joints.msg(moved))
     assert ros.spin_until(lambda: np.allclose(out[-1].position, moved))
