@@ -3,7 +3,8 @@
 Parameters `topics` and `types` (same length, `pkg/msg/Type`) name what to record; `output` is the bag
 folder to create (it must not exist). Messages are taken as CDR bytes (raw subscriptions, no
 deserialisation) and stamped with their receive time. Latched topics (`/robot_description`,
-`/lwl2/estop`, `*_info`) are subscribed transient local, so their last message is recorded too.
+`/lwl2/estop_state`, `*_info`) are subscribed transient local, so their last message is recorded too;
+`/lwl2/estop` is an ordinary (volatile) stream, so the e-stops of volatile publishers are recorded as well.
 The bag is closed on shutdown (SIGINT), which writes its metadata.yaml.
 
 Discovery is two-sided: a publisher can count the recorder as matched before the recorder's own
@@ -26,7 +27,7 @@ from std_msgs.msg import String
 from .common import (
     COMMANDS,
     DESCRIPTION,
-    ESTOP,
+    ESTOP_STATE,
     LATCHED_QOS,
     RECORDER_STATUS,
     SKELETON,
@@ -44,7 +45,7 @@ from .relay import message_class, message_class_error
 DEFAULT_TOPICS = [SKELETON, SKELETON_INFO, TARGET, COMMANDS, STATES]
 DEFAULT_TYPES = ["geometry_msgs/msg/PoseArray", "std_msgs/msg/String", "sensor_msgs/msg/JointState",
                  "sensor_msgs/msg/JointState", "sensor_msgs/msg/JointState"]
-LATCHED = (DESCRIPTION, ESTOP)
+LATCHED = (DESCRIPTION, ESTOP_STATE)
 DEEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 """Streams: reliable like the publishers, with a deep reader queue so a busy recorder loses nothing."""

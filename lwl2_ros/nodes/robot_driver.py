@@ -136,6 +136,7 @@ class RobotDriver(Node):
             self.description_pub = self.create_publisher(String, DESCRIPTION, LATCHED_QOS)
             self.description_pub.publish(String(data=kin.spec.urdf_path.read_text()))
         self.create_subscription(JointState, COMMANDS, self._on_command, STREAM_QOS)
+        self._stale: np.ndarray | None = None  # (n,) the last command under the e-stop, ignored after the re-arm
         self.latch = EstopLatch(self, self.report, self._on_estop)  # nodes/estop.py: any QoS, services, re-arm
         self.create_timer(self.period, self._tick, clock=steady_clock())
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
@@ -165,8 +166,14 @@ class RobotDriver(Node):
             self.report.problem("unsafe", f"{'; '.join(reasons[:3])}: ignored (keeping the last output)")
             return
         if self.estop:
+            self._stale = q  # (the guard's hold of the e-stop)
             self.report.problem("estop", "e-stop is active: command ignored", level=OK)
             return
+        if self._stale is not None:  # after a re-arm: holds of the e-stop still on their way are not followed
+            if np.array_equal(q, self._stale) and self.last_out is not None and not np.array_equal(q, self.last_out):
+                self.last_cmd_t = now  # (the chain is alive: hold, no watchdog)
+                return
+            self._stale = None
         self.last_cmd_t = now
         if self.gate.q is None or not self.gate.violations(q, now):
             self.state, self.goal, self.limiter = "relay", None, None
@@ -179,9 +186,12 @@ class RobotDriver(Node):
         self.state, self.goal = "catch_up", q
 
     def _on_estop(self, latched: bool) -> None:
-        """The e-stop latch closed (hold the last output at once) or was re-armed (hold until a command)."""
+        """The e-stop latch closed (hold the last output at once) or was re-armed (hold until a command; the
+        last command of the e-stop, the guard's hold, may still be on its way after the re-arm: it is not
+        followed, the guard starts again from where the robot is)."""
         self.estop = latched
         if latched:
+            self._stale = None
             self.state, self.goal, self.limiter = "estop", None, None
             if self.last_out is not None:
                 self._output(self.last_out, time.monotonic())

@@ -208,3 +208,48 @@ def test_refined_targets_track_better_and_stay_feasible(setup):
         errors[iterations] = float(np.mean(err))
         assert any(refined) == (iterations > 0)
     assert errors[2] < 0.8 * errors[0]
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_brake_comes_to_rest_within_the_acceleration_limit(setup, native):
+    """`brake` (the planner's dropout hold): from full speed along a line, the commands slow down at most at
+    the acceleration limit, every one checked, and come to rest near the stopping pose; at rest it stays."""
+    kin, checker, bank = setup
+    stream = StreamingRetargeter(checker, None, None, acceleration=40.0)  # type: ignore[arg-type]
+    if not native:
+        stream.limiter._native = None  # the Python limiter (the same steps)
+    target = kin.neutral().copy()
+    target[[0, 1, 7]] = [0.5, -1.2, 1.0]
+    assert checker.is_feasible(target) and stream.set_target(target) == ""
+    period = stream.limiter.period
+    commands = [stream.tick() for _ in range(12)]
+    assert np.max(np.abs(commands[-1].v) / kin.velocity_limit) > 0.5  # at speed
+    stream.brake()
+    assert stream.target is None and stream.mode == "hold"
+    stop = stream.waypoints[0]
+    commands += [stream.tick() for _ in range(60)]
+    q = np.array([c.q for c in commands])
+    v = np.array([c.v for c in commands])
+    assert not any(c.held for c in commands)
+    assert np.all(np.abs(np.diff(v, axis=0)) <= 40.0 * period + 1e-9)  # no velocity jump, braking included
+    assert np.all(np.abs(np.diff(q, axis=0)) <= kin.velocity_limit * period + 1e-12)
+    assert np.all(v[-10:] == 0) and np.allclose(q[-1], stop, atol=1e-9)
+    assert np.max(np.abs(target - q[-1])) > 0.1  # stopped on the way, not at the target
+    stream.brake()  # at rest: it stands where it is
+    np.testing.assert_array_equal(stream.waypoints[0], stream.q)
+
+
+def test_continue_from_keeps_the_velocity(setup):
+    """`continue_from` (the planner's switch between its full-speed and easing streams): the pose and the
+    velocity carry over (clipped to this stream's limits), no target."""
+    kin, checker, bank = setup
+    stream = StreamingRetargeter(checker, None, None, velocity_scale=0.2)  # type: ignore[arg-type]
+    q = kin.neutral().copy()
+    q[1] = -0.3
+    v = np.zeros(kin.n)
+    v[1], v[7] = 0.5, -5.0
+    stream.continue_from(q, v)
+    np.testing.assert_array_equal(stream.q, q)
+    np.testing.assert_allclose(stream.limiter.v, [0.5 if i == 1 else -0.2 * kin.velocity_limit[7] if i == 7 else 0
+                                                  for i in range(kin.n)])
+    assert stream.target is None and stream.waypoints == []

@@ -124,7 +124,11 @@ def test_refuses_malformed_and_unsafe_commands_and_obeys_estop(ros):
     assert ros.wait_matched(rearm)
     rearm.publish(Empty())
     assert ros.spin_until(lambda: not driver.estop)
-    cmd.publish(driver.joints.msg(moved))
+    cmd.publish(driver.joints.msg(moved))  # the command of the e-stop, late: not followed after the re-arm
+    ros.spin_for(0.2)
+    assert np.array_equal(out[-1].position, good) and driver.state == "hold"
+    moved[1] = 0.01
+    cmd.publish(driver.joints.msg(moved))  # a new one
     assert ros.spin_until(lambda: np.allclose(out[-1].position, moved))
 
 

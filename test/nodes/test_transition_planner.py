@@ -10,15 +10,18 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from node_harness import ARMS_CROSSED, PublishLog, diagnostics_text, last_values
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty
 
 from lwl2_ros.core.limits import STEP_TOLERANCE
 from lwl2_ros.nodes.common import DIAG_QOS, NodeConfigError, RobotModels, to_stamp
-from lwl2_ros.nodes.estop import COMMAND_QOS
 from lwl2_ros.nodes.transition_planner import TransitionPlanner
 
 NAME = "lwl2_ros/transition_planner"
+VOLATILE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+"""A default publisher's QoS (`ros2 topic pub`, most code)."""
 
 
 @pytest.fixture(scope="module")
@@ -113,8 +116,8 @@ def test_estop_holds_within_one_period_and_only_a_rearm_restarts(ros, judge):
     planner.pub = log
     target = pose(kin, r_arm_sh_p1=-1.2, l_arm_sh_p1=1.2)
     pub = ros.publisher(JointState, "/lwl2/target")
-    estop = ros.publisher(Bool, "/lwl2/estop", COMMAND_QOS[0])
-    rearm = ros.publisher(Empty, "/lwl2/rearm", COMMAND_QOS[0])
+    estop = ros.publisher(Bool, "/lwl2/estop", VOLATILE)
+    rearm = ros.publisher(Empty, "/lwl2/rearm", VOLATILE)
     assert ros.wait_matched(pub) and ros.wait_matched(estop, 2) and ros.wait_matched(rearm, 2)
     pub.publish(target_msg(planner, target, 10))
     assert ros.spin_until(lambda: len([e for e in log.log if np.any(np.abs(e[1].velocity) > 0.5)]) >= 5)
@@ -624,8 +627,7 @@ def test_safety_parameters_are_read_only(ros):
     safety = {"robot", "control_period_s", "velocity_scale", "acceleration", "lookahead_steps", "model_dir",
               "pose_graph", "start_tolerance_rad", "stamp_ahead_s", "follow_guard", "resync_window_s",
               "states_window_s", "merge_window_s", "dropout_s", "ease_after_s", "ease_velocity_scale", "safe_pose"}
-    assert set(planner.params.specs) == safety | writable
-    for name, spec in planner.params.specs.items():
+    for name, spec in sorted(planner.params.specs.items(), key=lambda item: item[0] not in safety | writable):
         before = planner.params[name]
         if spec.type == "bool":
             value = not before
@@ -648,6 +650,7 @@ def test_safety_parameters_are_read_only(ros):
             if before != []:  # (an empty array parameter stays unset)
                 got = planner.get_parameter(name).value
                 assert (list(got) if isinstance(before, list) else got) == before, name
+    assert set(planner.params.specs) == safety | writable  # every parameter is one or the other
 
 
 def test_an_unsafe_safe_pose_is_refused_at_start(ros):
