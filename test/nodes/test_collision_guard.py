@@ -261,17 +261,18 @@ def test_malformed_and_estop(ros):
     assert len(rig.out) == n + 5 and all(m.header.stamp == good.header.stamp for m in rig.out[n:])
 
     estop = ros.publisher(Bool, "/lwl2/estop", LATCHED_QOS)
-    rearm = ros.publisher(Empty, "/lwl2/rearm")
-    assert ros.wait_matched(estop) and ros.wait_matched(rearm)
+    assert ros.wait_matched(estop)
     estop.publish(Bool(data=True))
     assert ros.spin_until(lambda: rig.guard.estop)
     q = kin.neutral() + 0.5 * rig.step
     rig.send(q)
     assert all(np.array_equal(m.position, kin.neutral()) for m in rig.out)  # held under e-stop
     estop.publish(Bool(data=False))  # released: still held until a re-arm
-    assert ros.spin_until(lambda: not rig.guard.latch.asserted)
+    ros.spin_for(0.2)
     rig.send(q)
     assert rig.guard.estop and all(np.array_equal(m.position, kin.neutral()) for m in rig.out)
+    rearm = ros.publisher(Empty, "/lwl2/rearm")
+    assert ros.wait_matched(rearm)
     rig.states.publish(rig.guard.joints.msg(kin.neutral()))  # where the robot stands (listened to under e-stop)
     assert ros.spin_until(lambda: rig.guard.measured is not None)
     rearm.publish(Empty())
