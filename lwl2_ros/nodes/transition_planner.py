@@ -194,6 +194,8 @@ class TransitionPlanner(Node):
         self._target_gap: float | None = None  # the time between the last two accepted targets [s]
         self.merged = 0  # periodic commands left out because a target was due
         self._now = time.monotonic  # the clock of the command timing (a test can step it)
+        self._wall_clock = not self.get_clock().ros_time_is_active  # the node clock is the system clock (no
+        # use_sim_time): the stamp check reads time.time_ns(), ~30 times cheaper than a ROS clock call
         self.pub = self.create_publisher(JointState, PLANNED, PLANNED_QOS)
         self.create_subscription(JointState, TARGET, self._on_target, PIPELINE_QOS, raw=True)
         self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
@@ -303,7 +305,7 @@ class TransitionPlanner(Node):
         last, or one far ahead of this node's clock (not taken as the reference for the next ones)."""
         ahead = self.params["stamp_ahead_s"]
         if ahead > 0:
-            now_ns = self.get_clock().now().nanoseconds
+            now_ns = time.time_ns() if self._wall_clock else self.get_clock().now().nanoseconds
             if now_ns > 0 and ns - now_ns > ahead * 1e9:
                 self.report.problem("stamp", f"target stamp {ns / 1e9:.6f} s is {(ns - now_ns) / 1e9:.3f} s ahead "
                                     "of this node's clock: planned by arrival (stamps only carry latency)")
@@ -494,6 +496,7 @@ class TransitionPlanner(Node):
         self._times.append(time.perf_counter() - t0)
 
     def _diagnose(self) -> None:
+        self._wall_clock = not self.get_clock().ros_time_is_active  # (use_sim_time may change)
         times, self._times = self._times, []
         counts = self.report.counts
         values: dict = {"period_ms": self.period * 1e3, "commands": self.commands, "targets": self.targets,
