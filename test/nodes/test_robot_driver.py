@@ -7,7 +7,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from node_harness import ARMS_CROSSED, diagnostics_text
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, Float64MultiArray
+from std_msgs.msg import Bool, Empty, Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS
@@ -115,9 +115,20 @@ def test_refuses_malformed_and_unsafe_commands_and_obeys_estop(ros):
     ros.spin_for(0.2)
     assert all(np.array_equal(m.position, good) for m in out) and driver.state == "estop"
     assert len(out) > 5  # the hold is repeated every period
-    estop.publish(Bool(data=False))
-    assert ros.spin_until(lambda: not driver.estop)
+    estop.publish(Bool(data=False))  # released: still holding until a re-arm
+    ros.spin_for(0.2)
     cmd.publish(driver.joints.msg(moved))
+    ros.spin_for(0.2)
+    assert driver.estop and all(np.array_equal(m.position, good) for m in out)
+    rearm = ros.publisher(Empty, "/lwl2/rearm")
+    assert ros.wait_matched(rearm)
+    rearm.publish(Empty())
+    assert ros.spin_until(lambda: not driver.estop)
+    cmd.publish(driver.joints.msg(moved))  # the command of the e-stop, late: not followed after the re-arm
+    ros.spin_for(0.2)
+    assert np.array_equal(out[-1].position, good) and driver.state == "hold"
+    moved[1] = 0.01
+    cmd.publish(driver.joints.msg(moved))  # a new one
     assert ros.spin_until(lambda: np.allclose(out[-1].position, moved))
 
 
