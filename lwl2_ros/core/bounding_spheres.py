@@ -11,8 +11,23 @@ from .motion_bounds import centre_motion_bounds
 from .urdf_model import CollisionPrimitive
 
 
+def bounding_sphere(prim: CollisionPrimitive) -> tuple[np.ndarray, float]:
+    """Centre (3,) in the link frame and radius [m] of a sphere that contains the primitive: about its origin
+    for the primitive shapes (centred there), about the middle of its vertices' box for a mesh."""
+    if prim.kind == "mesh":
+        verts, _ = prim.mesh_geometry()  # (n, 3) geometry frame
+        centre = 0.5 * (verts.min(axis=0) + verts.max(axis=0))
+        radius = float(np.sqrt(((verts - centre) ** 2).sum(axis=1).max()))
+        return prim.origin[:3, :3] @ centre + prim.origin[:3, 3], radius
+    return prim.origin[:3, 3].copy(), bounding_radius(prim)
+
+
 def bounding_radius(prim: CollisionPrimitive) -> float:
-    """Radius [m] of a sphere about the primitive's origin that contains it (all shapes are centred there)."""
+    """Radius [m] of a sphere about the primitive's origin that contains it (shapes centred there; a mesh's
+    radius is about its own origin)."""
+    if prim.kind == "mesh":
+        verts, _ = prim.mesh_geometry()
+        return float(np.sqrt((verts**2).sum(axis=1).max()))
     if prim.kind == "box":
         return 0.5 * float(np.linalg.norm(prim.params))
     if prim.kind == "cylinder":
@@ -22,7 +37,7 @@ def bounding_radius(prim: CollisionPrimitive) -> float:
     if prim.kind == "sphere":
         return prim.params[0]
     raise UrdfError(f"link {prim.link!r}: no bounding sphere for {prim.kind!r} collision geometry (box, cylinder, "
-                    "capsule and sphere are supported)")
+                    "capsule, sphere and mesh are supported)")
 
 
 class BoundingSpheres:
@@ -44,13 +59,14 @@ class BoundingSpheres:
         self.primitives = [prims[n] for n in self.names]
         self.pairs = np.asarray(reference.pairs, dtype=int).reshape(-1, 2)  # (n_pairs, 2)
         self.frames = [kin.frame_id(link) for link in reference.links]  # (n_objects,) frame of each object
-        radii = np.array([bounding_radius(p) for p in self.primitives])  # (n_objects,)
+        spheres = [bounding_sphere(p) for p in self.primitives]
+        radii = np.array([r for _, r in spheres])  # (n_objects,)
         self.touching = radii[self.pairs[:, 0]] + radii[self.pairs[:, 1]]  # (n_pairs,) centre distance of contact
         # the frames carrying objects, once each; every object's centre in its frame (homogeneous); and the
         # pair difference matrix (+1 first object, -1 second), so the centres' distances are a few array ops
         frame_ids, self._frame_of = np.unique(np.array(self.frames), return_inverse=True)  # (n_f,), (n_o,)
         self._frame_ids = [int(f) for f in frame_ids]
-        self._centre_local = np.array([p.origin[:, 3] for p in self.primitives])  # (n_objects, 4)
+        self._centre_local = np.array([[*c, 1.0] for c, _ in spheres])  # (n_objects, 4) homogeneous, link frame
         self._pair_diff = np.zeros((len(self.pairs), len(self.names)))  # (n_pairs, n_objects)
         self._pair_diff[np.arange(len(self.pairs)), self.pairs[:, 0]] = 1.0
         self._pair_diff[np.arange(len(self.pairs)), self.pairs[:, 1]] -= 1.0

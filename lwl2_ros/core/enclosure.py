@@ -1,5 +1,9 @@
 """Do the capsules enclose the URDF collision geometry? If they do, a pose that is free by capsules is
-free by the exact geometry too, so resolving capsule collisions also clears the exact check."""
+free by the exact geometry too, so resolving capsule collisions also clears the exact check.
+
+Every collision object is convex as checked (boxes, cylinders, spheres, capsules; meshes are checked as
+their convex hulls), so it is enclosed when all its extreme points (corners, rims, poles; every vertex of a
+mesh) lie in one capsule of its link: a capsule is convex, so it then holds the object's whole hull."""
 
 from __future__ import annotations
 
@@ -14,8 +18,8 @@ from .urdf_model import CollisionPrimitive
 
 @dataclass(frozen=True)
 class EnclosureReport:
-    """Per collision primitive: how far its worst sample point sticks out of the link's capsules [m]
-    (≤ 0 when enclosed), or +inf when its link has no capsule."""
+    """Per collision primitive: how far its worst sample point sticks out of the link capsule that holds it
+    best [m] (≤ 0 when enclosed), or +inf when its link has no capsule."""
 
     excess: dict[str, float]
 
@@ -29,7 +33,10 @@ class EnclosureReport:
 
 
 def sample_points(prim: CollisionPrimitive, n_ring: int = 24) -> np.ndarray:
-    """(k, 3) points on the primitive's extremities in its link frame (corners, rims, poles)."""
+    """(k, 3) points on the primitive's extremities in its link frame (corners, rims, poles; every vertex of
+    a mesh)."""
+    if prim.kind == "mesh":
+        return prim.link_points()
     if prim.kind == "box":
         half = np.array(prim.params) / 2.0
         local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
@@ -49,8 +56,15 @@ def sample_points(prim: CollisionPrimitive, n_ring: int = 24) -> np.ndarray:
     return local @ prim.origin[:3, :3].T + prim.origin[:3, 3]
 
 
+def point_excess(points: np.ndarray, cap: CapsuleSpec) -> np.ndarray:
+    """(k,) how far each point (k, 3) (the capsule's link frame) lies outside the capsule [m] (≤ 0 inside)."""
+    a, b = np.array(cap.a), np.array(cap.b)
+    d, _, _ = closest_points_batch(points, points, np.broadcast_to(a, points.shape), np.broadcast_to(b, points.shape))
+    return d - cap.radius
+
+
 def check_enclosure(capsules: list[CapsuleSpec], primitives: list[CollisionPrimitive]) -> EnclosureReport:
-    """Excess of every collision primitive over the capsules of the same link."""
+    """Excess of every collision primitive over the one capsule of the same link that holds it best."""
     excess = {}
     for prim in primitives:
         own = [c for c in capsules if c.link == prim.link]
@@ -58,10 +72,5 @@ def check_enclosure(capsules: list[CapsuleSpec], primitives: list[CollisionPrimi
             excess[prim.name] = float("inf")
             continue
         pts = sample_points(prim)  # (k, 3)
-        best = np.full(len(pts), np.inf)
-        for cap in own:
-            a, b = np.array(cap.a), np.array(cap.b)
-            d, _, _ = closest_points_batch(pts, pts, np.broadcast_to(a, pts.shape), np.broadcast_to(b, pts.shape))
-            best = np.minimum(best, d - cap.radius)
-        excess[prim.name] = float(best.max())
+        excess[prim.name] = float(min(point_excess(pts, cap).max() for cap in own))
     return EnclosureReport(excess)

@@ -1,6 +1,10 @@
 """Exact self-collision checks of the URDF collision geometry, through two independent libraries of
 the FCL family: coal (inside Pinocchio) and python-fcl. Both use the same pair filter as the capsules,
-computed on this geometry, so the final safety gate can ask for a second opinion."""
+computed on this geometry, so the final safety gate can ask for a second opinion.
+
+Mesh collision elements are checked as their convex hulls by both (coal `Convex`, python-fcl `Convex`), as
+PyBullet does: a conservative superset of the mesh, and GJK on convex shapes also sees one body inside
+another, which a triangle-soup test would not. Theo's collision meshes are convex hulls already."""
 
 from __future__ import annotations
 
@@ -22,13 +26,18 @@ class CoalExactChecker:
     def __init__(self, kin: RobotKinematics, urdf: UrdfModel | None = None):
         self.kin = kin
         self.urdf = urdf or read_urdf(kin.spec.urdf_path)
-        try:
-            gm = pin.buildGeomFromUrdf(kin.model, str(kin.spec.urdf_path), pin.GeometryType.COLLISION)
+        try:  # relative mesh file names resolve against the URDF's folder
+            gm = pin.buildGeomFromUrdf(kin.model, str(kin.spec.urdf_path), pin.GeometryType.COLLISION,
+                                       package_dirs=[str(kin.spec.urdf_path.parent)])
         except (ValueError, RuntimeError) as err:
             raise UrdfError(f"robot {kin.spec.name!r}: collision geometry of {kin.spec.urdf_path} "
                             f"failed to load: {err}") from None
         if gm.ngeoms == 0:
             raise UrdfError(f"robot {kin.spec.name!r}: {kin.spec.urdf_path} has no collision geometry")
+        for obj in gm.geometryObjects:
+            if isinstance(obj.geometry, coal.BVHModelBase):  # a mesh: checked as its convex hull
+                obj.geometry.buildConvexHull(False, "Qt")
+                obj.geometry = obj.geometry.convex
         names = [g.name for g in gm.geometryObjects]
         links = [kin.model.frames[g.parentFrame].name for g in gm.geometryObjects]
         data = pin.GeometryData(gm)
@@ -70,7 +79,23 @@ class CoalExactChecker:
         return [self.pair_names[k] for k, r in enumerate(self.geometry_data.collisionResults) if r.isCollision()]
 
 
+def _fcl_convex(prim: CollisionPrimitive):
+    """python-fcl Convex of a mesh primitive's convex hull (geometry frame, scaled)."""
+    from scipy.spatial import ConvexHull
+
+    verts, _ = prim.mesh_geometry()
+    hull = ConvexHull(verts)
+    used = np.unique(hull.simplices)
+    index = np.full(len(verts), -1)
+    index[used] = np.arange(len(used))
+    tris = index[hull.simplices]  # (m, 3) into the hull's own vertices
+    faces = np.column_stack([np.full(len(tris), 3), tris]).reshape(-1)
+    return fcl.Convex(np.ascontiguousarray(verts[used]), len(tris), faces.astype(np.int64))
+
+
 def _fcl_shape(prim: CollisionPrimitive):
+    if prim.kind == "mesh":
+        return _fcl_convex(prim)
     if prim.kind == "box":
         return fcl.Box(*prim.params)
     if prim.kind == "cylinder":
@@ -79,7 +104,7 @@ def _fcl_shape(prim: CollisionPrimitive):
         return fcl.Capsule(prim.params[0], prim.params[1])
     if prim.kind == "sphere":
         return fcl.Sphere(prim.params[0])
-    raise UrdfError(f"link {prim.link!r}: the python-fcl check supports box, cylinder, capsule and sphere "
+    raise UrdfError(f"link {prim.link!r}: the python-fcl check supports box, cylinder, capsule, sphere and mesh "
                     f"collision geometry, not {prim.kind!r}")
 
 

@@ -1,10 +1,11 @@
-"""A small reader of the URDF facts this project needs outside Pinocchio: the link tree and the
-collision primitives. Pinocchio parses the same file independently for kinematics and coal."""
+"""A small reader of the URDF facts this project needs outside Pinocchio: the link tree, the collision
+primitives and the visual meshes. Pinocchio parses the same file independently for kinematics and coal."""
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -24,10 +25,11 @@ class JointInfo:
 
 @dataclass(frozen=True)
 class CollisionPrimitive:
-    """One <collision> element: shape kind, size parameters and its origin in the link frame.
+    """One <collision> (or <visual>) element: shape kind, size parameters and its origin in the link frame.
 
-    `params`: box → (x, y, z) full sizes; cylinder/capsule → (radius, length); sphere → (radius,).
-    `origin`: (4, 4) homogeneous transform link ← geometry.
+    `params`: box → (x, y, z) full sizes; cylinder/capsule → (radius, length); sphere → (radius,);
+    mesh → (sx, sy, sz) scale. `origin`: (4, 4) homogeneous transform link ← geometry. `mesh`: the mesh
+    file (absolute; a relative URDF file name is taken relative to the URDF's folder).
     """
 
     link: str
@@ -35,10 +37,39 @@ class CollisionPrimitive:
     kind: str
     params: tuple[float, ...]
     origin: np.ndarray = field(repr=False)
+    mesh: Path | None = None
 
     @property
     def name(self) -> str:
         return f"{self.link}_{self.index}"
+
+    def mesh_geometry(self) -> tuple[np.ndarray, np.ndarray]:
+        """A mesh primitive's vertices (n, 3) in its geometry frame (scaled) [m] and faces (m, 3)."""
+        if self.kind != "mesh" or self.mesh is None:
+            raise UrdfError(f"link {self.link!r}: collision object {self.name} is a {self.kind}, not a mesh")
+        verts, faces = _load_mesh(str(self.mesh))
+        return verts * np.asarray(self.params, dtype=float), faces
+
+    def link_points(self) -> np.ndarray:
+        """A mesh primitive's vertices (n, 3) in the link frame [m]."""
+        verts, _ = self.mesh_geometry()
+        return verts @ self.origin[:3, :3].T + self.origin[:3, 3]
+
+
+@lru_cache(maxsize=256)
+def _load_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (n, 3) and faces (m, 3) of a mesh file (trimesh; cached, read-only arrays)."""
+    import trimesh
+
+    try:
+        mesh = trimesh.load(path, force="mesh")
+    except (OSError, ValueError) as err:
+        raise UrdfError(f"mesh file {path} cannot be read: {err}") from None
+    verts, faces = np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=int)
+    if verts.ndim != 2 or len(verts) < 4 or not np.all(np.isfinite(verts)):
+        raise UrdfError(f"mesh file {path} has no usable vertices ({verts.shape})")
+    verts.flags.writeable = faces.flags.writeable = False
+    return verts, faces
 
 
 @dataclass(frozen=True)
@@ -50,6 +81,7 @@ class UrdfModel:
     root: str
     joints: dict[str, JointInfo]  # by child link
     collisions: list[CollisionPrimitive]
+    visuals: list[CollisionPrimitive] = field(default_factory=list)
 
     @property
     def links(self) -> list[str]:
@@ -89,8 +121,9 @@ def _primitive(link: str, index: int, element: ET.Element, path: Path) -> Collis
     geometry = element.find("geometry")
     shape = geometry[0] if geometry is not None and len(geometry) else None
     if shape is None:
-        raise UrdfError(f"{path}: link {link!r} has a <collision> without geometry")
+        raise UrdfError(f"{path}: link {link!r} has a <{element.tag}> without geometry")
     origin = _origin(element.find("origin"))
+    mesh = None
     try:
         if shape.tag == "box":
             params = tuple(float(v) for v in shape.get("size", "").split())
@@ -100,11 +133,21 @@ def _primitive(link: str, index: int, element: ET.Element, path: Path) -> Collis
             params = (float(shape.get("radius")), float(shape.get("length")))
         elif shape.tag == "sphere":
             params = (float(shape.get("radius")),)
+        elif shape.tag == "mesh":
+            params = tuple(float(v) for v in shape.get("scale", "1 1 1").split())
+            if len(params) != 3:
+                raise ValueError("mesh scale needs 3 numbers")
+            name = shape.get("filename") or ""
+            if not name or name.startswith("package://"):
+                raise ValueError(f"mesh filename {name!r}: give a path relative to the URDF (no package://)")
+            mesh = (path.parent / name).resolve()
+            if not mesh.is_file():
+                raise ValueError(f"mesh file {mesh} not found")
         else:
             params = ()
     except (TypeError, ValueError) as err:
         raise UrdfError(f"{path}: link {link!r}: bad {shape.tag} geometry ({err})") from None
-    return CollisionPrimitive(link, index, shape.tag, params, origin)
+    return CollisionPrimitive(link, index, shape.tag, params, origin, mesh)
 
 
 def read_urdf(path: str | Path) -> UrdfModel:
@@ -133,8 +176,13 @@ def read_urdf(path: str | Path) -> UrdfModel:
     roots = [name for name in link_names if name not in joints]
     if len(roots) != 1:
         raise UrdfError(f"URDF {path}: expected one root link, found {roots}")
-    collisions = []
+    collisions, visuals = [], []
     for link in robot.findall("link"):
         for index, element in enumerate(link.findall("collision")):
             collisions.append(_primitive(link.get("name"), index, element, path))
-    return UrdfModel(path, robot.get("name", path.stem), roots[0], joints, collisions)
+        for index, element in enumerate(link.findall("visual")):
+            try:
+                visuals.append(_primitive(link.get("name"), index, element, path))
+            except UrdfError:  # visuals are for display; one this reader cannot use is left out
+                continue
+    return UrdfModel(path, robot.get("name", path.stem), roots[0], joints, collisions, visuals)
