@@ -1,17 +1,23 @@
 #!/usr/bin/env python3
 """Author this project's robot model folders from the kinematic facts in ../shared/robots/kinematics.
 
-Writes, per robot, `models/<robot>/<robot>.urdf`, `capsules.yaml` and `robot.yaml`. No original URDF or
-mesh is copied: joints come from the tabulated joint facts, visual boxes from the mesh bounding boxes,
-and collision boxes are inscribed in the suggested capsules (clipped to the link's bounding box) so
-that the capsules enclose the URDF collision geometry by construction.
+Writes, per robot, `models/<robot>/<robot>.urdf`, `capsules.yaml` and `robot.yaml`: joints come from the
+tabulated joint facts, visual boxes from the mesh bounding boxes, and collision boxes are inscribed in the
+suggested capsules (clipped to the link's bounding box) so that the capsules enclose the URDF collision
+geometry by construction. That is COMAN's final geometry (no real meshes at hand).
+
+Theo has ROBOTIS' real meshes: after authoring its folder this runs `tools/fit_capsules.py` on it, which
+copies the meshes, fits the capsules to them and replaces the URDF's visual and collision geometry (see
+there). Both steps together regenerate the committed folders.
 
 Usage:  python tools/author_robot_models.py [--facts ../shared/robots/kinematics] [--out models]
+                                            [--description ../shared/robots/thormang3_description]
 """
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,11 +25,13 @@ import yaml
 
 ROBOTS = {
     # robot folder: (facts file, selection of controlled joints, display name)
-    "theo": ("theo_thormang3.yaml", "theo_13", "Theo (ROBOTIS THORMANG3 upper body)"),
+    "theo": ("theo_thormang3.yaml", "theo_13", "Theo (ROBOTIS THORMANG3 upper body)"),  # then fit_capsules.py
     "coman": ("coman.yaml", "coman_12", "COMAN (IIT/ADVR, upper body)"),
 }
 CROSS_FRACTION = 0.65  # half-width of an inscribed box's cross-section, as a fraction of the radius
 LINK_MASS_KG = 0.5  # placeholder inertial: these models are kinematic, not dynamic
+CLEARANCE_MARGIN_M = 0.01  # default clearance margin of a robot folder (README "Robot models": why 1 cm)
+FITTED = ("theo",)  # robots whose capsules tools/fit_capsules.py fits to the real meshes
 
 
 def fmt(values) -> str:
@@ -134,7 +142,7 @@ def author(robot: str, facts_dir: Path, out_dir: Path) -> None:
             "max_joints_apart": 2,
             "exclude_zero_pose_overlap": True,
             "allowed_pairs": [],
-            "clearance_margin_m": 0.0,
+            "clearance_margin_m": CLEARANCE_MARGIN_M,
         },
         "control_period_s": 0.008,
         "source": facts["source"],
@@ -150,9 +158,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--facts", type=Path, default=here.parent / "shared" / "robots" / "kinematics")
     parser.add_argument("--out", type=Path, default=here / "models")
+    parser.add_argument("--description", type=Path,
+                        default=here.parent / "shared" / "robots" / "thormang3_description",
+                        help="ROBOTIS' THORMANG3 description (xacro + meshes) for tools/fit_capsules.py")
     args = parser.parse_args()
     for robot in ROBOTS:
         author(robot, args.facts, args.out)
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import fit_capsules
+
+    for robot in FITTED:
+        fit_capsules.main(["--description", str(args.description), "--robot-dir", str(args.out / robot)])
 
 
 if __name__ == "__main__":
