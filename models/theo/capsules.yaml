@@ -1,86 +1,212 @@
 # Capsules: segment end points a, b in the link frame [m], radius [m].
 schema: 1
 robot: theo
-source: capsules_suggested of ../shared/robots/kinematics/theo_thormang3.yaml (link
-  frames)
+source: 'tools/fit_capsules.py: fitted to the visual meshes of ROBOTIS-GIT/ROBOTIS-THORMANG-Common @ c1159a16df
+  (meshes/, flattened thormang3.xacro); every vertex of each link''s mesh inside that link''s capsules (each mesh
+  face inside one capsule), end points on a 0.1 mm grid, radii rounded up'
 capsules:
-- name: pelvis
+- name: pelvis_0
   link: pelvis_link
-  a: [-0.015, -0.06, 0.065]
-  b: [-0.015, 0.06, 0.065]
-  radius: 0.08
-- name: chest_low
+  a: [-0.0491, -0.0025, 0.1018]
+  b: [0.0053, 0.0, 0.106]
+  radius: 0.068
+- name: pelvis_1
+  link: pelvis_link
+  a: [-0.0042, 0.0386, 0.053]
+  b: [-0.0042, -0.0386, 0.053]
+  radius: 0.1082
+- name: chest_0
   link: chest_link
-  a: [-0.017, -0.07, 0.06]
-  b: [-0.017, 0.07, 0.06]
-  radius: 0.075
-- name: chest_high
+  a: [-0.0206, -0.0222, 0.0646]
+  b: [-0.0204, 0.0219, 0.0646]
+  radius: 0.1118
+- name: chest_1
   link: chest_link
-  a: [-0.017, -0.075, 0.155]
-  b: [-0.017, 0.075, 0.155]
-  radius: 0.075
-- name: head
-  link: head_p_link
-  a: [0.019, 0.044, 0.02]
-  b: [0.019, 0.044, 0.09]
-  radius: 0.06
-- name: l_shoulder_block
-  link: l_arm_sh_p1_link
-  a: [-0.03, 0.045, -0.017]
-  b: [0.03, 0.045, -0.017]
-  radius: 0.045
-- name: r_shoulder_block
+  a: [-0.0349, 0.0265, 0.0881]
+  b: [-0.026, -0.0513, 0.0948]
+  radius: 0.1142
+- name: chest_2
+  link: chest_link
+  a: [-0.0222, -0.0951, 0.1643]
+  b: [-0.0215, 0.0934, 0.1623]
+  radius: 0.0767
+- name: r_arm_sh_p1_0
   link: r_arm_sh_p1_link
-  a: [-0.03, -0.045, -0.017]
-  b: [0.03, -0.045, -0.017]
-  radius: 0.045
-- name: l_shoulder_roll
-  link: l_arm_sh_r_link
-  a: [-0.09, 0.0, 0.0]
-  b: [-0.03, 0.0, 0.0]
-  radius: 0.033
-- name: r_shoulder_roll
+  a: [-0.063, -0.0145, 0.0007]
+  b: [-0.064, -0.0536, -0.0372]
+  radius: 0.0303
+- name: r_arm_sh_p1_1
+  link: r_arm_sh_p1_link
+  a: [0.0482, -0.0135, 0.0]
+  b: [-0.0542, -0.0135, 0.0]
+  radius: 0.0308
+- name: r_arm_sh_p1_2
+  link: r_arm_sh_p1_link
+  a: [0.057, -0.0145, 0.0007]
+  b: [0.058, -0.0536, -0.0372]
+  radius: 0.0303
+- name: r_arm_sh_r
   link: r_arm_sh_r_link
-  a: [-0.09, -0.0, 0.0]
-  b: [-0.03, -0.0, 0.0]
-  radius: 0.033
-- name: l_upper_arm
-  link: l_arm_sh_p2_link
-  a: [0.01, 0.04, 0.0]
-  b: [0.01, 0.165, 0.0]
-  radius: 0.055
-- name: r_upper_arm
+  a: [-0.0309, -0.0013, 0.0]
+  b: [-0.0877, -0.0013, 0.0]
+  radius: 0.0453
+- name: r_arm_sh_p2_0
   link: r_arm_sh_p2_link
-  a: [0.01, -0.04, 0.0]
-  b: [0.01, -0.165, 0.0]
-  radius: 0.055
-- name: l_forearm
-  link: l_arm_el_y_link
-  a: [0.02, 0.01, -0.057]
-  b: [0.125, 0.01, -0.057]
-  radius: 0.052
-- name: r_forearm
+  a: [0.01, -0.1696, 0.0489]
+  b: [0.0099, -0.1669, -0.0427]
+  radius: 0.0513
+- name: r_arm_sh_p2_1
+  link: r_arm_sh_p2_link
+  a: [-0.0, -0.0334, -0.0171]
+  b: [-0.0, -0.1228, 0.0]
+  radius: 0.045
+- name: r_arm_sh_p2_2
+  link: r_arm_sh_p2_link
+  a: [0.0, -0.1202, 0.0035]
+  b: [0.0, -0.0158, 0.0035]
+  radius: 0.0433
+- name: r_arm_el_y_0
   link: r_arm_el_y_link
-  a: [0.02, -0.01, -0.057]
-  b: [0.125, -0.01, -0.057]
-  radius: 0.052
-- name: l_wrist
-  link: l_arm_wr_y_link
-  a: [0.022, 0.0, -0.045]
-  b: [0.022, 0.0, -0.045]
-  radius: 0.048
-- name: r_wrist
+  a: [0.0041, -0.0041, -0.0846]
+  b: [0.0043, -0.0043, -0.0346]
+  radius: 0.0505
+- name: r_arm_el_y_1
+  link: r_arm_el_y_link
+  a: [0.0252, -0.0322, -0.057]
+  b: [0.1298, -0.03, -0.057]
+  radius: 0.0373
+- name: r_arm_el_y_2
+  link: r_arm_el_y_link
+  a: [0.1485, -0.0309, -0.045]
+  b: [0.1485, -0.0309, -0.069]
+  radius: 0.0292
+- name: r_arm_wr_r
+  link: r_arm_wr_r_link
+  a: [0.0225, -0.0, -0.0356]
+  b: [0.0243, -0.0, 0.0427]
+  radius: 0.0326
+- name: r_arm_wr_y_0
   link: r_arm_wr_y_link
-  a: [0.022, -0.0, -0.045]
-  b: [0.022, -0.0, -0.045]
-  radius: 0.048
-- name: l_hand
-  link: l_arm_wr_p_link
-  a: [0.02, 0.045, 0.0]
-  b: [0.115, 0.045, 0.0]
-  radius: 0.045
-- name: r_hand
+  a: [0.0003, 0.0, -0.074]
+  b: [0.0003, -0.0, -0.0215]
+  radius: 0.0329
+- name: r_arm_wr_y_1
+  link: r_arm_wr_y_link
+  a: [0.0447, -0.029, -0.045]
+  b: [0.0447, 0.0235, -0.045]
+  radius: 0.0329
+- name: r_arm_wr_p_0
   link: r_arm_wr_p_link
-  a: [0.02, -0.045, 0.0]
-  b: [0.115, -0.045, 0.0]
-  radius: 0.045
+  a: [0.0147, -0.0023, -0.0]
+  b: [0.0165, -0.0806, -0.0]
+  radius: 0.0327
+- name: r_arm_wr_p_1
+  link: r_arm_wr_p_link
+  a: [0.0755, -0.0627, -0.0]
+  b: [0.0755, -0.0273, -0.0]
+  radius: 0.0423
+- name: r_arm_grip
+  link: r_arm_grip_link
+  a: [0.0, -0.0002, -0.0]
+  b: [0.0816, -0.0334, -0.0]
+  radius: 0.0185
+- name: r_arm_grip_1
+  link: r_arm_grip_1_link
+  a: [0.0, 0.0002, -0.0]
+  b: [0.0816, 0.0334, -0.0]
+  radius: 0.0185
+- name: l_arm_sh_p1_0
+  link: l_arm_sh_p1_link
+  a: [-0.063, 0.0145, 0.0007]
+  b: [-0.064, 0.0536, -0.0372]
+  radius: 0.0303
+- name: l_arm_sh_p1_1
+  link: l_arm_sh_p1_link
+  a: [-0.0542, 0.0135, 0.0]
+  b: [0.0482, 0.0135, 0.0]
+  radius: 0.0308
+- name: l_arm_sh_p1_2
+  link: l_arm_sh_p1_link
+  a: [0.058, 0.0536, -0.0372]
+  b: [0.057, 0.0145, 0.0007]
+  radius: 0.0303
+- name: l_arm_sh_r
+  link: l_arm_sh_r_link
+  a: [-0.0309, 0.0013, -0.0]
+  b: [-0.0877, 0.0013, 0.0]
+  radius: 0.0453
+- name: l_arm_sh_p2_0
+  link: l_arm_sh_p2_link
+  a: [0.0, 0.1192, 0.0]
+  b: [-0.0, 0.0168, -0.0]
+  radius: 0.0457
+- name: l_arm_sh_p2_1
+  link: l_arm_sh_p2_link
+  a: [0.0106, 0.1689, 0.0489]
+  b: [0.0099, 0.1669, -0.0427]
+  radius: 0.0513
+- name: l_arm_el_y_0
+  link: l_arm_el_y_link
+  a: [0.0041, 0.0041, -0.0846]
+  b: [0.0043, 0.0043, -0.0346]
+  radius: 0.0505
+- name: l_arm_el_y_1
+  link: l_arm_el_y_link
+  a: [0.0252, 0.0322, -0.057]
+  b: [0.1298, 0.03, -0.057]
+  radius: 0.0373
+- name: l_arm_el_y_2
+  link: l_arm_el_y_link
+  a: [0.147, 0.03, -0.0703]
+  b: [0.1491, 0.03, -0.0457]
+  radius: 0.0288
+- name: l_arm_wr_r
+  link: l_arm_wr_r_link
+  a: [0.0243, -0.0, 0.0427]
+  b: [0.0225, -0.0, -0.0356]
+  radius: 0.0326
+- name: l_arm_wr_y_0
+  link: l_arm_wr_y_link
+  a: [0.0003, 0.0, -0.074]
+  b: [0.0003, 0.0, -0.0215]
+  radius: 0.0329
+- name: l_arm_wr_y_1
+  link: l_arm_wr_y_link
+  a: [0.0447, -0.0235, -0.045]
+  b: [0.0447, 0.029, -0.045]
+  radius: 0.0329
+- name: l_arm_wr_p_0
+  link: l_arm_wr_p_link
+  a: [0.0147, 0.0023, 0.0]
+  b: [0.0165, 0.0806, -0.0]
+  radius: 0.0326
+- name: l_arm_wr_p_1
+  link: l_arm_wr_p_link
+  a: [0.0755, 0.0273, 0.0]
+  b: [0.0755, 0.0627, 0.0]
+  radius: 0.0423
+- name: l_arm_grip
+  link: l_arm_grip_link
+  a: [0.0001, 0.0002, -0.0]
+  b: [0.0816, 0.0334, -0.0]
+  radius: 0.0185
+- name: l_arm_grip_1
+  link: l_arm_grip_1_link
+  a: [0.0001, -0.0002, 0.0]
+  b: [0.0816, -0.0334, -0.0]
+  radius: 0.0185
+- name: head_y
+  link: head_y_link
+  a: [-0.0, -0.0427, 0.0243]
+  b: [0.0, 0.0356, 0.0225]
+  radius: 0.0326
+- name: head_p_0
+  link: head_p_link
+  a: [-0.0, 0.045, 0.0979]
+  b: [-0.0, 0.0467, -0.0062]
+  radius: 0.0495
+- name: head_p_1
+  link: head_p_link
+  a: [0.0241, 0.0085, 0.0292]
+  b: [0.0505, 0.0586, 0.0292]
+  radius: 0.0547

@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Theo (ROBOTIS THORMANG3 upper body): authored by tools/author_robot_models.py from tabulated kinematic facts; see README.md. Primitive geometry only. -->
+<!-- Theo (ROBOTIS THORMANG3 upper body): authored by tools/author_robot_models.py from tabulated kinematic facts; geometry by tools/fit_capsules.py: visual = ROBOTIS' meshes, collision = convex hulls of the mesh parts (each inside one capsule); see README.md. -->
 <robot name="theo">
   <material name="body"><color rgba="0.75 0.75 0.78 1"/></material>
   <material name="shell"><color rgba="0.2 0.35 0.6 1"/></material>
@@ -10,13 +10,17 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="-0.015 0 0.063" rpy="0 0 0"/>
-      <geometry><box size="0.17 0.24 0.162"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_pelvis_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="-0.015 0 0.065" rpy="0 0 0"/>
-      <geometry><box size="0.104 0.181102 0.104"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/pelvis_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/pelvis_link_1.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="chest_link">
@@ -26,17 +30,21 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="-0.01725 0 0.0998" rpy="0 0 0"/>
-      <geometry><box size="0.1455 0.304 0.2584"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_chest_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="-0.017 0 0.06" rpy="0 0 0"/>
-      <geometry><box size="0.0975 0.197283 0.0975"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/chest_link_0.stl" scale="1 1 1"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.017 0 0.155" rpy="0 0 0"/>
-      <geometry><box size="0.0975 0.207283 0.0975"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/chest_link_1.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/chest_link_2.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="r_arm_sh_p1_link">
@@ -46,13 +54,21 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="-0.003 -0.04175 -0.0177" rpy="0 0 0"/>
-      <geometry><box size="0.126 0.0835 0.0894"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_r_arm_sh_p1_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="0 -0.045 -0.017" rpy="0 0 0"/>
-      <geometry><box size="0.09437 0.0585 0.0585"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_sh_p1_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_sh_p1_link_1.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_sh_p1_link_2.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="r_arm_sh_r_link">
@@ -62,13 +78,13 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="-0.06 -0.0045 0" rpy="0 0 0"/>
-      <geometry><box size="0.12 0.063 0.06"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_r_arm_sh_r_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="-0.06 -0 0" rpy="0 0 0"/>
-      <geometry><box size="0.0852047 0.0429 0.0429"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_sh_r_link_0.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="r_arm_sh_p2_link">
@@ -78,13 +94,21 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.01 -0.10525 0" rpy="0 0 0"/>
-      <geometry><box size="0.087 0.2105 0.12"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_r_arm_sh_p2_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="0.01 -0.1025 0" rpy="0 0 0"/>
-      <geometry><box size="0.0715 0.167008 0.0715"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_sh_p2_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_sh_p2_link_1.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_sh_p2_link_2.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="r_arm_el_y_link">
@@ -94,13 +118,21 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.0671 -0.0086 -0.057" rpy="0 0 0"/>
-      <geometry><box size="0.2078 0.0908 0.114"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_r_arm_el_y_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="0.0725 -0.01 -0.057" rpy="0 0 0"/>
-      <geometry><box size="0.144716 0.0676 0.0676"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_el_y_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_el_y_link_1.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_el_y_link_2.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="r_arm_wr_r_link">
@@ -110,10 +142,14 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.0282 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.0564 0.042 0.096"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_r_arm_wr_r_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_wr_r_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
   </link>
   <link name="r_arm_wr_y_link">
     <inertial>
@@ -122,13 +158,17 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.0225 0 -0.045" rpy="0 0 0"/>
-      <geometry><box size="0.087 0.09 0.09"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_r_arm_wr_y_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="0.022 -0 -0.045" rpy="0 0 0"/>
-      <geometry><box size="0.0624 0.0624 0.0366614"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_wr_y_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_wr_y_link_1.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="r_arm_wr_p_link">
@@ -138,13 +178,17 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.04325 -0.045 0" rpy="0 0 0"/>
-      <geometry><box size="0.1215 0.096 0.054"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_r_arm_wr_p_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="0.0675 -0.045 0" rpy="0 0 0"/>
-      <geometry><box size="0.073 0.0585 0.054"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_wr_p_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_wr_p_link_1.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="r_arm_grip_link">
@@ -154,10 +198,14 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.0384 -0.01135 0" rpy="0 0 0"/>
-      <geometry><box size="0.1034 0.0493 0.025"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_r_arm_grip_1_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_grip_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
   </link>
   <link name="r_arm_grip_1_link">
     <inertial>
@@ -166,10 +214,14 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.0384 0.01135 0" rpy="0 0 0"/>
-      <geometry><box size="0.1034 0.0493 0.025"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_r_arm_grip_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/r_arm_grip_1_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
   </link>
   <link name="l_arm_sh_p1_link">
     <inertial>
@@ -178,13 +230,21 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="-0.003 0.04175 -0.0177" rpy="0 0 0"/>
-      <geometry><box size="0.126 0.0835 0.0894"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_l_arm_sh_p1_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="0 0.045 -0.017" rpy="0 0 0"/>
-      <geometry><box size="0.09437 0.0585 0.0585"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_sh_p1_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_sh_p1_link_1.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_sh_p1_link_2.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="l_arm_sh_r_link">
@@ -194,13 +254,13 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="-0.06 0.0045 0" rpy="0 0 0"/>
-      <geometry><box size="0.12 0.063 0.06"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_l_arm_sh_r_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="-0.06 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.0852047 0.0429 0.0429"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_sh_r_link_0.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="l_arm_sh_p2_link">
@@ -210,13 +270,17 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.01 0.10525 0" rpy="0 0 0"/>
-      <geometry><box size="0.087 0.2105 0.12"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_l_arm_sh_p2_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="0.01 0.1025 0" rpy="0 0 0"/>
-      <geometry><box size="0.0715 0.167008 0.0715"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_sh_p2_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_sh_p2_link_1.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="l_arm_el_y_link">
@@ -226,13 +290,21 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.0671 0.0086 -0.057" rpy="0 0 0"/>
-      <geometry><box size="0.2078 0.0908 0.114"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_l_arm_el_y_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="0.0725 0.01 -0.057" rpy="0 0 0"/>
-      <geometry><box size="0.144716 0.0676 0.0676"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_el_y_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_el_y_link_1.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_el_y_link_2.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="l_arm_wr_r_link">
@@ -242,10 +314,14 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.0282 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.0564 0.042 0.096"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_l_arm_wr_r_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_wr_r_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
   </link>
   <link name="l_arm_wr_y_link">
     <inertial>
@@ -254,13 +330,17 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.0225 0 -0.045" rpy="0 0 0"/>
-      <geometry><box size="0.087 0.09 0.09"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_l_arm_wr_y_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="0.022 0 -0.045" rpy="0 0 0"/>
-      <geometry><box size="0.0624 0.0624 0.0366614"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_wr_y_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_wr_y_link_1.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="l_arm_wr_p_link">
@@ -270,13 +350,17 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.0433 0.045 0" rpy="0 0 0"/>
-      <geometry><box size="0.1214 0.096 0.054"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_l_arm_wr_p_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="0.0675 0.045 0" rpy="0 0 0"/>
-      <geometry><box size="0.073 0.0585 0.054"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_wr_p_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_wr_p_link_1.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="l_arm_grip_link">
@@ -286,10 +370,14 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.0384 0.01135 0" rpy="0 0 0"/>
-      <geometry><box size="0.1034 0.0493 0.025"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_l_arm_grip_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_grip_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
   </link>
   <link name="l_arm_grip_1_link">
     <inertial>
@@ -298,10 +386,14 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.0384 -0.01135 0" rpy="0 0 0"/>
-      <geometry><box size="0.1034 0.0493 0.025"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_l_arm_grip_1_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/l_arm_grip_1_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
   </link>
   <link name="head_y_link">
     <inertial>
@@ -310,10 +402,14 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0.0282" rpy="0 0 0"/>
-      <geometry><box size="0.042 0.096 0.0564"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_head_y_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/head_y_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
   </link>
   <link name="head_p_link">
     <inertial>
@@ -322,13 +418,17 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
     <visual>
-      <origin xyz="0.01895 0.044 0.05575" rpy="0 0 0"/>
-      <geometry><box size="0.0999 0.13 0.1535"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/robotis_head_p_link.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
-      <origin xyz="0.019 0.044 0.055" rpy="0 0 0"/>
-      <geometry><box size="0.078 0.078 0.115827"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/head_p_link_0.stl" scale="1 1 1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/collision/head_p_link_1.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="r_arm_end_link">
