@@ -63,5 +63,7 @@ def test_sphere_radius_of_unknown_geometry_is_refused():
     from lwl2_ros.core.errors import UrdfError
     from lwl2_ros.core.urdf_model import CollisionPrimitive
 
-    with pytest.raises(UrdfError, match="no bounding sphere for 'mesh'"):
-        bounding_radius(CollisionPrimitive("hand", 0, "mesh", (), np.eye(4)))
+    with pytest.raises(UrdfError, match="no bounding sphere for 'cone'"):
+        bounding_radius(CollisionPrimitive("hand", 0, "cone", (), np.eye(4)))
+    with pytest.raises(UrdfError, match="not a mesh"):  # a mesh primitive without its file
+        bounding_radius(CollisionPrimitive("hand", 0, "mesh", (1.0, 1.0, 1.0), np.eye(4)))

@@ -32,7 +32,12 @@ def test_loads_in_pinocchio_pybullet_and_fcl(name, models):
     with PyBulletRobot(kin.spec) as sim:
         assert set(kin.spec.controlled_joints) <= set(sim.joint_index)
         sim.set_pose(kin.neutral())
-        assert sim.self_contacts() == []
+        # at q = 0 only pairs the filter skips may touch (Theo's closed gripper fingers do, on one rigid body)
+        assert sim.self_contacts(exact.link_pairs) == []
+        skipped = {frozenset((a, b)) for a, b, _ in exact.selection.excluded}
+        names = dict(zip(exact.names, exact.links))
+        skipped_links = {frozenset((names[a], names[b])) for a, b in map(tuple, skipped) if a in names and b in names}
+        assert all(frozenset(c) in skipped_links for c in sim.self_contacts())
         sim.set_pose(np.array(ARMS_CROSSED[name]))
         contacts = sim.self_contacts(exact.link_pairs)
         assert contacts and all(frozenset(c) in exact.link_pairs for c in contacts)
