@@ -8,7 +8,7 @@ the xacro with the `xacro` package, takes every visual mesh of a link Theo model
 - a link's mesh is cut into parts by planes (1 part, or 2 to 4 slabs of equal width along the link
   frame's x, y or z; the faces go by their centroid), one capsule per part, then refined Lloyd-style (each
   face goes to the capsule it fits best, the capsules are refitted) while the union volume shrinks; the
-  cut kept is the one with the smallest union volume + EXTRA_CAPSULE_COST (200 cm³) per capsule beyond
+  cut kept is the one with the smallest union volume + EXTRA_CAPSULE_COST (600 cm³) per capsule beyond
   one (a capsule more costs checked pairs; it must save that much volume);
 - a part's capsule is the smallest-volume capsule holding every vertex of the part's faces (SLSQP from
   several starts, over the part's convex-hull vertices: the farthest point of a convex set from a
@@ -55,7 +55,7 @@ from scipy.spatial.transform import Rotation
 REPO = "ROBOTIS-GIT/ROBOTIS-THORMANG-Common"
 COMMIT = "c1159a16dfdca00db1c9b00fed78c2e116e338a9"
 GRID = 1e-4  # end points rounded to, radius rounded up to [m]
-EXTRA_CAPSULE_COST = 2e-4  # [m³] a capsule more on a link must cut the link's union volume by this much
+EXTRA_CAPSULE_COST = 6e-4  # [m³] a capsule more on a link must cut the link's union volume by this much
 MAX_SLABS = 4
 UNION_SAMPLES = 40_000  # Monte Carlo points for a union volume (fixed seed: the fit is deterministic)
 LLOYD_ROUNDS = 8

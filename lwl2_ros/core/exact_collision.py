@@ -36,7 +36,7 @@ class CoalExactChecker:
             raise UrdfError(f"robot {kin.spec.name!r}: {kin.spec.urdf_path} has no collision geometry")
         for obj in gm.geometryObjects:
             if isinstance(obj.geometry, coal.BVHModelBase):  # a mesh: checked as its convex hull
-                obj.geometry.buildConvexHull(False, "Qt")
+                obj.geometry.buildConvexHull(True, "Qt")
                 obj.geometry = obj.geometry.convex
         names = [g.name for g in gm.geometryObjects]
         links = [kin.model.frames[g.parentFrame].name for g in gm.geometryObjects]

@@ -21,7 +21,7 @@ collision:
   max_joints_apart: 2
   exclude_zero_pose_overlap: true
   allowed_pairs: []
-  clearance_margin_m: 0.0
+  clearance_margin_m: 0.01
 control_period_s: 0.008
 source:
   repo: ADVRHumanoids/iit-coman-ros-pkg

@@ -30,21 +30,11 @@ capsules:
   a: [-0.0222, -0.0951, 0.1643]
   b: [-0.0215, 0.0934, 0.1623]
   radius: 0.0767
-- name: r_arm_sh_p1_0
+- name: r_arm_sh_p1
   link: r_arm_sh_p1_link
-  a: [-0.063, -0.0145, 0.0007]
-  b: [-0.064, -0.0536, -0.0372]
-  radius: 0.0303
-- name: r_arm_sh_p1_1
-  link: r_arm_sh_p1_link
-  a: [0.0482, -0.0135, 0.0]
-  b: [-0.0542, -0.0135, 0.0]
-  radius: 0.0308
-- name: r_arm_sh_p1_2
-  link: r_arm_sh_p1_link
-  a: [0.057, -0.0145, 0.0007]
-  b: [0.058, -0.0536, -0.0372]
-  radius: 0.0303
+  a: [-0.0497, -0.0378, -0.0148]
+  b: [0.0437, -0.0378, -0.0148]
+  radius: 0.0587
 - name: r_arm_sh_r
   link: r_arm_sh_r_link
   a: [-0.0309, -0.0013, 0.0]
@@ -52,59 +42,39 @@ capsules:
   radius: 0.0453
 - name: r_arm_sh_p2_0
   link: r_arm_sh_p2_link
-  a: [0.01, -0.1696, 0.0489]
-  b: [0.0099, -0.1669, -0.0427]
-  radius: 0.0513
+  a: [-0.0001, -0.1542, -0.0]
+  b: [0.023, -0.18, 0.0005]
+  radius: 0.0683
 - name: r_arm_sh_p2_1
   link: r_arm_sh_p2_link
-  a: [-0.0, -0.0334, -0.0171]
-  b: [-0.0, -0.1228, 0.0]
-  radius: 0.045
-- name: r_arm_sh_p2_2
-  link: r_arm_sh_p2_link
-  a: [0.0, -0.1202, 0.0035]
-  b: [0.0, -0.0158, 0.0035]
-  radius: 0.0433
+  a: [-0.0, -0.1192, -0.0]
+  b: [0.0, -0.0168, 0.0]
+  radius: 0.0457
 - name: r_arm_el_y_0
   link: r_arm_el_y_link
-  a: [0.0041, -0.0041, -0.0846]
-  b: [0.0043, -0.0043, -0.0346]
-  radius: 0.0505
+  a: [0.1173, -0.03, -0.057]
+  b: [0.0155, -0.0097, -0.0604]
+  radius: 0.0566
 - name: r_arm_el_y_1
   link: r_arm_el_y_link
-  a: [0.0252, -0.0322, -0.057]
-  b: [0.1298, -0.03, -0.057]
-  radius: 0.0373
-- name: r_arm_el_y_2
-  link: r_arm_el_y_link
-  a: [0.1485, -0.0309, -0.045]
-  b: [0.1485, -0.0309, -0.069]
-  radius: 0.0292
+  a: [0.0, -0.0, -0.1049]
+  b: [0.0, 0.0, -0.0146]
+  radius: 0.0378
 - name: r_arm_wr_r
   link: r_arm_wr_r_link
   a: [0.0225, -0.0, -0.0356]
   b: [0.0243, -0.0, 0.0427]
   radius: 0.0326
-- name: r_arm_wr_y_0
+- name: r_arm_wr_y
   link: r_arm_wr_y_link
-  a: [0.0003, 0.0, -0.074]
-  b: [0.0003, -0.0, -0.0215]
-  radius: 0.0329
-- name: r_arm_wr_y_1
-  link: r_arm_wr_y_link
-  a: [0.0447, -0.029, -0.045]
-  b: [0.0447, 0.0235, -0.045]
-  radius: 0.0329
-- name: r_arm_wr_p_0
+  a: [0.045, -0.0026, -0.045]
+  b: [-0.0, -0.0, -0.0476]
+  radius: 0.0508
+- name: r_arm_wr_p
   link: r_arm_wr_p_link
-  a: [0.0147, -0.0023, -0.0]
-  b: [0.0165, -0.0806, -0.0]
-  radius: 0.0327
-- name: r_arm_wr_p_1
-  link: r_arm_wr_p_link
-  a: [0.0755, -0.0627, -0.0]
-  b: [0.0755, -0.0273, -0.0]
-  radius: 0.0423
+  a: [0.0049, -0.0446, 0.0]
+  b: [0.078, -0.045, 0.0]
+  radius: 0.0527
 - name: r_arm_grip
   link: r_arm_grip_link
   a: [0.0, -0.0002, -0.0]
@@ -115,21 +85,11 @@ capsules:
   a: [0.0, 0.0002, -0.0]
   b: [0.0816, 0.0334, -0.0]
   radius: 0.0185
-- name: l_arm_sh_p1_0
+- name: l_arm_sh_p1
   link: l_arm_sh_p1_link
-  a: [-0.063, 0.0145, 0.0007]
-  b: [-0.064, 0.0536, -0.0372]
-  radius: 0.0303
-- name: l_arm_sh_p1_1
-  link: l_arm_sh_p1_link
-  a: [-0.0542, 0.0135, 0.0]
-  b: [0.0482, 0.0135, 0.0]
-  radius: 0.0308
-- name: l_arm_sh_p1_2
-  link: l_arm_sh_p1_link
-  a: [0.058, 0.0536, -0.0372]
-  b: [0.057, 0.0145, 0.0007]
-  radius: 0.0303
+  a: [-0.0497, 0.0378, -0.0148]
+  b: [0.0437, 0.0378, -0.0148]
+  radius: 0.0587
 - name: l_arm_sh_r
   link: l_arm_sh_r_link
   a: [-0.0309, 0.0013, -0.0]
@@ -147,44 +107,29 @@ capsules:
   radius: 0.0513
 - name: l_arm_el_y_0
   link: l_arm_el_y_link
-  a: [0.0041, 0.0041, -0.0846]
-  b: [0.0043, 0.0043, -0.0346]
-  radius: 0.0505
+  a: [0.0, 0.0, -0.1049]
+  b: [-0.0, 0.0, -0.0146]
+  radius: 0.0378
 - name: l_arm_el_y_1
   link: l_arm_el_y_link
-  a: [0.0252, 0.0322, -0.057]
-  b: [0.1298, 0.03, -0.057]
-  radius: 0.0373
-- name: l_arm_el_y_2
-  link: l_arm_el_y_link
-  a: [0.147, 0.03, -0.0703]
-  b: [0.1491, 0.03, -0.0457]
-  radius: 0.0288
+  a: [0.0086, 0.0111, -0.0531]
+  b: [0.1222, 0.03, -0.057]
+  radius: 0.0519
 - name: l_arm_wr_r
   link: l_arm_wr_r_link
   a: [0.0243, -0.0, 0.0427]
   b: [0.0225, -0.0, -0.0356]
   radius: 0.0326
-- name: l_arm_wr_y_0
+- name: l_arm_wr_y
   link: l_arm_wr_y_link
-  a: [0.0003, 0.0, -0.074]
-  b: [0.0003, 0.0, -0.0215]
-  radius: 0.0329
-- name: l_arm_wr_y_1
-  link: l_arm_wr_y_link
-  a: [0.0447, -0.0235, -0.045]
-  b: [0.0447, 0.029, -0.045]
-  radius: 0.0329
-- name: l_arm_wr_p_0
+  a: [-0.0, 0.0, -0.0476]
+  b: [0.045, 0.0026, -0.045]
+  radius: 0.0508
+- name: l_arm_wr_p
   link: l_arm_wr_p_link
-  a: [0.0147, 0.0023, 0.0]
-  b: [0.0165, 0.0806, -0.0]
-  radius: 0.0326
-- name: l_arm_wr_p_1
-  link: l_arm_wr_p_link
-  a: [0.0755, 0.0273, 0.0]
-  b: [0.0755, 0.0627, 0.0]
-  radius: 0.0423
+  a: [0.005, 0.0446, -0.0]
+  b: [0.078, 0.045, -0.0]
+  radius: 0.0527
 - name: l_arm_grip
   link: l_arm_grip_link
   a: [0.0001, 0.0002, -0.0]

@@ -62,14 +62,6 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="meshes/collision/r_arm_sh_p1_link_0.stl" scale="1 1 1"/></geometry>
     </collision>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="meshes/collision/r_arm_sh_p1_link_1.stl" scale="1 1 1"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="meshes/collision/r_arm_sh_p1_link_2.stl" scale="1 1 1"/></geometry>
-    </collision>
   </link>
   <link name="r_arm_sh_r_link">
     <inertial>
@@ -106,10 +98,6 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="meshes/collision/r_arm_sh_p2_link_1.stl" scale="1 1 1"/></geometry>
     </collision>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="meshes/collision/r_arm_sh_p2_link_2.stl" scale="1 1 1"/></geometry>
-    </collision>
   </link>
   <link name="r_arm_el_y_link">
     <inertial>
@@ -129,10 +117,6 @@
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="meshes/collision/r_arm_el_y_link_1.stl" scale="1 1 1"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="meshes/collision/r_arm_el_y_link_2.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="r_arm_wr_r_link">
@@ -166,10 +150,6 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="meshes/collision/r_arm_wr_y_link_0.stl" scale="1 1 1"/></geometry>
     </collision>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="meshes/collision/r_arm_wr_y_link_1.stl" scale="1 1 1"/></geometry>
-    </collision>
   </link>
   <link name="r_arm_wr_p_link">
     <inertial>
@@ -185,10 +165,6 @@
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="meshes/collision/r_arm_wr_p_link_0.stl" scale="1 1 1"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="meshes/collision/r_arm_wr_p_link_1.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="r_arm_grip_link">
@@ -237,14 +213,6 @@
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="meshes/collision/l_arm_sh_p1_link_0.stl" scale="1 1 1"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="meshes/collision/l_arm_sh_p1_link_1.stl" scale="1 1 1"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="meshes/collision/l_arm_sh_p1_link_2.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="l_arm_sh_r_link">
@@ -302,10 +270,6 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="meshes/collision/l_arm_el_y_link_1.stl" scale="1 1 1"/></geometry>
     </collision>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="meshes/collision/l_arm_el_y_link_2.stl" scale="1 1 1"/></geometry>
-    </collision>
   </link>
   <link name="l_arm_wr_r_link">
     <inertial>
@@ -338,10 +302,6 @@
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="meshes/collision/l_arm_wr_y_link_0.stl" scale="1 1 1"/></geometry>
     </collision>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="meshes/collision/l_arm_wr_y_link_1.stl" scale="1 1 1"/></geometry>
-    </collision>
   </link>
   <link name="l_arm_wr_p_link">
     <inertial>
@@ -357,10 +317,6 @@
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="meshes/collision/l_arm_wr_p_link_0.stl" scale="1 1 1"/></geometry>
-    </collision>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="meshes/collision/l_arm_wr_p_link_1.stl" scale="1 1 1"/></geometry>
     </collision>
   </link>
   <link name="l_arm_grip_link">
