@@ -41,16 +41,20 @@ def test_zero_pose_is_free_and_arms_crossed_collide(robot_name, models):
     crossed = caps.check(np.array(ARMS_CROSSED[robot_name]))
     assert not crossed.collision_free
     assert crossed.min_distance < -0.01
-    assert any("hand" in p for p in crossed.colliding)
+    assert any(("hand" in p or "wr_p" in p) for p in crossed.colliding)  # COMAN's r_hand, Theo's *_arm_wr_p
 
 
 def test_pair_counts_and_filter_reasons(models):
     theo = models("theo")[1]
-    assert len(theo.capsules) == 16 and len(theo.pairs) == 90
+    # Theo: 30 capsules fitted to ROBOTIS' meshes (tools/fit_capsules.py), 338 pairs pass the filter
+    assert len(theo.capsules) == 30 and len(theo.pairs) == 338
     reasons = {frozenset((a, b)): why for a, b, why in theo.selection.excluded}
-    assert reasons[frozenset(("chest_low", "chest_high"))] == "same link"
-    assert "joint(s) apart" in reasons[frozenset(("pelvis", "chest_low"))]
-    assert reasons[frozenset(("l_upper_arm", "l_forearm"))] == "1 joint(s) apart"
+    assert reasons[frozenset(("chest_0", "chest_1"))] == "same link"
+    assert "joint(s) apart" in reasons[frozenset(("pelvis_0", "chest_0"))]
+    assert reasons[frozenset(("l_arm_sh_p2_0", "l_arm_el_y_0"))] == "1 joint(s) apart"
+    assert reasons[frozenset(("l_arm_wr_p", "l_arm_grip"))] == "same link" or \
+        reasons[frozenset(("l_arm_wr_p", "l_arm_grip"))] == "1 joint(s) apart"
+    assert not any(why.startswith("overlap") for why in reasons.values())  # no fitted capsules touch at q = 0
     coman = models("coman")[1]
     why = {frozenset((a, b)): w for a, b, w in coman.selection.excluded}
     assert why[frozenset(("r_elbow_forearm", "r_hand"))].startswith("rigid")  # wrist joints are locked
@@ -72,10 +76,10 @@ def test_margin_and_allow_list(models):
 def test_allowed_pairs_from_robot_yaml(tmp_path):
     folder = tmp_path / "theo"
     shutil.copytree(load_robot("theo").folder, folder)
-    text = (folder / "robot.yaml").read_text().replace("allowed_pairs: []", "allowed_pairs: [[head, l_hand]]")
+    text = (folder / "robot.yaml").read_text().replace("allowed_pairs: []", "allowed_pairs: [[head_p_0, l_arm_wr_p]]")
     (folder / "robot.yaml").write_text(text)
     caps = CapsuleModel(RobotKinematics(load_robot(folder)))
-    assert len(caps.pairs) == 89 and "head|l_hand" not in caps.pair_names
+    assert len(caps.pairs) == 337 and "l_arm_wr_p|head_p_0" not in caps.pair_names
 
 
 @pytest.mark.parametrize("content, match", [
