@@ -48,6 +48,7 @@ def capsule_urdf(caps: CapsuleModel) -> str:
         centre = (a + b) / 2.0
         ET.SubElement(joint, "origin", xyz=" ".join(f"{v:.9g}" for v in centre),
                       rpy=" ".join(f"{v:.12g}" for v in rpy))
+    ET.indent(robot)  # one element per line: PyBullet's URDF reader fails on very long lines
     return ET.tostring(robot, encoding="unicode")
 
 
