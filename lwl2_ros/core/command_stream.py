@@ -12,6 +12,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .feasibility import FeasibilityChecker
+from .limits import STEP_TOLERANCE
 from .native import native_limiter
 
 DEFAULT_ACCELERATION = 40.0  # rad/s², every joint
@@ -109,7 +110,7 @@ class CommandLimiter:
         if not self.check:
             self.v, self.q = step / dt, q_next
             return Command(self.q.copy(), self.v.copy(), False)
-        within = bool((np.abs(step) <= self.vmax * dt + 1e-12).all())
+        within = bool((np.abs(step) <= self.vmax * dt + STEP_TOLERANCE).all())
         clearance = self.checker.feasible_clearance(q_next) if within else None
         if clearance is not None:  # fast path; the full report only to say why
             self.v, self.q, self.clearance = step / dt, q_next, clearance

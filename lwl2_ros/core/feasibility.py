@@ -14,6 +14,7 @@ from . import native as native_ext
 from .capsules import CapsuleModel
 from .exact_collision import CoalExactChecker, FclExactChecker
 from .kinematics import RobotKinematics
+from .limits import LIMIT_TOLERANCE, STEP_TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -42,13 +43,14 @@ class FeasibilityChecker:
         self.capsules = capsules or CapsuleModel(kin)
         self.exact = exact or CoalExactChecker(kin, self.capsules.urdf)
         self.fcl = FclExactChecker(kin, self.exact) if second_opinion else None
-        self._lower, self._upper = kin.lower, kin.upper
-        self._limits = list(zip(kin.lower.tolist(), kin.upper.tolist()))  # [(lower, upper)] as floats
+        self._lower, self._upper = kin.lower - LIMIT_TOLERANCE, kin.upper + LIMIT_TOLERANCE  # (n,) the tested box
+        self._limits = list(zip(self._lower.tolist(), self._upper.tolist()))  # [(lower, upper)] as floats
         use_native = native_ext.available() if native is None else native
         self.native = native_ext.native_robot(self) if use_native else None  # the extension's Robot, or None
 
     def within_limits(self, q: np.ndarray) -> bool:
-        """The verdict's limits test: every joint within [lower, upper] (no tolerance; NaN is outside).
+        """The verdict's limits test: every joint within [lower - LIMIT_TOLERANCE, upper + LIMIT_TOLERANCE] (NaN is
+        outside), the same test as the full report's and the native extension's.
 
         Plain float comparisons: a dozen of them cost less than four numpy calls, most of all right after
         the CPU idled (see the README on the cold penalty)."""
@@ -95,10 +97,11 @@ class FeasibilityChecker:
             return FeasibilityReport(False, float("nan"), [f"pose of shape {q.shape} with non-finite values"
                                                            if q.shape == (self.kin.n,) else
                                                            f"pose has shape {q.shape}, expected ({self.kin.n},)"])
-        out = np.flatnonzero((q < self._lower - 1e-12) | (q > self._upper + 1e-12))
+        out = np.flatnonzero(~((self._lower <= q) & (q <= self._upper)))  # the `within_limits` test
         reasons += [f"joint limit: {self.kin.joint_names[i]}={q[i]:.4f}" for i in out]
         if q_prev is not None and dt is not None:
-            step_limit = self.kin.velocity_limit * dt * velocity_scale + 1e-12
+            # the limiter's test: (velocity limit · scale) · dt + STEP_TOLERANCE, in that order of operations
+            step_limit = (self.kin.velocity_limit * velocity_scale) * dt + STEP_TOLERANCE
             fast = np.flatnonzero(np.abs(q - q_prev) > step_limit)
             reasons += [f"velocity limit: {self.kin.joint_names[i]} moves {abs(q[i] - q_prev[i]):.4f} rad "
                         f"in {dt * 1e3:.1f} ms (max {step_limit[i]:.4f})" for i in fast]

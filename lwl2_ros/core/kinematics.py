@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import PoseError, RobotModelError, UrdfError
+from .limits import LIMIT_TOLERANCE
 from .robot_spec import JOI_NAMES, RobotSpec, as_pose, load_robot
 
 
@@ -90,19 +91,22 @@ class RobotKinematics:
         """Pinocchio's q order (or velocity/Jacobian columns) → controlled-joint order."""
         return qp if self._identity else qp[..., self._perm]
 
-    def check_pose(self, q, what: str = "pose", limits: bool = True, tol: float = 1e-9) -> np.ndarray:
-        """Validate shape, finiteness and (optionally) joint limits; return q as a float array."""
+    def check_pose(self, q, what: str = "pose", limits: bool = True) -> np.ndarray:
+        """Validate shape, finiteness and (optionally) joint limits (`within_limits`' test); return q as a float
+        array."""
         arr = as_pose(q, self.n, what)
         if limits:
-            bad = np.flatnonzero((arr < self.lower - tol) | (arr > self.upper + tol))
+            bad = np.flatnonzero(~((self.lower - LIMIT_TOLERANCE <= arr) & (arr <= self.upper + LIMIT_TOLERANCE)))
             if bad.size:
                 details = ", ".join(f"{self.joint_names[i]}={arr[i]:.4f} not in [{self.lower[i]:.4f}, "
                                     f"{self.upper[i]:.4f}]" for i in bad)
                 raise PoseError(f"{what} is outside the joint limits: {details}")
         return arr
 
-    def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> bool:
-        return bool((q >= self.lower - tol).all() and (q <= self.upper + tol).all())
+    def within_limits(self, q: np.ndarray) -> bool:
+        """Every joint within [lower - LIMIT_TOLERANCE, upper + LIMIT_TOLERANCE] (NaN is outside): the test of
+        every verdict (`FeasibilityChecker.within_limits`)."""
+        return bool(((self.lower - LIMIT_TOLERANCE <= q) & (q <= self.upper + LIMIT_TOLERANCE)).all())
 
     def clip(self, q: np.ndarray) -> np.ndarray:
         return np.clip(q, self.lower, self.upper)

@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio  # noqa: F401 - loads the Pinocchio and coal libraries the extension links
 
 from .errors import Lwl2Error
+from .limits import LIMIT_TOLERANCE, STEP_TOLERANCE
 
 try:
     from . import _native
@@ -62,12 +63,12 @@ def _make(what: str, cls: str, *args) -> object:
 
 def native_robot(checker) -> object:
     """The extension's `Robot` for a `FeasibilityChecker`: its reduced model, capsule geometry and exact geometry
-    (with their checked pairs), limits and joint order."""
+    (with their checked pairs), limits (tested with `LIMIT_TOLERANCE`) and joint order."""
     require()
     kin = checker.kin
     return _native.Robot(kin.model.saveToString(), checker.capsules.geometry_model.saveToString(),
                          checker.exact.geometry_model.saveToString(), kin.pin_q_index.tolist(),
-                         np.asarray(kin.lower, dtype=float), np.asarray(kin.upper, dtype=float))
+                         np.asarray(kin.lower, dtype=float), np.asarray(kin.upper, dtype=float), LIMIT_TOLERANCE)
 
 
 def native_lookup(robot: object, rows: np.ndarray, latent_dim: int, k_max: int, kernel: str, linear: bool,
@@ -87,8 +88,9 @@ def native_line(robot: object, bounds: np.ndarray, max_step: np.ndarray) -> obje
 
 
 def native_limiter(robot: object, vmax: np.ndarray, amax: float) -> object:
-    """The extension's `Limiter` (`CommandLimiter.step`'s motion and fast check)."""
-    return _make("limiter", "Limiter", robot, np.asarray(vmax, dtype=float), float(amax))
+    """The extension's `Limiter` (`CommandLimiter.step`'s motion and fast check), its steps tested with
+    `STEP_TOLERANCE`."""
+    return _make("limiter", "Limiter", robot, np.asarray(vmax, dtype=float), float(amax), STEP_TOLERANCE)
 
 
 def native_frames(targets) -> object:

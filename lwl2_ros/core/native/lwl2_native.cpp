@@ -72,11 +72,13 @@ class Robot {
  public:
   // model, capsules, exact: the Python objects' serialisations (`saveToString`) of the reduced model, the
   // capsule geometry and the URDF's collision geometry with their checked pairs; perm: (n,) Pinocchio q index of
-  // each controlled joint; lower/upper: (n,) limits in controlled order. (The capsules' margin comes with each
-  // call: it follows the Python capsule model's.)
+  // each controlled joint; lower/upper: (n,) limits in controlled order; tolerance: `limits.LIMIT_TOLERANCE`.
+  // (The capsules' margin comes with each call: it follows the Python capsule model's.)
   Robot(const std::string& model, const std::string& capsules, const std::string& exact, const std::vector<int>& perm,
-        const VectorXd& lower, const VectorXd& upper)
-      : perm_(perm), lower_(lower), upper_(upper) {
+        const VectorXd& lower, const VectorXd& upper, double tolerance)
+      : perm_(perm), lower_(lower), upper_(upper), tolerance_(tolerance) {
+    if (!(tolerance_ >= 0.0) || !std::isfinite(tolerance_))
+      throw std::invalid_argument("the limit tolerance must be a finite value >= 0");
     model_.loadFromString(model);
     caps_model_.loadFromString(capsules);
     exact_model_ = std::make_unique<pin::GeometryModel>();
@@ -109,10 +111,11 @@ class Robot {
     return q;
   }
 
+  // lower - tolerance <= q <= upper + tolerance for every joint (`FeasibilityChecker.within_limits`).
   bool within_limits(const VectorXd& q) const {
     if (q.size() != n_) return false;
     for (int i = 0; i < n_; ++i)
-      if (!(lower_[i] <= q[i] && q[i] <= upper_[i])) return false;  // NaN is outside
+      if (!(lower_[i] - tolerance_ <= q[i] && q[i] <= upper_[i] + tolerance_)) return false;  // NaN is outside
     return true;
   }
 
@@ -158,6 +161,7 @@ class Robot {
   std::unique_ptr<BroadPhase> broad_;
   std::vector<int> perm_;
   VectorXd lower_, upper_, qp_;
+  double tolerance_ = 0;
   int n_ = 0;
   bool identity_ = true;
 };
@@ -219,10 +223,14 @@ class Line {
 // acceleration limits, and its feasibility.
 class Limiter {
  public:
-  // vmax (n,) the velocity limits used [rad/s], amax the acceleration limit [rad/s²] of every joint.
-  Limiter(Robot& robot, const VectorXd& vmax, double amax) : robot_(robot), vmax_(vmax), amax_(amax) {
+  // vmax (n,) the velocity limits used [rad/s], amax the acceleration limit [rad/s²] of every joint, tolerance
+  // `limits.STEP_TOLERANCE`.
+  Limiter(Robot& robot, const VectorXd& vmax, double amax, double tolerance)
+      : robot_(robot), vmax_(vmax), amax_(amax), tolerance_(tolerance) {
     if (vmax_.size() != robot.n() || !(vmax_.array() > 0).all() || !(amax_ > 0))
       throw std::invalid_argument("limiter needs (n,) positive velocity limits and a positive acceleration");
+    if (!(tolerance_ >= 0.0) || !std::isfinite(tolerance_))
+      throw std::invalid_argument("the step tolerance must be a finite value >= 0");
     alpha_ = amax_ / vmax_.maxCoeff();
   }
 
@@ -256,7 +264,7 @@ class Limiter {
     VectorXd q_next = (q + step).cwiseMax(robot_.lower()).cwiseMin(robot_.upper());
     step = q_next - q;
     VectorXd v_next = step / dt;
-    bool within = (step.cwiseAbs().array() <= (vmax_ * dt).array() + 1e-12).all();
+    bool within = (step.cwiseAbs().array() <= (vmax_ * dt).array() + tolerance_).all();
     std::optional<double> clearance;
     if (check && within) clearance = robot_.feasible_clearance(q_next, margin);
     return {q_next, v_next, within, clearance};
@@ -265,7 +273,7 @@ class Limiter {
  private:
   Robot& robot_;
   VectorXd vmax_;
-  double amax_, alpha_ = 0;
+  double amax_, tolerance_, alpha_ = 0;
 };
 
 // ------------------------------------------------------------------------------------------------ Frames
@@ -611,8 +619,10 @@ PYBIND11_MODULE(_native, m) {
   m.doc() = "The per-frame LWL² step in one native call: see lwl2_ros/core/native.py";
   py::class_<Robot>(m, "Robot")
       .def(py::init<const std::string&, const std::string&, const std::string&, const std::vector<int>&,
-                    const VectorXd&, const VectorXd&>(),
-           py::arg("model"), py::arg("capsules"), py::arg("exact"), py::arg("perm"), py::arg("lower"), py::arg("upper"))
+                    const VectorXd&, const VectorXd&, double>(),
+           py::arg("model"), py::arg("capsules"), py::arg("exact"), py::arg("perm"), py::arg("lower"), py::arg("upper"),
+           py::arg("tolerance"))
+      .def("within_limits", &Robot::within_limits, py::arg("q"))
       .def("min_distance", &Robot::min_distance)
       .def("exact_in_collision", &Robot::exact_in_collision)
       .def("feasible_clearance", &Robot::feasible_clearance, py::arg("q"), py::arg("margin"));
@@ -642,8 +652,8 @@ PYBIND11_MODULE(_native, m) {
       .def(py::init<const RowMatrix&, const RowMatrix&>(), py::arg("shoulders"), py::arg("lengths"))
       .def("prepare", &Frames::prepare, py::arg("keypoints"), py::arg("hips") = py::none());
   py::class_<Limiter>(m, "Limiter")
-      .def(py::init<Robot&, const VectorXd&, double>(), py::arg("robot"), py::arg("vmax"), py::arg("amax"),
-           py::keep_alive<1, 2>())
+      .def(py::init<Robot&, const VectorXd&, double, double>(), py::arg("robot"), py::arg("vmax"), py::arg("amax"),
+           py::arg("tolerance"), py::keep_alive<1, 2>())
       .def("step", &Limiter::step, py::arg("q"), py::arg("v"), py::arg("target"), py::arg("dt"), py::arg("margin"),
            py::arg("check"));
 }
