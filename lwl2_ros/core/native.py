@@ -4,10 +4,11 @@ The Python chain of a frame crosses into Pinocchio, coal, scipy and numpy some 3
 each crossing runs cold (README, *latency analysis*). The extension runs the same algorithms on the same
 libraries in one call each: the feasibility verdict (limits, coal capsule distances, the URDF geometry through
 Pinocchio's broad phase), the LWL² look-up after scipy's k-NN (the linear fit or the K..1 averages,
-`JoiRefiner`'s Gauss–Newton steps, each candidate checked), the straight-line check of a transition, the
-command limiter's step, and a frame's features and refinement targets. It is built from the Python objects'
-own models (Pinocchio's serialisation), so both check the same geometry and pairs; the Python implementations
-stay the reference the tests compare it with.
+`JoiRefiner`'s Gauss–Newton steps, each candidate checked), the certificate of a straight joint-space segment
+(`SweptChecker`: the motion between commands, a transition's line), the command limiter's step, and a frame's
+features and refinement targets. It is built from the Python objects' own models (Pinocchio's serialisation),
+so both check the same geometry and pairs; the Python implementations stay the reference the tests compare it
+with.
 
 `LWL2_NATIVE=0` in the environment turns the native path off everywhere (the Python chain then runs alone).
 """
@@ -85,6 +86,12 @@ def native_line(robot: object, bounds: np.ndarray, max_step: np.ndarray) -> obje
     """The extension's `Line` (`LineChecker.is_free`) with (n_pairs, n) motion bounds and (n,) control steps."""
     return _make("line check", "Line", robot, np.ascontiguousarray(bounds, dtype=float),
                  np.asarray(max_step, dtype=float))
+
+
+def native_swept(robot: object, bounds: np.ndarray, threshold: float, max_depth: int, max_evaluations: int) -> object:
+    """The extension's `Swept` (`SweptChecker.certify`) with (n_pairs, n) motion bounds."""
+    return _make("swept check", "Swept", robot, np.ascontiguousarray(bounds, dtype=float), float(threshold),
+                 int(max_depth), int(max_evaluations))
 
 
 def native_limiter(robot: object, vmax: np.ndarray, amax: float) -> object:

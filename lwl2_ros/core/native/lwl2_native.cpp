@@ -3,13 +3,15 @@
 // The Python chain crosses into Pinocchio, coal, scipy and numpy some 300 times per frame, and each crossing
 // runs cold inside a stream (README, latency analysis). This module keeps the same algorithms on the same
 // libraries (Pinocchio kinematics, coal capsule distances and the URDF geometry's collision check through
-// Pinocchio's broad phase) behind five objects:
+// Pinocchio's broad phase) behind six objects:
 //
 //   Robot:  the robot's reduced model, its capsules and the exact URDF geometry; the feasibility verdict of
 //           `FeasibilityChecker.feasible_clearance` and the capsule clearance of `CapsuleModel.min_distance`.
 //   Lookup: `Lwl2Lookup.query` with `JoiRefiner.refine` after the k-NN (linear fit or K..1 averages, refinement,
 //           each candidate checked).
 //   Line:   `LineChecker.is_free`, the straight-line check of a transition.
+//   Swept:  `SweptChecker.certify`, the certificate that a straight joint-space segment stays capsule-free (the
+//           motion between two commands, and the planner's transition lines).
 //   Limiter: `CommandLimiter.step`'s motion and fast check.
 //   Frames: `frame_features` and `TargetBuilder.frame_targets` of one skeleton frame.
 //
@@ -119,6 +121,19 @@ class Robot {
     return true;
   }
 
+  int n_pairs() const { return static_cast<int>(caps_model_.collisionPairs.size()); }
+
+  // FK and the capsules' placements at q, for `pair_distance` (what `computeDistances` does before its pairs).
+  void place_capsules(const VectorXd& q) {
+    pin::forwardKinematics(model_, *data_, to_pin(q));
+    pin::updateGeometryPlacements(model_, *data_, caps_model_, *caps_data_);
+  }
+
+  // Signed distance of capsule pair k at the pose of the last `place_capsules`.
+  double pair_distance(int k) {
+    return pin::computeDistance(caps_model_, *caps_data_, static_cast<std::size_t>(k)).min_distance;
+  }
+
   // Smallest capsule signed distance and its pair index; FK included.
   std::pair<double, int> min_distance(const VectorXd& q) {
     require_size(q, n_, "pose");
@@ -216,6 +231,118 @@ class Line {
   Robot& robot_;
   RowMatrix bounds_;
   VectorXd max_step_;
+};
+
+// ------------------------------------------------------------------------------------------------ Swept
+// `SweptChecker.certify`: every capsule pair's signed distance stays >= threshold on q0 -> q1, certified per pair
+// by the motion bounds (a piece [ta, tb] is certified for pair p when its two end slacks add up to at least
+// L_p (tb - ta), L_p = B_p |q1 - q0|), else bisected, within a depth and a number of evaluated poses. The same
+// rule, arithmetic and order of work as the Python reference (lwl2_ros/core/swept.py).
+class Swept {
+ public:
+  enum Status { Free = 0, Collision = 1, Uncertified = 2, Limits = 3, Malformed = 4 };
+  using Result = std::tuple<int, int, double, double, int>;  // (status, pair, t, distance, evaluations)
+
+  // bounds: (n_pairs, n) how fast each capsule pair's distance can change per radian of each joint.
+  Swept(Robot& robot, const RowMatrix& bounds, double threshold, int max_depth, int max_evaluations)
+      : robot_(robot), bounds_(bounds), threshold_(threshold), max_depth_(max_depth),
+        max_evaluations_(max_evaluations) {
+    if (bounds_.cols() != robot.n() || bounds_.rows() != robot.n_pairs())
+      throw std::invalid_argument("swept check needs (n_pairs, n) bounds");
+    if (!(threshold_ >= 0.0) || !std::isfinite(threshold_) || max_depth_ < 0 || max_evaluations_ < 2)
+      throw std::invalid_argument("swept check needs a threshold >= 0, a depth >= 0 and at least 2 evaluations");
+  }
+
+  // d0, d1: the ends' smallest capsule signed distances (or lower bounds), NaN when unknown.
+  Result check(const VectorXd& q0, const VectorXd& q1, double d0, double d1) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double thr = threshold_;
+    const int n = robot_.n();
+    if (q0.size() != n || q1.size() != n || !q0.allFinite() || !q1.allFinite()) return {Malformed, -1, nan, nan, 0};
+    if (!robot_.within_limits(q0) || !robot_.within_limits(q1)) return {Limits, -1, nan, nan, 0};
+    VectorXd delta = q1 - q0;
+    VectorXd rate = bounds_ * delta.cwiseAbs();  // (n_pairs,)
+    std::vector<int> open;
+    const bool known = d0 - thr >= 0.0 && d1 - thr >= 0.0;  // false for NaN
+    for (int p = 0; p < rate.size(); ++p)
+      if (!known || (d0 - thr) + (d1 - thr) < rate[p]) open.push_back(p);
+    if (open.empty()) return {Free, -1, nan, nan, 0};
+    int evaluations = 2;
+    std::vector<double> ends[2];
+    for (int e = 0; e < 2; ++e) {
+      robot_.place_capsules(e == 0 ? q0 : q1);
+      ends[e].resize(open.size());
+      for (std::size_t i = 0; i < open.size(); ++i) ends[e][i] = robot_.pair_distance(open[i]) - thr;
+      std::size_t k = argmin(ends[e]);
+      if (ends[e][k] < 0.0) return {Collision, open[k], static_cast<double>(e), ends[e][k] + thr, evaluations};
+    }
+    struct Piece {
+      double ta, tb;
+      std::vector<int> pairs;
+      std::vector<double> da, db;
+      int depth;
+    };
+    std::vector<Piece> stack;
+    stack.push_back({0.0, 1.0, std::move(open), std::move(ends[0]), std::move(ends[1]), 0});
+    std::vector<double> gap;
+    VectorXd q(n);
+    while (!stack.empty()) {
+      Piece piece = std::move(stack.back());
+      stack.pop_back();
+      const double h = piece.tb - piece.ta;
+      std::size_t kept = 0;  // keep the pairs this piece does not certify, in order
+      for (std::size_t i = 0; i < piece.pairs.size(); ++i) {
+        if (piece.da[i] + piece.db[i] < rate[piece.pairs[i]] * h) {
+          piece.pairs[kept] = piece.pairs[i];
+          piece.da[kept] = piece.da[i];
+          piece.db[kept] = piece.db[i];
+          ++kept;
+        }
+      }
+      if (kept == 0) continue;
+      piece.pairs.resize(kept);
+      piece.da.resize(kept);
+      piece.db.resize(kept);
+      if (piece.depth >= max_depth_ || evaluations >= max_evaluations_) {
+        gap.resize(kept);
+        for (std::size_t i = 0; i < kept; ++i) gap[i] = piece.da[i] + piece.db[i] - rate[piece.pairs[i]] * h;
+        std::size_t k = argmin(gap);
+        return {Uncertified, piece.pairs[k], 0.5 * (piece.ta + piece.tb), std::min(piece.da[k], piece.db[k]) + thr,
+                evaluations};
+      }
+      const double tm = 0.5 * (piece.ta + piece.tb);
+      for (int j = 0; j < n; ++j) q[j] = q0[j] + tm * delta[j];
+      robot_.place_capsules(q);
+      std::vector<double> dm(kept);
+      for (std::size_t i = 0; i < kept; ++i) dm[i] = robot_.pair_distance(piece.pairs[i]) - thr;
+      ++evaluations;
+      std::size_t k = argmin(dm);
+      if (dm[k] < 0.0) return {Collision, piece.pairs[k], tm, dm[k] + thr, evaluations};
+      Piece right{tm, piece.tb, piece.pairs, dm, std::move(piece.db), piece.depth + 1};
+      Piece left{piece.ta, tm, std::move(piece.pairs), std::move(piece.da), std::move(dm), piece.depth + 1};
+      stack.push_back(std::move(right));
+      stack.push_back(std::move(left));
+    }
+    return {Free, -1, nan, nan, evaluations};
+  }
+
+  bool is_free(const VectorXd& q0, const VectorXd& q1, double d0, double d1) {
+    return std::get<0>(check(q0, q1, d0, d1)) == Free;
+  }
+
+ private:
+  // The first index of the smallest value (numpy's argmin).
+  static std::size_t argmin(const std::vector<double>& v) {
+    std::size_t k = 0;
+    for (std::size_t i = 1; i < v.size(); ++i)
+      if (v[i] < v[k]) k = i;
+    return k;
+  }
+
+  Robot& robot_;
+  RowMatrix bounds_;
+  double threshold_;
+  int max_depth_, max_evaluations_;
 };
 
 // ------------------------------------------------------------------------------------------------ Limiter
@@ -651,6 +778,11 @@ PYBIND11_MODULE(_native, m) {
   py::class_<Frames>(m, "Frames")
       .def(py::init<const RowMatrix&, const RowMatrix&>(), py::arg("shoulders"), py::arg("lengths"))
       .def("prepare", &Frames::prepare, py::arg("keypoints"), py::arg("hips") = py::none());
+  py::class_<Swept>(m, "Swept")
+      .def(py::init<Robot&, const RowMatrix&, double, int, int>(), py::arg("robot"), py::arg("bounds"),
+           py::arg("threshold"), py::arg("max_depth"), py::arg("max_evaluations"), py::keep_alive<1, 2>())
+      .def("check", &Swept::check, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"))
+      .def("is_free", &Swept::is_free, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"));
   py::class_<Limiter>(m, "Limiter")
       .def(py::init<Robot&, const VectorXd&, double, double>(), py::arg("robot"), py::arg("vmax"), py::arg("amax"),
            py::arg("tolerance"), py::keep_alive<1, 2>())
