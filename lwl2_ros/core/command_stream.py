@@ -1,7 +1,9 @@
 """Joint commands at the control rate from a stream of target poses: velocity and acceleration limits,
-and every command checked before it leaves (limits, capsules, exact geometry). An unsafe or invalid
-step is never emitted: the stream holds the last safe command and says why (a hold, like a joint limit,
-stops at once, whatever the acceleration limit)."""
+and every command checked before it leaves (limits, capsules, exact geometry) together with the motion from
+the last command (`SweptChecker`: the straight segment between them certified capsule-free). An unsafe or
+invalid step is never emitted: the stream holds the last safe command and says why (a hold, like a joint
+limit, stops at once, whatever the acceleration limit). When the fast verdict refuses a step and the full
+report finds no reason, the two disagree: the step is held too (fail closed), as a `disagreement`."""
 
 from __future__ import annotations
 
@@ -11,9 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError
-from .feasibility import FeasibilityChecker
+from .feasibility import FeasibilityChecker, reason_kind
 from .limits import STEP_TOLERANCE
 from .native import native_limiter
+from .swept import SweptChecker, SweptResult
 
 DEFAULT_ACCELERATION = 40.0  # rad/s², every joint
 
@@ -26,6 +29,8 @@ class Command:
     v: np.ndarray  # (n,) velocity [rad/s]
     held: bool  # True when the step was refused and the last safe command is repeated
     reason: str = ""
+    kind: str = ""  # why a step was held (the `kind` on /diagnostics): malformed, joint_limit, velocity,
+    # collision, swept or disagreement; "" when not held
 
 
 class CommandLimiter:
@@ -38,10 +43,13 @@ class CommandLimiter:
         velocity_scale: fraction of the URDF velocity limits to use.
         acceleration: acceleration limit [rad/s²] for every joint.
         q0: the current robot pose to start from (the ramp begins there).
+        swept: the certificate of each step's motion (default: a `SweptChecker` of `checker`; pass one to share
+            it between limiters of the same checker).
     """
 
     def __init__(self, checker: FeasibilityChecker, q0: np.ndarray, period_s: float | None = None,
-                 velocity_scale: float = 1.0, acceleration: float = DEFAULT_ACCELERATION, check: bool = True):
+                 velocity_scale: float = 1.0, acceleration: float = DEFAULT_ACCELERATION, check: bool = True,
+                 swept: SweptChecker | None = None):
         kin = checker.kin
         self.checker = checker
         self.check = check
@@ -59,8 +67,13 @@ class CommandLimiter:
         self.q = kin.check_pose(q0, "start pose")
         self.v = np.zeros(kin.n)
         self.velocity_scale = velocity_scale
-        # the motion and its fast check in one native call when the checker runs natively (the same steps)
-        self._native = native_limiter(checker.native, self.vmax, self.amax) if checker.native is not None else None
+        self.swept = SweptChecker(checker) if swept is None else swept
+        if self.swept.checker is not checker:
+            raise ConfigError("the limiter's swept check must be built on the limiter's own checker")
+        # the motion, its fast check and its swept check in one native call when the checker runs natively (the
+        # same steps)
+        self._native = (native_limiter(checker.native, self.vmax, self.amax, self.swept._native)
+                        if checker.native is not None else None)
 
     def step(self, target: np.ndarray, dt: float | None = None) -> Command:
         """The next command towards `target` (a feasible pose), `dt` seconds after the last one (default and
@@ -69,16 +82,21 @@ class CommandLimiter:
         target = np.asarray(target, dtype=float)
         if target.shape != self.q.shape or not np.isfinite(target).all():
             self.v = np.zeros_like(self.v)
-            return Command(self.q.copy(), self.v.copy(), True, "target is not a finite pose of the right size")
+            return Command(self.q.copy(), self.v.copy(), True, "target is not a finite pose of the right size",
+                           "malformed")
         if self._native is not None:
-            q_next, v_next, within, clearance = self._native.step(self.q, self.v, target, dt,
-                                                                  self.checker.capsules.margin, self.check)
-            if not self.check or clearance is not None:
+            d_prev = math.nan if self.clearance is None else self.clearance
+            q_next, v_next, within, clearance, swept = self._native.step(self.q, self.v, target, dt,
+                                                                         self.checker.capsules.margin, self.check,
+                                                                         d_prev)
+            if not self.check:
                 self.v, self.q = v_next, q_next
-                if clearance is not None:
-                    self.clearance = clearance
                 return Command(self.q.copy(), self.v.copy(), False)
-            return self._refused(q_next, dt)
+            if clearance is None:
+                return self._refused(q_next, dt)
+            res = self.swept.result_of(swept) if self.swept.native else self.swept.certify(self.q, q_next,
+                                                                                           self.clearance, clearance)
+            return self._take(q_next, v_next, clearance, res)
         # (ndarray methods and ufuncs, not np.clip/np.max: this runs for every command on small arrays)
         error = target - self.q
         # move along the straight line to the target: `reach` is the time to get there at full speed,
@@ -112,21 +130,28 @@ class CommandLimiter:
             return Command(self.q.copy(), self.v.copy(), False)
         within = bool((np.abs(step) <= self.vmax * dt + STEP_TOLERANCE).all())
         clearance = self.checker.feasible_clearance(q_next) if within else None
-        if clearance is not None:  # fast path; the full report only to say why
-            self.v, self.q, self.clearance = step / dt, q_next, clearance
-            return Command(self.q.copy(), self.v.copy(), False)
-        return self._refused(q_next, dt)
+        if clearance is None:  # the full report only to say why
+            return self._refused(q_next, dt)
+        return self._take(q_next, step / dt, clearance, self.swept.certify(self.q, q_next, self.clearance, clearance))
+
+    def _take(self, q_next: np.ndarray, v_next: np.ndarray, clearance: float, swept: SweptResult) -> Command:
+        """A step the fast check passed: taken when its motion from the last command is certified, else held."""
+        if not swept.free:
+            self.v = np.zeros_like(self.v)
+            return Command(self.q.copy(), self.v.copy(), True, self.swept.reason(swept), "swept")
+        self.v, self.q, self.clearance = v_next, q_next, clearance
+        return Command(self.q.copy(), self.v.copy(), False)
 
     def _refused(self, q_next: np.ndarray, dt: float) -> Command:
-        """The full report of a step the fast check refused: hold and say why (or take it, when the report
-        finds nothing)."""
+        """The full report of a step the fast check refused: hold and say why. A report that finds no reason
+        disagrees with the fast verdict: the step is held all the same (fail closed), as a `disagreement`."""
         report = self.checker.check(q_next, self.q, dt, self.velocity_scale)
-        if not report.ok:
-            self.v = np.zeros_like(self.v)
-            return Command(self.q.copy(), self.v.copy(), True, "; ".join(report.reasons[:3]))
-        self.v = (q_next - self.q) / dt
-        self.q, self.clearance = q_next, report.min_distance
-        return Command(self.q.copy(), self.v.copy(), False)
+        self.v = np.zeros_like(self.v)
+        if report.ok:
+            return Command(self.q.copy(), self.v.copy(), True, "disagreement: the fast verdict refused the step and "
+                           "the full report found no reason: holding", "disagreement")
+        return Command(self.q.copy(), self.v.copy(), True, "; ".join(report.reasons[:3]),
+                       reason_kind(report.reasons[0]))
 
     @property
     def q(self) -> np.ndarray:

@@ -26,6 +26,18 @@ class FeasibilityReport:
     reasons: list[str] = field(default_factory=list)
 
 
+def reason_kind(reason: str) -> str:
+    """The refusal kind of one `FeasibilityReport` reason (the `kind` value on `/diagnostics`): `joint_limit`,
+    `velocity`, `collision` or `malformed`."""
+    if reason.startswith("joint limit"):
+        return "joint_limit"
+    if reason.startswith("velocity limit"):
+        return "velocity"
+    if reason.startswith(("capsules", "exact")):
+        return "collision"
+    return "malformed"
+
+
 class FeasibilityChecker:
     """Limits + capsules + exact geometry for one robot.
 

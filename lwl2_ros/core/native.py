@@ -94,10 +94,10 @@ def native_swept(robot: object, bounds: np.ndarray, threshold: float, max_depth:
                  int(max_depth), int(max_evaluations))
 
 
-def native_limiter(robot: object, vmax: np.ndarray, amax: float) -> object:
-    """The extension's `Limiter` (`CommandLimiter.step`'s motion and fast check), its steps tested with
-    `STEP_TOLERANCE`."""
-    return _make("limiter", "Limiter", robot, np.asarray(vmax, dtype=float), float(amax), STEP_TOLERANCE)
+def native_limiter(robot: object, vmax: np.ndarray, amax: float, swept: object | None = None) -> object:
+    """The extension's `Limiter` (`CommandLimiter.step`'s motion, fast check and, with `swept` (a native `Swept`),
+    the step's swept check), its steps tested with `STEP_TOLERANCE`."""
+    return _make("limiter", "Limiter", robot, np.asarray(vmax, dtype=float), float(amax), STEP_TOLERANCE, swept)
 
 
 def native_frames(targets) -> object:

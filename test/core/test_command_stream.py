@@ -1,4 +1,5 @@
-"""The command limiter: never exceeds velocity limits, never emits an unsafe pose, reaches its target."""
+"""The command limiter: never exceeds velocity limits, never emits an unsafe pose or an unsafe motion between
+two commands, holds when its verdicts disagree, reaches its target."""
 
 from __future__ import annotations
 
@@ -6,9 +7,13 @@ import numpy as np
 import pytest
 from known_poses import ARMS_CROSSED
 
+from lwl2_ros.core import native
 from lwl2_ros.core.command_stream import CommandLimiter
 from lwl2_ros.core.errors import ConfigError
-from lwl2_ros.core.feasibility import FeasibilityChecker
+from lwl2_ros.core.feasibility import FeasibilityChecker, FeasibilityReport
+from lwl2_ros.core.swept import SweptChecker
+
+PATHS = [False, pytest.param(True, marks=pytest.mark.skipif(not native.available(), reason="no native extension"))]
 
 
 @pytest.fixture
@@ -84,14 +89,81 @@ def test_holds_instead_of_emitting_a_colliding_command(checker):
         cmd = limiter.step(crossed)
         assert checker.is_feasible(cmd.q)
         held += cmd.held
-    assert held > 0 and "capsules" in cmd.reason
+    assert held > 0 and "capsules" in cmd.reason and cmd.kind == "collision"
 
 
 def test_bad_targets_and_settings(checker):
     kin = checker.kin
     limiter = CommandLimiter(checker, kin.neutral())
     cmd = limiter.step(np.full(kin.n, np.nan))
-    assert cmd.held and np.array_equal(cmd.q, kin.neutral())
+    assert cmd.held and np.array_equal(cmd.q, kin.neutral()) and cmd.kind == "malformed"
     assert limiter.step(np.zeros(3)).held
     with pytest.raises(ConfigError, match="velocity_scale"):
         CommandLimiter(checker, kin.neutral(), velocity_scale=2.0)
+
+
+def crossing_move(checker, limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """Feasible q0, q1 at most `limit` rad apart per joint whose straight segment passes through a capsule
+    collision (the numpy reference at t = 1/4, 1/2, 3/4), seeded."""
+    kin, caps = checker.kin, checker.capsules
+    rng = np.random.default_rng(11)
+    poses = [q for q in kin.random_poses(1500, rng) if checker.is_feasible(q)]
+    for q0 in poses:
+        for q1 in poses:
+            if np.abs(q1 - q0).max() <= limit and any(
+                    caps.reference_distances(q0 + t * (q1 - q0)).min() < 0.0 for t in (0.25, 0.5, 0.75)):
+                return q0, q1
+    raise AssertionError("no crossing move found")
+
+
+@pytest.mark.parametrize("use_native", PATHS)
+def test_a_step_whose_motion_passes_through_a_collision_is_held(models, use_native):
+    """A long control period (0.5 s) and a high acceleration limit: the first step lands on a feasible target
+    whose straight segment from the start crosses a collision. Both commands are feasible; the motion between
+    them is not: held, kind `swept`, every time it is tried."""
+    kin, caps, exact = models("theo")
+    checker = FeasibilityChecker(kin, caps, exact, native=use_native)
+    period = 0.5
+    q0, q1 = crossing_move(checker, kin.velocity_limit.min() * period * 0.99)
+    limiter = CommandLimiter(checker, q0, period, acceleration=1e4)
+    assert (limiter._native is not None) == use_native
+    for _ in range(3):
+        cmd = limiter.step(q1)
+        assert cmd.held and cmd.kind == "swept" and cmd.reason.startswith("swept: capsules ")
+        np.testing.assert_array_equal(cmd.q, q0)
+    assert checker.is_feasible(q1)  # (the command itself would pass)
+
+
+class LyingReport(FeasibilityChecker):
+    """Injected fault (on purpose): a full report that never finds a reason, to force a disagreement with the
+    fast verdict."""
+
+    def check(self, q, q_prev=None, dt=None, velocity_scale=1.0) -> FeasibilityReport:
+        return FeasibilityReport(True, float(self.capsules.min_distance(np.asarray(q, dtype=float))[0]), [])
+
+
+@pytest.mark.parametrize("use_native", PATHS)
+def test_a_disagreement_between_the_verdicts_holds(models, use_native):
+    """Towards a colliding pose, the fast verdict refuses the steps near the collision and the (lying) full
+    report finds nothing: the limiter holds, kind `disagreement`, and never emits an infeasible command."""
+    kin, caps, exact = models("theo")
+    checker = LyingReport(kin, caps, exact, native=use_native)
+    honest = FeasibilityChecker(kin, caps, exact, native=False)
+    limiter = CommandLimiter(checker, kin.neutral(), 0.008)
+    kinds = set()
+    for _ in range(400):
+        cmd = limiter.step(np.array(ARMS_CROSSED["theo"]))
+        assert honest.is_feasible(cmd.q)
+        if cmd.held:
+            kinds.add(cmd.kind)
+            assert cmd.reason.startswith("disagreement: ")
+    assert kinds == {"disagreement"}
+
+
+def test_a_shared_swept_check_must_be_the_limiters_own(models):
+    kin, caps, exact = models("theo")
+    a, b = FeasibilityChecker(kin, caps, exact), FeasibilityChecker(kin, caps, exact)
+    with pytest.raises(ConfigError, match="swept"):
+        CommandLimiter(a, kin.neutral(), swept=SweptChecker(b))
+    shared = SweptChecker(a)
+    assert CommandLimiter(a, kin.neutral(), swept=shared).swept is shared

@@ -12,7 +12,7 @@
 //   Line:   `LineChecker.is_free`, the straight-line check of a transition.
 //   Swept:  `SweptChecker.certify`, the certificate that a straight joint-space segment stays capsule-free (the
 //           motion between two commands, and the planner's transition lines).
-//   Limiter: `CommandLimiter.step`'s motion and fast check.
+//   Limiter: `CommandLimiter.step`'s motion, fast check and swept check.
 //   Frames: `frame_features` and `TargetBuilder.frame_targets` of one skeleton frame.
 //
 // All are built from the Python objects (lwl2_ros/core/native.py), which stay the reference: the tests
@@ -347,13 +347,13 @@ class Swept {
 
 // ------------------------------------------------------------------------------------------------ Limiter
 // `CommandLimiter.step`'s motion and fast check: the next command towards a target within the velocity and
-// acceleration limits, and its feasibility.
+// acceleration limits, its feasibility and (with a Swept) the certificate of the motion from the last command.
 class Limiter {
  public:
   // vmax (n,) the velocity limits used [rad/s], amax the acceleration limit [rad/s²] of every joint, tolerance
-  // `limits.STEP_TOLERANCE`.
-  Limiter(Robot& robot, const VectorXd& vmax, double amax, double tolerance)
-      : robot_(robot), vmax_(vmax), amax_(amax), tolerance_(tolerance) {
+  // `limits.STEP_TOLERANCE`, swept the segment check (or none).
+  Limiter(Robot& robot, const VectorXd& vmax, double amax, double tolerance, Swept* swept)
+      : robot_(robot), vmax_(vmax), amax_(amax), tolerance_(tolerance), swept_(swept) {
     if (vmax_.size() != robot.n() || !(vmax_.array() > 0).all() || !(amax_ > 0))
       throw std::invalid_argument("limiter needs (n,) positive velocity limits and a positive acceleration");
     if (!(tolerance_ >= 0.0) || !std::isfinite(tolerance_))
@@ -362,10 +362,11 @@ class Limiter {
   }
 
   // From (q, v) towards target, dt seconds on (already clamped to (0, period]): (q_next, v_next, within the
-  // velocity limits, clearance when feasible). q_next is the motion's next pose even when refused.
-  std::tuple<VectorXd, VectorXd, bool, std::optional<double>> step(const VectorXd& q, const VectorXd& v,
-                                                                    const VectorXd& target, double dt,
-                                                                    double margin, bool check) {
+  // velocity limits, clearance when feasible, the swept check of q -> q_next when feasible and a Swept is set).
+  // q_next is the motion's next pose even when refused; d_prev: q's capsule clearance (NaN when unknown).
+  std::tuple<VectorXd, VectorXd, bool, std::optional<double>, std::optional<Swept::Result>> step(
+      const VectorXd& q, const VectorXd& v, const VectorXd& target, double dt, double margin, bool check,
+      double d_prev) {
     const int n = robot_.n();
     require_size(q, n, "pose");
     require_size(v, n, "velocity");
@@ -394,13 +395,16 @@ class Limiter {
     bool within = (step.cwiseAbs().array() <= (vmax_ * dt).array() + tolerance_).all();
     std::optional<double> clearance;
     if (check && within) clearance = robot_.feasible_clearance(q_next, margin);
-    return {q_next, v_next, within, clearance};
+    std::optional<Swept::Result> swept;
+    if (clearance && swept_ != nullptr) swept = swept_->check(q, q_next, d_prev, *clearance);
+    return {q_next, v_next, within, clearance, swept};
   }
 
  private:
   Robot& robot_;
   VectorXd vmax_;
   double amax_, tolerance_, alpha_ = 0;
+  Swept* swept_;
 };
 
 // ------------------------------------------------------------------------------------------------ Frames
@@ -784,8 +788,9 @@ PYBIND11_MODULE(_native, m) {
       .def("check", &Swept::check, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"))
       .def("is_free", &Swept::is_free, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"));
   py::class_<Limiter>(m, "Limiter")
-      .def(py::init<Robot&, const VectorXd&, double, double>(), py::arg("robot"), py::arg("vmax"), py::arg("amax"),
-           py::arg("tolerance"), py::keep_alive<1, 2>())
+      .def(py::init<Robot&, const VectorXd&, double, double, Swept*>(), py::arg("robot"), py::arg("vmax"),
+           py::arg("amax"), py::arg("tolerance"), py::arg("swept").none(true), py::keep_alive<1, 2>(),
+           py::keep_alive<1, 6>())
       .def("step", &Limiter::step, py::arg("q"), py::arg("v"), py::arg("target"), py::arg("dt"), py::arg("margin"),
-           py::arg("check"));
+           py::arg("check"), py::arg("d_prev"));
 }
