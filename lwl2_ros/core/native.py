@@ -82,12 +82,6 @@ def native_lookup(robot: object, rows: np.ndarray, latent_dim: int, k_max: int, 
                  int(k_max), KERNEL_CODES[kernel], bool(linear), int(k_fit), float(ridge))
 
 
-def native_line(robot: object, bounds: np.ndarray, max_step: np.ndarray) -> object:
-    """The extension's `Line` (`LineChecker.is_free`) with (n_pairs, n) motion bounds and (n,) control steps."""
-    return _make("line check", "Line", robot, np.ascontiguousarray(bounds, dtype=float),
-                 np.asarray(max_step, dtype=float))
-
-
 def native_swept(robot: object, bounds: np.ndarray, threshold: float, max_depth: int, max_evaluations: int) -> object:
     """The extension's `Swept` (`SweptChecker.certify`) with (n_pairs, n) motion bounds."""
     return _make("swept check", "Swept", robot, np.ascontiguousarray(bounds, dtype=float), float(threshold),

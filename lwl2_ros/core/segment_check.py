@@ -1,5 +1,6 @@
-"""Is the straight joint-space line between two poses feasible? Checked at a resolution finer than the
-largest joint step of one control period, so every command that follows the line has been checked."""
+"""Is the straight joint-space line between two poses feasible? `line_is_free` samples it at a resolution finer
+than the largest joint step of one control period (every pose feasible, exact geometry included: the pose
+graph's edges); `LineChecker` certifies the capsules' clearance along all of it (the planner's transitions)."""
 
 from __future__ import annotations
 
@@ -8,8 +9,13 @@ import math
 import numpy as np
 
 from .feasibility import FeasibilityChecker
-from .motion_bounds import capsule_motion_bounds
-from .native import native_line
+from .swept import SweptChecker
+
+LINE_MAX_DEPTH = 16
+"""Bisections of a transition line's pieces at most (lines span many control steps)."""
+
+LINE_MAX_EVALUATIONS = 512
+"""Poses computed per line check at most: bounds the planner's work on a line that grazes a contact."""
 
 
 def steps_needed(q0: np.ndarray, q1: np.ndarray, max_step: np.ndarray) -> int:
@@ -51,47 +57,33 @@ def _coarse_to_fine(n: int) -> list[int]:
 
 
 class LineChecker:
-    """A fast straight-line check for planning: the capsule clearance at both ends against a bound on how
-    much any pair can approach along the line (no samples needed when the ends are clear enough), else
-    bisection at control-period samples, each piece certified by the same bound or split further. The
-    exact geometry is left to the per-command check, which every emitted command gets anyway."""
+    """The straight-line check of a transition for planning: certifies that every capsule pair keeps at least the
+    clearance margin along the whole line (`SweptChecker` with the margin as its threshold: the ends' clearances,
+    the pairs' motion bounds, bisection where they do not suffice, refused where a depth or work limit is
+    reached), so every pose on the line is capsule-feasible, between the control-period samples too. The exact
+    geometry is left to the per-command check, which every emitted command gets anyway (and the limiter
+    certifies each command's own motion).
 
-    def __init__(self, checker: FeasibilityChecker, max_step: np.ndarray):
+    Args:
+        checker: the robot's feasibility checker.
+        max_step: (n,) the largest joint step of one control period (for `steps_needed`).
+        max_depth, max_evaluations: the certificate's limits (`SweptChecker`).
+    """
+
+    def __init__(self, checker: FeasibilityChecker, max_step: np.ndarray, max_depth: int = LINE_MAX_DEPTH,
+                 max_evaluations: int = LINE_MAX_EVALUATIONS):
         self.checker = checker
         self.max_step = np.asarray(max_step, dtype=float)
-        self.bounds = capsule_motion_bounds(checker)  # (n_pairs, n)
         self.margin = checker.capsules.margin
-        self._native = None if checker.native is None else native_line(checker.native, self.bounds, self.max_step)
+        self.swept = SweptChecker(checker, self.margin, max_depth, max_evaluations)
+        self.bounds = self.swept.bounds  # (n_pairs, n)
 
     def clearance(self, q: np.ndarray) -> float:
         return self.checker.capsule_distance(q) - self.margin
 
     def is_free(self, q0: np.ndarray, q1: np.ndarray, d0: float | None = None, d1: float | None = None) -> bool:
-        """True when the capsules stay clear along q0 → q1 (ends within limits; limits are a box, so the
-        whole line is). d0, d1: the ends' clearances above the margin when already known."""
-        if self._native is not None:  # the same steps in one native call
-            return self._native.is_free(q0, q1, math.nan if d0 is None else d0, math.nan if d1 is None else d1,
-                                        self.margin)
-        d0 = self.clearance(q0) if d0 is None else d0
-        d1 = self.clearance(q1) if d1 is None else d1
-        if d0 < 0.0 or d1 < 0.0:
-            return False
-        delta = q1 - q0
-        approach = float((self.bounds @ np.abs(delta)).max())  # largest distance change per unit of t
-        n = steps_needed(q0, q1, self.max_step)
-        distance = self.checker.capsule_distance
-        # conservative bisection on t ∈ [0, 1]: a piece [ta, tb] whose end clearances outweigh the largest
-        # possible approach over it is free everywhere; otherwise split it at its middle sample. Pieces no
-        # longer than one control step with clear ends are as fine as sampling every step.
-        stack = [(0, n, d0, d1)]  # (first step, last step, clearance there, clearance there)
-        while stack:
-            a, b, da, db = stack.pop()
-            if da + db > approach * (b - a) / n or b - a <= 1:
-                continue
-            m = (a + b) // 2
-            dm = distance(q0 + m / n * delta) - self.margin
-            if dm < 0.0:
-                return False
-            stack.append((m, b, dm, db))
-            stack.append((a, m, da, dm))
-        return True
+        """True when the capsules are certified at least `margin` apart along q0 → q1 (ends within limits;
+        limits are a box, so the whole line is). d0, d1: the ends' clearances above the margin when already
+        known."""
+        return self.swept.is_free(q0, q1, None if d0 is None else d0 + self.margin,
+                                  None if d1 is None else d1 + self.margin)

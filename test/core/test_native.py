@@ -113,7 +113,7 @@ def test_line_checks_match_python(checkers, rng):
     kin, fast, slow = checkers
     max_step = kin.velocity_limit * kin.spec.control_period_s
     lines_fast, lines_slow = LineChecker(fast, max_step), LineChecker(slow, max_step)
-    assert lines_fast._native is not None and lines_slow._native is None
+    assert lines_fast.swept.native and not lines_slow.swept.native
     poses = [q for q in kin.random_poses(300, rng) if slow.is_feasible(q)]
     verdicts = []
     for q0, q1 in zip(poses[::2], poses[1::2]):
@@ -124,7 +124,8 @@ def test_line_checks_match_python(checkers, rng):
             assert lines_fast.is_free(q0, end, d0=d0) == a
             verdicts.append(a)
     assert any(verdicts) and not all(verdicts)
-    assert not lines_fast.is_free(q0, q1, d0=-1e-3)
+    # a known clearance below the margin is only a lower bound: the ends are computed, the same verdict results
+    assert lines_fast.is_free(q0, q1, d0=-1e-3) == lines_slow.is_free(q0, q1)
 
 
 def test_added_poses_reach_the_native_lookup(banks):

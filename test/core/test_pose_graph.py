@@ -98,6 +98,7 @@ def test_capsule_motion_bound_holds_and_line_checker_agrees(models):
     lines = LineChecker(checker, step)
     rng = np.random.default_rng(9)
     free = [q for q in kin.random_poses(300, rng) if checker.is_feasible(q)]
+    verdicts = set()
     for q0, q1 in zip(free[:40], free[40:80]):
         d0 = caps.distances(q0)
         for t in np.linspace(0, 1, 15):
@@ -106,10 +107,12 @@ def test_capsule_motion_bound_holds_and_line_checker_agrees(models):
         for scale in (0.05, 0.3, 1.0):
             end = q0 + scale * (q1 - q0)
             if checker.is_feasible(end):
-                # the bisection's verdict is the sampled one: free iff every control-period sample is clear
-                n = int(np.ceil(np.max(np.abs(end - q0) / step) - 1e-12))
-                sampled = all(caps.min_distance(q0 + k / n * (end - q0))[0] >= caps.margin for k in range(n + 1))
-                assert lines.is_free(q0, end) == sampled
+                # a certified line is clear at every dense sample (between the control-period samples too)
+                dense = all(caps.min_distance(q0 + t * (end - q0))[0] >= caps.margin for t in np.linspace(0, 1, 300))
+                certified = lines.is_free(q0, end)
+                assert dense or not certified
+                verdicts.add(certified)
+    assert verdicts == {True, False}
 
 
 def test_bridging_joins_components(models):

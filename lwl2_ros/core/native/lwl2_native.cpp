@@ -3,13 +3,12 @@
 // The Python chain crosses into Pinocchio, coal, scipy and numpy some 300 times per frame, and each crossing
 // runs cold inside a stream (README, latency analysis). This module keeps the same algorithms on the same
 // libraries (Pinocchio kinematics, coal capsule distances and the URDF geometry's collision check through
-// Pinocchio's broad phase) behind six objects:
+// Pinocchio's broad phase) behind five objects:
 //
 //   Robot:  the robot's reduced model, its capsules and the exact URDF geometry; the feasibility verdict of
 //           `FeasibilityChecker.feasible_clearance` and the capsule clearance of `CapsuleModel.min_distance`.
 //   Lookup: `Lwl2Lookup.query` with `JoiRefiner.refine` after the k-NN (linear fit or K..1 averages, refinement,
 //           each candidate checked).
-//   Line:   `LineChecker.is_free`, the straight-line check of a transition.
 //   Swept:  `SweptChecker.certify`, the certificate that a straight joint-space segment stays capsule-free (the
 //           motion between two commands, and the planner's transition lines).
 //   Limiter: `CommandLimiter.step`'s motion, fast check and swept check.
@@ -182,56 +181,6 @@ class Robot {
 };
 
 using Neighbours = std::vector<std::pair<double, unsigned>>;  // (distance, bank index), nearest first
-
-// ------------------------------------------------------------------------------------------------ Line
-// `LineChecker.is_free`: the capsules stay clear along q0 → q1, certified piecewise by the pairs' motion bounds.
-class Line {
- public:
-  // bounds: (n_pairs, n) how fast each capsule pair can approach per radian of each joint; max_step (n,) the
-  // largest joint step of one control period.
-  Line(Robot& robot, const RowMatrix& bounds, const VectorXd& max_step)
-      : robot_(robot), bounds_(bounds), max_step_(max_step) {
-    if (bounds_.cols() != robot.n() || max_step_.size() != robot.n() || !(max_step_.array() > 0).all())
-      throw std::invalid_argument("line check needs (n_pairs, n) bounds and (n,) positive steps");
-  }
-
-  // d0, d1: the ends' clearances above the margin when known (NaN: compute them).
-  bool is_free(const VectorXd& q0, const VectorXd& q1, double d0, double d1, double margin) {
-    require_size(q0, robot_.n(), "line start");
-    require_size(q1, robot_.n(), "line end");
-    if (std::isnan(d0)) d0 = robot_.min_distance(q0).first - margin;
-    if (std::isnan(d1)) d1 = robot_.min_distance(q1).first - margin;
-    if (d0 < 0.0 || d1 < 0.0) return false;
-    VectorXd delta = q1 - q0;
-    double approach = (bounds_ * delta.cwiseAbs()).maxCoeff();
-    int n = steps(delta);
-    struct Piece { int a, b; double da, db; };
-    std::vector<Piece> stack{{0, n, d0, d1}};
-    while (!stack.empty()) {
-      Piece p = stack.back();
-      stack.pop_back();
-      if (p.da + p.db > approach * (p.b - p.a) / n || p.b - p.a <= 1) continue;
-      int m = (p.a + p.b) / 2;
-      VectorXd q = q0 + (static_cast<double>(m) / n) * delta;
-      double dm = robot_.min_distance(q).first - margin;
-      if (dm < 0.0) return false;
-      stack.push_back({m, p.b, dm, p.db});
-      stack.push_back({p.a, m, p.da, dm});
-    }
-    return true;
-  }
-
-  // `steps_needed`: control periods from q0 to q0 + delta.
-  int steps(const VectorXd& delta) const {
-    double most = (delta.cwiseAbs().array() / max_step_.array()).maxCoeff();
-    return std::max(1, static_cast<int>(std::ceil(most - 1e-12)));
-  }
-
- private:
-  Robot& robot_;
-  RowMatrix bounds_;
-  VectorXd max_step_;
-};
 
 // ------------------------------------------------------------------------------------------------ Swept
 // `SweptChecker.certify`: every capsule pair's signed distance stays >= threshold on q0 -> q1, certified per pair
@@ -775,10 +724,6 @@ PYBIND11_MODULE(_native, m) {
            py::arg("upper") = py::none())
       .def("refine", &Lookup::refine_with, py::arg("config"), py::arg("q"), py::arg("goal"), py::arg("lower"),
            py::arg("upper"));
-  py::class_<Line>(m, "Line")
-      .def(py::init<Robot&, const RowMatrix&, const VectorXd&>(), py::arg("robot"), py::arg("bounds"),
-           py::arg("max_step"), py::keep_alive<1, 2>())
-      .def("is_free", &Line::is_free, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"), py::arg("margin"));
   py::class_<Frames>(m, "Frames")
       .def(py::init<const RowMatrix&, const RowMatrix&>(), py::arg("shoulders"), py::arg("lengths"))
       .def("prepare", &Frames::prepare, py::arg("keypoints"), py::arg("hips") = py::none());
