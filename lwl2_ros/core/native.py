@@ -4,10 +4,11 @@ The Python chain of a frame crosses into Pinocchio, coal, scipy and numpy some 3
 each crossing runs cold (README, *latency analysis*). The extension runs the same algorithms on the same
 libraries in one call each: the feasibility verdict (limits, coal capsule distances, the URDF geometry through
 Pinocchio's broad phase), the LWL² look-up after scipy's k-NN (the linear fit or the K..1 averages,
-`JoiRefiner`'s Gauss–Newton steps, each candidate checked), the straight-line check of a transition, the
-command limiter's step, and a frame's features and refinement targets. It is built from the Python objects'
-own models (Pinocchio's serialisation), so both check the same geometry and pairs; the Python implementations
-stay the reference the tests compare it with.
+`JoiRefiner`'s Gauss–Newton steps, each candidate checked), the certificate of a straight joint-space segment
+(`SweptChecker`: the motion between commands, a transition's line), the command limiter's step, and a frame's
+features and refinement targets. It is built from the Python objects' own models (Pinocchio's serialisation),
+so both check the same geometry and pairs; the Python implementations stay the reference the tests compare it
+with.
 
 The verdict path is chosen once per process from the environment (`verdict_path`):
 - by default the extension is **required**: every checker built with `native=None` runs natively, and a missing
@@ -24,6 +25,7 @@ import numpy as np
 import pinocchio  # noqa: F401 - loads the Pinocchio and coal libraries the extension links
 
 from .errors import Lwl2Error
+from .limits import LIMIT_TOLERANCE, STEP_TOLERANCE
 
 try:
     from . import _native
@@ -106,12 +108,12 @@ def _make(what: str, cls: str, *args) -> object:
 
 def native_robot(checker) -> object:
     """The extension's `Robot` for a `FeasibilityChecker`: its reduced model, capsule geometry and exact geometry
-    (with their checked pairs), limits and joint order."""
+    (with their checked pairs), limits (tested with `LIMIT_TOLERANCE`) and joint order."""
     require()
     kin = checker.kin
     return _native.Robot(kin.model.saveToString(), checker.capsules.geometry_model.saveToString(),
                          checker.exact.geometry_model.saveToString(), kin.pin_q_index.tolist(),
-                         np.asarray(kin.lower, dtype=float), np.asarray(kin.upper, dtype=float))
+                         np.asarray(kin.lower, dtype=float), np.asarray(kin.upper, dtype=float), LIMIT_TOLERANCE)
 
 
 def native_lookup(robot: object, rows: np.ndarray, latent_dim: int, k_max: int, kernel: str, linear: bool,
@@ -124,15 +126,16 @@ def native_lookup(robot: object, rows: np.ndarray, latent_dim: int, k_max: int, 
                  int(k_max), KERNEL_CODES[kernel], bool(linear), int(k_fit), float(ridge))
 
 
-def native_line(robot: object, bounds: np.ndarray, max_step: np.ndarray) -> object:
-    """The extension's `Line` (`LineChecker.is_free`) with (n_pairs, n) motion bounds and (n,) control steps."""
-    return _make("line check", "Line", robot, np.ascontiguousarray(bounds, dtype=float),
-                 np.asarray(max_step, dtype=float))
+def native_swept(robot: object, bounds: np.ndarray, threshold: float, max_depth: int, max_evaluations: int) -> object:
+    """The extension's `Swept` (`SweptChecker.certify`) with (n_pairs, n) motion bounds."""
+    return _make("swept check", "Swept", robot, np.ascontiguousarray(bounds, dtype=float), float(threshold),
+                 int(max_depth), int(max_evaluations))
 
 
-def native_limiter(robot: object, vmax: np.ndarray, amax: float) -> object:
-    """The extension's `Limiter` (`CommandLimiter.step`'s motion and fast check)."""
-    return _make("limiter", "Limiter", robot, np.asarray(vmax, dtype=float), float(amax))
+def native_limiter(robot: object, vmax: np.ndarray, amax: float, swept: object | None = None) -> object:
+    """The extension's `Limiter` (`CommandLimiter.step`'s motion, fast check and, with `swept` (a native `Swept`),
+    the step's swept check), its steps tested with `STEP_TOLERANCE`."""
+    return _make("limiter", "Limiter", robot, np.asarray(vmax, dtype=float), float(amax), STEP_TOLERANCE, swept)
 
 
 def native_frames(targets) -> object:

@@ -9,8 +9,9 @@
 //           `FeasibilityChecker.feasible_clearance` and the capsule clearance of `CapsuleModel.min_distance`.
 //   Lookup: `Lwl2Lookup.query` with `JoiRefiner.refine` after the k-NN (linear fit or K..1 averages, refinement,
 //           each candidate checked).
-//   Line:   `LineChecker.is_free`, the straight-line check of a transition.
-//   Limiter: `CommandLimiter.step`'s motion and fast check.
+//   Swept:  `SweptChecker.certify`, the certificate that a straight joint-space segment stays capsule-free (the
+//           motion between two commands, and the planner's transition lines).
+//   Limiter: `CommandLimiter.step`'s motion, fast check and swept check.
 //   Frames: `frame_features` and `TargetBuilder.frame_targets` of one skeleton frame.
 //
 // All are built from the Python objects (lwl2_ros/core/native.py), which stay the reference: the tests
@@ -72,11 +73,13 @@ class Robot {
  public:
   // model, capsules, exact: the Python objects' serialisations (`saveToString`) of the reduced model, the
   // capsule geometry and the URDF's collision geometry with their checked pairs; perm: (n,) Pinocchio q index of
-  // each controlled joint; lower/upper: (n,) limits in controlled order. (The capsules' margin comes with each
-  // call: it follows the Python capsule model's.)
+  // each controlled joint; lower/upper: (n,) limits in controlled order; tolerance: `limits.LIMIT_TOLERANCE`.
+  // (The capsules' margin comes with each call: it follows the Python capsule model's.)
   Robot(const std::string& model, const std::string& capsules, const std::string& exact, const std::vector<int>& perm,
-        const VectorXd& lower, const VectorXd& upper)
-      : perm_(perm), lower_(lower), upper_(upper) {
+        const VectorXd& lower, const VectorXd& upper, double tolerance)
+      : perm_(perm), lower_(lower), upper_(upper), tolerance_(tolerance) {
+    if (!(tolerance_ >= 0.0) || !std::isfinite(tolerance_))
+      throw std::invalid_argument("the limit tolerance must be a finite value >= 0");
     model_.loadFromString(model);
     caps_model_.loadFromString(capsules);
     exact_model_ = std::make_unique<pin::GeometryModel>();
@@ -109,11 +112,25 @@ class Robot {
     return q;
   }
 
+  // lower - tolerance <= q <= upper + tolerance for every joint (`FeasibilityChecker.within_limits`).
   bool within_limits(const VectorXd& q) const {
     if (q.size() != n_) return false;
     for (int i = 0; i < n_; ++i)
-      if (!(lower_[i] <= q[i] && q[i] <= upper_[i])) return false;  // NaN is outside
+      if (!(lower_[i] - tolerance_ <= q[i] && q[i] <= upper_[i] + tolerance_)) return false;  // NaN is outside
     return true;
+  }
+
+  int n_pairs() const { return static_cast<int>(caps_model_.collisionPairs.size()); }
+
+  // FK and the capsules' placements at q, for `pair_distance` (what `computeDistances` does before its pairs).
+  void place_capsules(const VectorXd& q) {
+    pin::forwardKinematics(model_, *data_, to_pin(q));
+    pin::updateGeometryPlacements(model_, *data_, caps_model_, *caps_data_);
+  }
+
+  // Signed distance of capsule pair k at the pose of the last `place_capsules`.
+  double pair_distance(int k) {
+    return pin::computeDistance(caps_model_, *caps_data_, static_cast<std::size_t>(k)).min_distance;
   }
 
   // Smallest capsule signed distance and its pair index; FK included.
@@ -158,79 +175,147 @@ class Robot {
   std::unique_ptr<BroadPhase> broad_;
   std::vector<int> perm_;
   VectorXd lower_, upper_, qp_;
+  double tolerance_ = 0;
   int n_ = 0;
   bool identity_ = true;
 };
 
 using Neighbours = std::vector<std::pair<double, unsigned>>;  // (distance, bank index), nearest first
 
-// ------------------------------------------------------------------------------------------------ Line
-// `LineChecker.is_free`: the capsules stay clear along q0 → q1, certified piecewise by the pairs' motion bounds.
-class Line {
+// ------------------------------------------------------------------------------------------------ Swept
+// `SweptChecker.certify`: every capsule pair's signed distance stays >= threshold on q0 -> q1, certified per pair
+// by the motion bounds (a piece [ta, tb] is certified for pair p when its two end slacks add up to at least
+// L_p (tb - ta), L_p = B_p |q1 - q0|), else bisected, within a depth and a number of evaluated poses. The same
+// rule, arithmetic and order of work as the Python reference (lwl2_ros/core/swept.py).
+class Swept {
  public:
-  // bounds: (n_pairs, n) how fast each capsule pair can approach per radian of each joint; max_step (n,) the
-  // largest joint step of one control period.
-  Line(Robot& robot, const RowMatrix& bounds, const VectorXd& max_step)
-      : robot_(robot), bounds_(bounds), max_step_(max_step) {
-    if (bounds_.cols() != robot.n() || max_step_.size() != robot.n() || !(max_step_.array() > 0).all())
-      throw std::invalid_argument("line check needs (n_pairs, n) bounds and (n,) positive steps");
+  enum Status { Free = 0, Collision = 1, Uncertified = 2, Limits = 3, Malformed = 4 };
+  using Result = std::tuple<int, int, double, double, int>;  // (status, pair, t, distance, evaluations)
+
+  // bounds: (n_pairs, n) how fast each capsule pair's distance can change per radian of each joint.
+  Swept(Robot& robot, const RowMatrix& bounds, double threshold, int max_depth, int max_evaluations)
+      : robot_(robot), bounds_(bounds), threshold_(threshold), max_depth_(max_depth),
+        max_evaluations_(max_evaluations) {
+    if (bounds_.cols() != robot.n() || bounds_.rows() != robot.n_pairs())
+      throw std::invalid_argument("swept check needs (n_pairs, n) bounds");
+    if (!(threshold_ >= 0.0) || !std::isfinite(threshold_) || max_depth_ < 0 || max_evaluations_ < 2)
+      throw std::invalid_argument("swept check needs a threshold >= 0, a depth >= 0 and at least 2 evaluations");
   }
 
-  // d0, d1: the ends' clearances above the margin when known (NaN: compute them).
-  bool is_free(const VectorXd& q0, const VectorXd& q1, double d0, double d1, double margin) {
-    require_size(q0, robot_.n(), "line start");
-    require_size(q1, robot_.n(), "line end");
-    if (std::isnan(d0)) d0 = robot_.min_distance(q0).first - margin;
-    if (std::isnan(d1)) d1 = robot_.min_distance(q1).first - margin;
-    if (d0 < 0.0 || d1 < 0.0) return false;
+  // d0, d1: the ends' smallest capsule signed distances (or lower bounds), NaN when unknown.
+  Result check(const VectorXd& q0, const VectorXd& q1, double d0, double d1) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double thr = threshold_;
+    const int n = robot_.n();
+    if (q0.size() != n || q1.size() != n || !q0.allFinite() || !q1.allFinite()) return {Malformed, -1, nan, nan, 0};
+    if (!robot_.within_limits(q0) || !robot_.within_limits(q1)) return {Limits, -1, nan, nan, 0};
     VectorXd delta = q1 - q0;
-    double approach = (bounds_ * delta.cwiseAbs()).maxCoeff();
-    int n = steps(delta);
-    struct Piece { int a, b; double da, db; };
-    std::vector<Piece> stack{{0, n, d0, d1}};
-    while (!stack.empty()) {
-      Piece p = stack.back();
-      stack.pop_back();
-      if (p.da + p.db > approach * (p.b - p.a) / n || p.b - p.a <= 1) continue;
-      int m = (p.a + p.b) / 2;
-      VectorXd q = q0 + (static_cast<double>(m) / n) * delta;
-      double dm = robot_.min_distance(q).first - margin;
-      if (dm < 0.0) return false;
-      stack.push_back({m, p.b, dm, p.db});
-      stack.push_back({p.a, m, p.da, dm});
+    VectorXd rate = bounds_ * delta.cwiseAbs();  // (n_pairs,)
+    std::vector<int> open;
+    const bool known = d0 - thr >= 0.0 && d1 - thr >= 0.0;  // false for NaN
+    for (int p = 0; p < rate.size(); ++p)
+      if (!known || (d0 - thr) + (d1 - thr) < rate[p]) open.push_back(p);
+    if (open.empty()) return {Free, -1, nan, nan, 0};
+    int evaluations = 2;
+    std::vector<double> ends[2];
+    for (int e = 0; e < 2; ++e) {
+      robot_.place_capsules(e == 0 ? q0 : q1);
+      ends[e].resize(open.size());
+      for (std::size_t i = 0; i < open.size(); ++i) ends[e][i] = robot_.pair_distance(open[i]) - thr;
+      std::size_t k = argmin(ends[e]);
+      if (ends[e][k] < 0.0) return {Collision, open[k], static_cast<double>(e), ends[e][k] + thr, evaluations};
     }
-    return true;
+    struct Piece {
+      double ta, tb;
+      std::vector<int> pairs;
+      std::vector<double> da, db;
+      int depth;
+    };
+    std::vector<Piece> stack;
+    stack.push_back({0.0, 1.0, std::move(open), std::move(ends[0]), std::move(ends[1]), 0});
+    std::vector<double> gap;
+    VectorXd q(n);
+    while (!stack.empty()) {
+      Piece piece = std::move(stack.back());
+      stack.pop_back();
+      const double h = piece.tb - piece.ta;
+      std::size_t kept = 0;  // keep the pairs this piece does not certify, in order
+      for (std::size_t i = 0; i < piece.pairs.size(); ++i) {
+        if (piece.da[i] + piece.db[i] < rate[piece.pairs[i]] * h) {
+          piece.pairs[kept] = piece.pairs[i];
+          piece.da[kept] = piece.da[i];
+          piece.db[kept] = piece.db[i];
+          ++kept;
+        }
+      }
+      if (kept == 0) continue;
+      piece.pairs.resize(kept);
+      piece.da.resize(kept);
+      piece.db.resize(kept);
+      if (piece.depth >= max_depth_ || evaluations >= max_evaluations_) {
+        gap.resize(kept);
+        for (std::size_t i = 0; i < kept; ++i) gap[i] = piece.da[i] + piece.db[i] - rate[piece.pairs[i]] * h;
+        std::size_t k = argmin(gap);
+        return {Uncertified, piece.pairs[k], 0.5 * (piece.ta + piece.tb), std::min(piece.da[k], piece.db[k]) + thr,
+                evaluations};
+      }
+      const double tm = 0.5 * (piece.ta + piece.tb);
+      for (int j = 0; j < n; ++j) q[j] = q0[j] + tm * delta[j];
+      robot_.place_capsules(q);
+      std::vector<double> dm(kept);
+      for (std::size_t i = 0; i < kept; ++i) dm[i] = robot_.pair_distance(piece.pairs[i]) - thr;
+      ++evaluations;
+      std::size_t k = argmin(dm);
+      if (dm[k] < 0.0) return {Collision, piece.pairs[k], tm, dm[k] + thr, evaluations};
+      Piece right{tm, piece.tb, piece.pairs, dm, std::move(piece.db), piece.depth + 1};
+      Piece left{piece.ta, tm, std::move(piece.pairs), std::move(piece.da), std::move(dm), piece.depth + 1};
+      stack.push_back(std::move(right));
+      stack.push_back(std::move(left));
+    }
+    return {Free, -1, nan, nan, evaluations};
   }
 
-  // `steps_needed`: control periods from q0 to q0 + delta.
-  int steps(const VectorXd& delta) const {
-    double most = (delta.cwiseAbs().array() / max_step_.array()).maxCoeff();
-    return std::max(1, static_cast<int>(std::ceil(most - 1e-12)));
+  bool is_free(const VectorXd& q0, const VectorXd& q1, double d0, double d1) {
+    return std::get<0>(check(q0, q1, d0, d1)) == Free;
   }
 
  private:
+  // The first index of the smallest value (numpy's argmin).
+  static std::size_t argmin(const std::vector<double>& v) {
+    std::size_t k = 0;
+    for (std::size_t i = 1; i < v.size(); ++i)
+      if (v[i] < v[k]) k = i;
+    return k;
+  }
+
   Robot& robot_;
   RowMatrix bounds_;
-  VectorXd max_step_;
+  double threshold_;
+  int max_depth_, max_evaluations_;
 };
 
 // ------------------------------------------------------------------------------------------------ Limiter
 // `CommandLimiter.step`'s motion and fast check: the next command towards a target within the velocity and
-// acceleration limits, and its feasibility.
+// acceleration limits, its feasibility and (with a Swept) the certificate of the motion from the last command.
 class Limiter {
  public:
-  // vmax (n,) the velocity limits used [rad/s], amax the acceleration limit [rad/s²] of every joint.
-  Limiter(Robot& robot, const VectorXd& vmax, double amax) : robot_(robot), vmax_(vmax), amax_(amax) {
+  // vmax (n,) the velocity limits used [rad/s], amax the acceleration limit [rad/s²] of every joint, tolerance
+  // `limits.STEP_TOLERANCE`, swept the segment check (or none).
+  Limiter(Robot& robot, const VectorXd& vmax, double amax, double tolerance, Swept* swept)
+      : robot_(robot), vmax_(vmax), amax_(amax), tolerance_(tolerance), swept_(swept) {
     if (vmax_.size() != robot.n() || !(vmax_.array() > 0).all() || !(amax_ > 0))
       throw std::invalid_argument("limiter needs (n,) positive velocity limits and a positive acceleration");
+    if (!(tolerance_ >= 0.0) || !std::isfinite(tolerance_))
+      throw std::invalid_argument("the step tolerance must be a finite value >= 0");
     alpha_ = amax_ / vmax_.maxCoeff();
   }
 
   // From (q, v) towards target, dt seconds on (already clamped to (0, period]): (q_next, v_next, within the
-  // velocity limits, clearance when feasible). q_next is the motion's next pose even when refused.
-  std::tuple<VectorXd, VectorXd, bool, std::optional<double>> step(const VectorXd& q, const VectorXd& v,
-                                                                    const VectorXd& target, double dt,
-                                                                    double margin, bool check) {
+  // velocity limits, clearance when feasible, the swept check of q -> q_next when feasible and a Swept is set).
+  // q_next is the motion's next pose even when refused; d_prev: q's capsule clearance (NaN when unknown).
+  std::tuple<VectorXd, VectorXd, bool, std::optional<double>, std::optional<Swept::Result>> step(
+      const VectorXd& q, const VectorXd& v, const VectorXd& target, double dt, double margin, bool check,
+      double d_prev) {
     const int n = robot_.n();
     require_size(q, n, "pose");
     require_size(v, n, "velocity");
@@ -256,16 +341,19 @@ class Limiter {
     VectorXd q_next = (q + step).cwiseMax(robot_.lower()).cwiseMin(robot_.upper());
     step = q_next - q;
     VectorXd v_next = step / dt;
-    bool within = (step.cwiseAbs().array() <= (vmax_ * dt).array() + 1e-12).all();
+    bool within = (step.cwiseAbs().array() <= (vmax_ * dt).array() + tolerance_).all();
     std::optional<double> clearance;
     if (check && within) clearance = robot_.feasible_clearance(q_next, margin);
-    return {q_next, v_next, within, clearance};
+    std::optional<Swept::Result> swept;
+    if (clearance && swept_ != nullptr) swept = swept_->check(q, q_next, d_prev, *clearance);
+    return {q_next, v_next, within, clearance, swept};
   }
 
  private:
   Robot& robot_;
   VectorXd vmax_;
-  double amax_, alpha_ = 0;
+  double amax_, tolerance_, alpha_ = 0;
+  Swept* swept_;
 };
 
 // ------------------------------------------------------------------------------------------------ Frames
@@ -611,8 +699,10 @@ PYBIND11_MODULE(_native, m) {
   m.doc() = "The per-frame LWL² step in one native call: see lwl2_ros/core/native.py";
   py::class_<Robot>(m, "Robot")
       .def(py::init<const std::string&, const std::string&, const std::string&, const std::vector<int>&,
-                    const VectorXd&, const VectorXd&>(),
-           py::arg("model"), py::arg("capsules"), py::arg("exact"), py::arg("perm"), py::arg("lower"), py::arg("upper"))
+                    const VectorXd&, const VectorXd&, double>(),
+           py::arg("model"), py::arg("capsules"), py::arg("exact"), py::arg("perm"), py::arg("lower"), py::arg("upper"),
+           py::arg("tolerance"))
+      .def("within_limits", &Robot::within_limits, py::arg("q"))
       .def("min_distance", &Robot::min_distance)
       .def("exact_in_collision", &Robot::exact_in_collision)
       .def("feasible_clearance", &Robot::feasible_clearance, py::arg("q"), py::arg("margin"));
@@ -634,16 +724,18 @@ PYBIND11_MODULE(_native, m) {
            py::arg("upper") = py::none())
       .def("refine", &Lookup::refine_with, py::arg("config"), py::arg("q"), py::arg("goal"), py::arg("lower"),
            py::arg("upper"));
-  py::class_<Line>(m, "Line")
-      .def(py::init<Robot&, const RowMatrix&, const VectorXd&>(), py::arg("robot"), py::arg("bounds"),
-           py::arg("max_step"), py::keep_alive<1, 2>())
-      .def("is_free", &Line::is_free, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"), py::arg("margin"));
   py::class_<Frames>(m, "Frames")
       .def(py::init<const RowMatrix&, const RowMatrix&>(), py::arg("shoulders"), py::arg("lengths"))
       .def("prepare", &Frames::prepare, py::arg("keypoints"), py::arg("hips") = py::none());
+  py::class_<Swept>(m, "Swept")
+      .def(py::init<Robot&, const RowMatrix&, double, int, int>(), py::arg("robot"), py::arg("bounds"),
+           py::arg("threshold"), py::arg("max_depth"), py::arg("max_evaluations"), py::keep_alive<1, 2>())
+      .def("check", &Swept::check, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"))
+      .def("is_free", &Swept::is_free, py::arg("q0"), py::arg("q1"), py::arg("d0"), py::arg("d1"));
   py::class_<Limiter>(m, "Limiter")
-      .def(py::init<Robot&, const VectorXd&, double>(), py::arg("robot"), py::arg("vmax"), py::arg("amax"),
-           py::keep_alive<1, 2>())
+      .def(py::init<Robot&, const VectorXd&, double, double, Swept*>(), py::arg("robot"), py::arg("vmax"),
+           py::arg("amax"), py::arg("tolerance"), py::arg("swept").none(true), py::keep_alive<1, 2>(),
+           py::keep_alive<1, 6>())
       .def("step", &Limiter::step, py::arg("q"), py::arg("v"), py::arg("target"), py::arg("dt"), py::arg("margin"),
-           py::arg("check"));
+           py::arg("check"), py::arg("d_prev"));
 }
