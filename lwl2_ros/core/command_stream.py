@@ -25,6 +25,8 @@ class Command:
     v: np.ndarray  # (n,) velocity [rad/s]
     held: bool  # True when the step was refused and the last safe command is repeated
     reason: str = ""
+    kind: str = ""  # of a held step: "disagreement" when the fast check refused it and the full report found no
+    # reason (fail closed), else ""
 
 
 class CommandLimiter:
@@ -117,15 +119,14 @@ class CommandLimiter:
         return self._refused(q_next, dt)
 
     def _refused(self, q_next: np.ndarray, dt: float) -> Command:
-        """The full report of a step the fast check refused: hold and say why (or take it, when the report
-        finds nothing)."""
+        """The full report of a step the fast check refused: hold and say why. When the report finds no reason
+        the two verdicts disagree: the step is refused all the same (fail closed), as a `disagreement`."""
         report = self.checker.check(q_next, self.q, dt, self.velocity_scale)
+        self.v = np.zeros_like(self.v)
         if not report.ok:
-            self.v = np.zeros_like(self.v)
             return Command(self.q.copy(), self.v.copy(), True, "; ".join(report.reasons[:3]))
-        self.v = (q_next - self.q) / dt
-        self.q, self.clearance = q_next, report.min_distance
-        return Command(self.q.copy(), self.v.copy(), False)
+        return Command(self.q.copy(), self.v.copy(), True, "the verdicts disagree: the fast check refused the step, "
+                       "the full report finds no reason (fail closed)", kind="disagreement")
 
     @property
     def q(self) -> np.ndarray:

@@ -87,6 +87,26 @@ def test_holds_instead_of_emitting_a_colliding_command(checker):
     assert held > 0 and "capsules" in cmd.reason
 
 
+class LyingChecker(FeasibilityChecker):
+    """A fault injected on purpose: its fast verdict refuses every pose, while its full report (`check`) is the
+    real one, so the two disagree on every safe step."""
+
+    def feasible_clearance(self, q: np.ndarray) -> float | None:
+        return None
+
+
+def test_a_disagreement_between_the_verdicts_holds(models):
+    """The fast verdict refuses, the full report finds no reason: the step is refused (fail closed), not taken.
+    (Python verdicts: the native limiter's fast verdict runs in C++, the refusal path after it is this one.)"""
+    kin, caps, exact = models("theo")
+    limiter = CommandLimiter(LyingChecker(kin, caps, exact, native=False), kin.neutral(), 0.008)
+    for _ in range(5):
+        cmd = limiter.step(kin.neutral() + 0.3)
+        assert cmd.held and cmd.kind == "disagreement" and "verdicts disagree" in cmd.reason
+        np.testing.assert_array_equal(cmd.q, kin.neutral())
+        assert not np.any(cmd.v)
+
+
 def test_bad_targets_and_settings(checker):
     kin = checker.kin
     limiter = CommandLimiter(checker, kin.neutral())
