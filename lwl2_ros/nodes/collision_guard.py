@@ -2,33 +2,41 @@
 
 Every command is checked again, with the guard's own models (nothing shared with the planner): joint
 limits, the capsules (coal), the exact URDF collision geometry with coal and with python-fcl as an
-independent second opinion (`FclExactChecker`), the velocity limits against the last forwarded command
-over the elapsed time (`StepGate`: at least one period, at most `max_step_periods`; and summed over the
-last control period, with `jitter_s` of arrival jitter allowed), and finite velocities
-within the limits. The first command must start within one step (+ `start_tolerance_rad`) of `/joint_states`
-(listened to until then; with `keep_states` always).
+independent second opinion (`FclExactChecker`), finite velocities within the limits, and the velocity
+limits in real time (`core.velocity_gate`): any two forwarded commands D seconds apart (on the guard's
+steady clock) differ by at most the velocity limits × (D + `jitter_s`), and a step from the last one covers
+at most `max_step_periods` periods at the limits. The first command must start within one step
+(+ `start_tolerance_rad`) of `/joint_states` (listened to until then; with `keep_states` always). Every
+limit test uses the tolerances of `core/limits.py`. When the fast verdict refuses a command and the full
+report finds no reason, the command is refused all the same and an ERROR `disagreement` goes on
+`/diagnostics` (fail closed).
 
-A command that is safe but comes too soon after the ones before it — the commands since the one in force a
-control period ago together move too fast: a burst of commands held up on the way, e.g. by a stalled
-process — waits for its turn (at most `pace_max_s`), and the commands after it queue behind it, in order:
-each goes out as soon as the velocity gate passes it without its jitter allowance, so what goes out keeps
-the velocity limits in real time, and a delay on the way no longer stops the robot. One that has waited
-longer is refused.
+A safe command that only comes early — it would pass the velocity gate a little later: arrival jitter, or a
+burst of commands held up on the way by a stalled process — waits for its turn (at most `pace_max_s`), and
+the commands after it queue behind it, in order; each goes out as soon as the gate passes it, so what goes
+out keeps the velocity limits over any window and a delay on the way does not stop the robot. One that would
+wait longer is refused.
+
 Any other command that fails, or one that is malformed (NaN or missing joints, wrong array lengths, unknown
-joint names), has a stamp older than the last forwarded one, or arrives under e-stop, is not forwarded:
-the guard republishes the last safe command (`republish_on_reject`), says why on `/diagnostics`, and
-sends a hold notice on `/lwl2/guard_hold` (JointState: the held command with the refused command's stamp;
-no positions when it has forwarded nothing yet) so the planner can re-plan from where the robot stands.
-Commands are read and forwarded as CDR bytes (a raw subscription; `cdr.py`): what goes out is the
-planner's message byte for byte.
+joint names), or arrives under e-stop, is not forwarded: the guard says why on `/diagnostics` and holds. A
+hold is a fresh JointState (the held pose, zero velocity, stamped now), at most one per control period
+however fast refusals come (`republish_on_reject`; one due within a period goes out when the period is up,
+unless a command was forwarded meanwhile); with each hold goes a notice on `/lwl2/guard_hold` (JointState:
+the held pose with the refused command's stamp; no positions when nothing was forwarded yet) so the planner
+can re-plan from where the robot stands.
+
+Order is judged by arrival: header stamps are carried for latency only, and a command whose stamp is older
+than the previous one's (a spoofed or future stamp before it) is forwarded like any other and counted
+(`stamp` on `/diagnostics`). Forwarded commands are read and sent as CDR bytes (a raw subscription;
+`cdr.py`): what goes out is the planner's message byte for byte. Every safety parameter is read-only.
 `/lwl2/capsules` (visualization_msgs/MarkerArray) shows the capsules of the last checked command, red
 where a pair is closer than the margin, at most every `markers_period_s`.
 """
 
 from __future__ import annotations
 
+import math
 import time
-from collections import deque
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
@@ -41,7 +49,9 @@ from std_msgs.msg import Bool, ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from lwl2_ros.core.capsules import _z_to
+from lwl2_ros.core.limits import STEP_TOLERANCE
 from lwl2_ros.core.stream_feasibility import StreamFeasibility
+from lwl2_ros.core.velocity_gate import GO, WAIT, Pacer, VelocityGate
 
 from .common import (
     CAPSULES,
@@ -62,7 +72,6 @@ from .common import (
     Params,
     Reporter,
     RobotModels,
-    StepGate,
     frame_stamp,
     period_param,
     robot_param,
@@ -75,15 +84,23 @@ MARKER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Re
                         durability=DurabilityPolicy.VOLATILE)
 _RED = ColorRGBA(r=1.0, g=0.1, b=0.1, a=0.8)
 _FREE = ColorRGBA(r=0.2, g=0.6, b=1.0, a=0.35)
+DISAGREEMENT = "the verdicts disagree: the fast one refuses the pose, the full report finds no reason (fail closed)"
+VELOCITY_FIELD_TOLERANCE = 1e-6
+"""Relative slack of the velocity-field test (|v| <= vmax (1 + this) + STEP_TOLERANCE): the planner's velocities
+are its steps divided by their time, rounded."""
 
 
 def reason_kind(reasons: list[str]) -> str:
-    """The kind of a refusal, for counting: collision, joint_limit or velocity."""
+    """The kind of a refusal, for counting: disagreement, collision, joint_limit, start_jump or velocity."""
+    if DISAGREEMENT in reasons:
+        return "disagreement"
     text = " ".join(reasons)
     if "capsules" in text or "exact" in text:
         return "collision"
     if "joint limit" in text:
         return "joint_limit"
+    if "start jump" in text:
+        return "start_jump"
     return "velocity"
 
 
@@ -96,24 +113,23 @@ class CollisionGuard(Node):
             robot_param(),
             period_param(),
             velocity_scale_param(),
-            Param("jitter_s", 0.004, "arrival jitter allowed when the commands of the last control period are added "
-                  "up (a stream faster than the velocity limits is refused however the commands are spaced) [s]",
-                  low=0.0, high=0.1, read_only=True),
-            Param("max_step_periods", 1.0, "after a pause a step may cover at most this many periods at the "
-                  "velocity limit", low=1.0, high=100.0, read_only=True),
-            Param("pace_max_s", 0.05, "a safe command that only comes too soon after the last ones (a burst held "
-                  "up on the way) waits for its turn, in order with the ones after it, at most this long [s] "
-                  "(0 = refuse it and hold)", low=0.0, high=1.0, read_only=True),
+            Param("jitter_s", 0.001, "the velocity gate's one timing slack: any two forwarded commands D s apart "
+                  "differ by at most the velocity limits × (D + jitter_s); a command that comes earlier waits for "
+                  "its turn [s]", low=0.0, high=0.01, read_only=True),
+            Param("max_step_periods", 1.0, "a step from the last forwarded command covers at most this many "
+                  "periods at the velocity limits (also after a pause)", low=1.0, high=100.0, read_only=True),
+            Param("pace_max_s", 0.05, "a safe command that only comes early (arrival jitter, a burst held up on the "
+                  "way) waits for its turn, in order with the ones after it, at most this long [s] (0 = refuse it "
+                  "and hold)", low=0.0, high=1.0, read_only=True),
             Param("require_joint_states", True, "forward nothing before /joint_states arrived (the first "
-                  "command is checked against them)"),
+                  "command is checked against them)", read_only=True),
             Param("start_tolerance_rad", 0.05, "the first command may differ from /joint_states by one step plus "
-                  "this", low=0.0, high=1.0),
-            Param("republish_on_reject", True, "republish the last safe command in place of a refused one"),
+                  "this", low=0.0, high=1.0, read_only=True),
+            Param("republish_on_reject", True, "hold on a refusal: a fresh JointState of the held pose, zero "
+                  "velocity (at most one per control period)", read_only=True),
             Param("markers_period_s", 0.1, "publish /lwl2/capsules at most this often (0 = never)", low=0.0,
                   high=60.0),
             Param("markers_frame", "", "frame_id of the capsule markers ('' = the robot's base link)"),
-            Param("stamp_reset_s", 1.0, "a stamp this much older than the last forwarded starts a new stream "
-                  "(0 = never)", low=0.0, high=3600.0),
             Param("keep_states", False, "keep listening to /joint_states after the first forwarded command (they "
                   "are only needed to check it; each state message costs a callback)", read_only=True),
             Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
@@ -125,22 +141,28 @@ class CollisionGuard(Node):
         self.period = self.models.period(p["control_period_s"])
         self.joints = JointMap(kin.joint_names)
         self.vmax = kin.velocity_limit * p["velocity_scale"]  # (n,)
-        self._vfield_limit = (self.vmax * (1 + 1e-6) + 1e-9).tolist()  # the velocity field's bound, as floats
-        self.gate = StepGate(kin.joint_names, self.vmax, self.period, p["max_step_periods"], jitter_s=p["jitter_s"])
+        self._vfield_limit = (self.vmax * (1 + VELOCITY_FIELD_TOLERANCE) + STEP_TOLERANCE).tolist()  # as floats
+        self._zeros = np.zeros(kin.n)
+        self.gate = VelocityGate(kin.joint_names, self.vmax, self.period, p["max_step_periods"],
+                                 allowance_s=p["jitter_s"])
+        self.pacer = Pacer(self.gate, p["pace_max_s"])  # waiting items: (raw, q, stamp)
         self.report = Reporter(self, hardware_id=kin.spec.name)
         self.measured: np.ndarray | None = None
         self.estop = False
-        self.last_msg: bytes | None = None  # the last forwarded command, serialized
-        self.last_ns: int | None = None
         self.checked: np.ndarray | None = None  # (n,) the last parsed command (for the markers)
         self._markers_dirty = False
-        self.received = self.forwarded = self.rejected = 0
+        self.received = self.forwarded = self.rejected = self.holds = 0
         self.paced = 0  # commands that waited for their turn
         self._waited: list[float] = []  # how long they waited [s], since the last status
-        self._queue: deque[tuple[bytes, np.ndarray, int, Time, float]] = deque()  # (raw, q, stamp ns, stamp,
-        # arrival time) of the commands waiting for their turn, oldest first
-        self.unsafe = 0  # collision / limit / velocity refusals since the last status
+        self._last_hold = -math.inf  # steady time of the last hold
+        self._hold_due = False  # a hold waits for the control period to pass since the last one
+        self._hold_always = False  # ... and goes out whatever `republish_on_reject` says (e-stop)
+        self._hold_stamp: Time | None = None  # the refused command's stamp, for the notice
+        self._last_stamp_ns: int | None = None  # the previous command's stamp (odd stamps are counted)
+        self.unsafe = 0  # collision / limit / velocity / disagreement refusals since the last status
         self._times: list[float] = []
+        self.verdict_path = "python" if self.verdict.spheres is not None else (
+            "native" if self.models.checker.native is not None else "python")
         self.pub = self.create_publisher(JointState, COMMANDS, STREAM_QOS)
         self.hold_pub = self.create_publisher(JointState, GUARD_HOLD, STREAM_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, CAPSULES, MARKER_QOS)
@@ -150,10 +172,11 @@ class CollisionGuard(Node):
         if p["markers_period_s"] > 0:
             self.create_timer(p["markers_period_s"], self._publish_markers, clock=steady_clock())
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
-        self._pace_timer = self.create_timer(0.001, self._on_pace, clock=steady_clock())  # runs while one waits
-        self._pace_timer.cancel()
+        self._steady = steady_clock()
+        self._wake = None  # a one-shot timer: the next waiting command's turn, or a hold's period
         self.get_logger().info(f"guarding {kin.spec.name}: {len(self.models.caps.pairs)} capsule pairs, "
-                               f"{len(self.models.exact.pairs)} exact pairs (coal + python-fcl)")
+                               f"{len(self.models.exact.pairs)} exact pairs (coal + python-fcl), verdict path "
+                               f"{self.verdict_path}")
 
     # ------------------------------------------------------------------ inputs
     def _on_state(self, msg: JointState) -> None:
@@ -171,12 +194,11 @@ class CollisionGuard(Node):
             else:
                 self.get_logger().info("e-stop released")
             self.report.status(WARN if self.estop else OK, "e-stop active" if self.estop else "e-stop released")
-            if self.estop and self.last_msg is not None:
-                self.pub.publish(self.last_msg)
+            if self.estop:
+                self._request_hold(time.monotonic(), None, always=True)
 
     def _on_planned(self, raw: bytes) -> None:
         t0 = time.perf_counter()
-        now = time.monotonic()
         self.received += 1
         try:
             q, v, frame = self.joints.read_cdr(raw)
@@ -184,112 +206,142 @@ class CollisionGuard(Node):
             self._reject("malformed", str(err))
             return
         stamp, ns = frame_stamp(frame)
+        self._count_stamp(ns)
         self.checked, self._markers_dirty = q, True
         if self.estop:
             self._reject("estop", "e-stop is active", level=OK, stamp=stamp)
             return
-        last_ns = self._queue[-1][2] if self._queue else self.last_ns  # the newest one going out
-        if last_ns is not None and ns < last_ns:
-            reset = self.params["stamp_reset_s"]
-            if not (reset > 0 and last_ns - ns > reset * 1e9):
-                self._reject("out_of_order", f"stamp {ns / 1e9:.6f} s is older than the last forwarded "
-                             f"{last_ns / 1e9:.6f} s", stamp=stamp)
-                return
-        # (while others wait, this one's steps are judged when its turn comes, not now)
-        checked = self._check(q, v, now, stamp, gate=not self._queue)
-        if checked is None:
+        reasons = self._check(q, v, stamp)
+        if reasons is None:
             return
-        reasons, steps, bursts = checked
-        if self._queue:  # others wait for their turn: this one goes after them (the gate judges it then)
-            if reasons:
-                self._refuse(reasons, stamp)
-            else:
-                self._wait(raw, q, ns, stamp, now)
+        if reasons:
+            self._refuse(reasons, stamp)
             return
-        if reasons or steps or (bursts and not self.params["pace_max_s"] > 0):
-            self._refuse(reasons + steps + bursts, stamp)
-            return
-        if bursts:  # safe, only too soon after the commands before it: it waits for its turn
-            self._wait(raw, q, ns, stamp, now)
-            return
-        self._forward(raw, q, ns, now)
-        self._times.append(time.perf_counter() - t0)
+        now = time.monotonic()  # the gate judges the time it goes out (the checks above took some)
+        verdict, why = self.pacer.offer(q, (raw, q, stamp), now)
+        if verdict == GO:
+            self._forward(raw, q, now)
+            self._times.append(time.perf_counter() - t0)
+        elif verdict == WAIT:  # safe, only early: it waits for its turn (behind the ones that wait already)
+            self.paced += 1
+            if len(self.pacer) == 1:
+                self._wake_up()
+        else:
+            self._refuse(why, stamp)
 
-    def _wait(self, raw: bytes, q: np.ndarray, ns: int, stamp: Time, now: float) -> None:
-        self._queue.append((raw, q, ns, stamp, now))
-        self.paced += 1
-        if len(self._queue) == 1:
-            self._pace_timer.reset()
+    def _count_stamp(self, ns: int) -> None:
+        """Order is judged by arrival: a stamp older than the previous command's is only counted."""
+        last, self._last_stamp_ns = self._last_stamp_ns, ns
+        if last is not None and ns < last:
+            self.report.problem("stamp", f"stamp {ns / 1e9:.6f} s is older than the previous command's "
+                                f"{last / 1e9:.6f} s: judged by arrival like any other (stamps only carry latency)")
 
-    def _forward(self, raw: bytes, q: np.ndarray, ns: int, now: float) -> None:
+    def _forward(self, raw: bytes, q: np.ndarray, now: float) -> None:
         self.pub.publish(raw)  # the planner's message as it is: same names, stamp, position, velocity
         self.gate.accept(q, now)
-        self.last_msg, self.last_ns = raw, ns
+        self._hold_due = False  # a newer command supersedes a hold still due
         self.forwarded += 1
         if self._states_sub is not None and not self.params["keep_states"]:
             self.destroy_subscription(self._states_sub)  # from now on every command is checked against the last
             self._states_sub = None
 
-    def _refuse(self, reasons: list[str], stamp: Time) -> None:
+    def _refuse(self, reasons: list[str], stamp: Time | None) -> None:
         self.unsafe += 1
-        self._reject(reason_kind(reasons), "; ".join(reasons[:3]) + (" ..." if len(reasons) > 3 else ""), stamp=stamp)
+        kind = reason_kind(reasons)
+        self._reject(kind, "; ".join(reasons[:3]) + (" ..." if len(reasons) > 3 else ""), stamp=stamp,
+                     level=ERROR if kind == "disagreement" else WARN)
 
     def _on_pace(self) -> None:
-        """Every millisecond while commands wait: forward them in order as the velocity gate passes them without
-        its jitter allowance (late commands must not use it to catch up: each then goes out at most as fast as
-        the velocity limits allow; their poses were checked when they came); refuse the first one that waited
-        longer than `pace_max_s`."""
+        """When a waiting command's turn or a hold is due: forward the waiting commands in order as the velocity
+        gate passes them (their poses were checked when they came), refuse the first one that would wait longer
+        than `pace_max_s`; send a hold that is due; wake up again for the next."""
         now = time.monotonic()
-        while self._queue:
-            raw, q, ns, stamp, came = self._queue[0]
-            why = self.gate.violations(q, now, strict=True)
-            if why:
-                if now - came > self.params["pace_max_s"]:
-                    self._refuse([f"waited {(now - came) * 1e3:.0f} ms for its turn", *why], stamp)
-                return
-            self._queue.popleft()
-            self._forward(raw, q, ns, now)
-            self._waited.append(now - came)
-        self._pace_timer.cancel()
+        while len(self.pacer):
+            now = time.monotonic()
+            verdict, item, reasons, waited = self.pacer.next(now)
+            if verdict == WAIT:
+                break
+            raw, q, stamp = item
+            if verdict == GO:
+                self._forward(raw, q, now)
+                self._waited.append(waited)
+                continue
+            self._refuse([f"waited {waited * 1e3:.0f} ms for its turn", *reasons], stamp)
+            break
+        if self._hold_due and now - self._last_hold >= self.period:
+            self._send_hold(now)
+        self._wake_up()
+
+    def _wake_up(self) -> None:
+        """(Re)arm the one-shot wake-up at the next thing due, if any."""
+        if self._wake is not None:
+            self.destroy_timer(self._wake)
+            self._wake = None
+        now = time.monotonic()
+        due = [t for t in (self.pacer.due(now), self._last_hold + self.period if self._hold_due else None)
+               if t is not None]
+        if due:
+            self._wake = self.create_timer(max(min(due) - now, 1e-5), self._on_pace, clock=self._steady)
 
     def _flush(self) -> None:
         """Nothing that waits goes out."""
-        self._queue.clear()
-        self._pace_timer.cancel()
+        self.pacer.clear()
 
-    def _check(self, q: np.ndarray, v: np.ndarray | None, now: float, stamp: Time,
-               gate: bool = True) -> tuple[list[str], list[str], list[str]] | None:
-        """Why q is not safe to forward now: (its pose, start or velocity field; its step from the last forwarded
-        command; the commands of the last period together), all empty when it is; None when already refused (no
-        reference pose yet). `gate=False`: the velocity gate's two are left empty (not asked)."""
-        checker = self.models.checker
-        reasons = [] if self.verdict.feasible_clearance(q) is not None else checker.check(q).reasons
+    def _check(self, q: np.ndarray, v: np.ndarray | None, stamp: Time) -> list[str] | None:
+        """Why q is not safe to forward (its pose, the start, its velocity field; the velocity gate is asked
+        apart), empty when it is; None when already refused (no reference pose yet)."""
+        reasons = []
+        if self.verdict.feasible_clearance(q) is None:
+            reasons = list(self.models.checker.check(q).reasons) or [DISAGREEMENT]
         if self.gate.q is None:  # the first command: against the robot's own pose
             if self.measured is None:
                 if self.params["require_joint_states"]:
                     self._reject("no_state", f"no {STATES} yet: cannot check the first command", stamp=stamp)
                     return None
             else:
-                tol = self.vmax * self.period + self.params["start_tolerance_rad"]
-                far = np.flatnonzero(np.abs(q - self.measured) > tol)
+                tol = self.vmax * self.period + self.params["start_tolerance_rad"] + STEP_TOLERANCE
+                far = np.flatnonzero(~(np.abs(q - self.measured) <= tol))
                 reasons += [f"start jump: {self.joints.names[i]} is {abs(q[i] - self.measured[i]):.3f} rad from "
                             f"{STATES} (max {tol[i]:.3f})" for i in far]
-        steps, bursts = self.gate.split_violations(q, now) if gate else ([], [])
         if v is not None:  # (floats: cheaper than a few numpy calls per command; NaN is refused)
             reasons += [f"velocity limit: {self.joints.names[i]} velocity {x:.3f} rad/s (max {self.vmax[i]:.3f})"
                         for i, (x, lim) in enumerate(zip(v.tolist(), self._vfield_limit)) if not abs(x) <= lim]
-        return reasons, steps, bursts
+        return reasons
 
     def _reject(self, kind: str, message: str, level: bytes = WARN, stamp: Time | None = None) -> None:
         self.rejected += 1
         self._flush()  # the robot holds the last forwarded command: nothing newer goes out after the notice
-        held = self.params["republish_on_reject"] and self.last_msg is not None
+        held = self.params["republish_on_reject"] and self.gate.q is not None
         self.report.problem(kind, f"{message}: " + ("holding the last safe command" if held else "not forwarded"),
                             level=level)
-        if held:
-            self.pub.publish(self.last_msg)
+        self._request_hold(time.monotonic(), stamp)
+
+    # ------------------------------------------------------------------ holds
+    def _request_hold(self, now: float, stamp: Time | None, always: bool = False) -> None:
+        """A hold now, or when one control period has passed since the last one (`always`: whatever
+        `republish_on_reject` says)."""
+        self._hold_stamp = stamp
+        self._hold_always = self._hold_always or always
+        if now - self._last_hold >= self.period:
+            self._send_hold(now)
+        elif not self._hold_due:
+            self._hold_due = True
+            self._wake_up()
+
+    def _send_hold(self, now: float) -> None:
+        """The hold: a fresh JointState of the held pose (zero velocity, stamped now) on /joint_commands, part of
+        the stream the velocity gate judges; and the notice for the planner."""
+        self._hold_due, self._last_hold = False, now
+        always, self._hold_always = self._hold_always, False
+        q = self.gate.q
+        if q is not None and (always or self.params["republish_on_reject"]):
+            hold = self.joints.cdr(q, self._zeros, stamp=self.get_clock().now().to_msg())
+            self.pub.publish(hold)
+            self.gate.accept(q, max(now, time.monotonic()))  # (the time it went out)
+            self.holds += 1
         # the hold notice: where the robot was told to stay (nothing when nothing was forwarded yet)
-        notice = (self.joints.cdr(self.gate.q, stamp=stamp) if self.gate.q is not None else
+        stamp = self._hold_stamp
+        notice = (self.joints.cdr(q, stamp=stamp) if q is not None else
                   JointState(header=Header(stamp=stamp) if stamp is not None else Header()))
         self.hold_pub.publish(notice)
 
@@ -336,11 +388,12 @@ class CollisionGuard(Node):
         times, self._times = self._times, []
         unsafe, self.unsafe = self.unsafe, 0
         values: dict = {"received": self.received, "forwarded": self.forwarded, "rejected": self.rejected,
-                        "unsafe_refused": unsafe, "estop": self.estop, "paced": self.paced}
+                        "unsafe_refused": unsafe, "estop": self.estop, "paced": self.paced, "holds": self.holds,
+                        "stamp": self.report.counts["stamp"], "verdict_path": self.verdict_path}
         waited, self._waited = self._waited, []
         if waited:
             values["paced_wait_max_ms"] = float(max(waited) * 1e3)
-        values.update({f"rejected_{k}": n for k, n in self.report.counts.items()})
+        values.update({f"rejected_{k}": n for k, n in self.report.counts.items() if k != "stamp"})
         if times:
             ms = np.array(times) * 1e3
             values.update({"check_p50_ms": float(np.median(ms)), "check_max_ms": float(ms.max())})

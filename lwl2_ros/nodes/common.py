@@ -1,5 +1,6 @@
 """What every lwl2_ros node shares: topic names, QoS profiles, typed and validated parameters, the
-`/diagnostics` reporter, JointState/PoseArray ↔ numpy with name mapping, stamps and the robot models.
+`/diagnostics` reporter, JointState/PoseArray ↔ numpy with name mapping, stamps and the robot models. (The
+real-time velocity gate of the guard and the driver is `core/velocity_gate.py`.)
 
 Only `lwl2_ros/nodes/` imports rclpy and message packages (DESIGN §2); this module keeps the nodes thin.
 """
@@ -9,7 +10,7 @@ from __future__ import annotations
 import array
 import math
 import time
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -235,7 +236,7 @@ def robot_param(default: str = "theo") -> Param:
 
 def period_param(what: str = "control") -> Param:
     return Param("control_period_s", 0.0, f"{what} period [s]; 0 = the robot's control period (robot.yaml)",
-                 low=0.0, high=0.1)
+                 low=0.0, high=0.1, read_only=True)
 
 
 def velocity_scale_param(what: str = "a command") -> Param:
@@ -487,80 +488,6 @@ class RobotModels:
             report = self.checker.check(q)
             return None if report.ok else f"{what} is not safe: {'; '.join(report.reasons[:3])}"
         return check
-
-
-# ------------------------------------------------------------------------------------------ step gate
-class StepGate:
-    """The velocity check of a command stream, in real time.
-
-    Two bounds, on the receiver's clock: (1) joint i may move at most `vmax[i] × clamp(elapsed, period,
-    max_periods × period)` from the last accepted command: the floor of one period tolerates timer jitter
-    and the planner's early command on a new target, the cap keeps a command after a pause from jumping
-    (the robot stood still meanwhile); (2) it may move at most `vmax[i] × (min(elapsed, 2 periods) +
-    jitter_s)` from the command that was in force one period ago, so a stream of commands coming faster
-    than the control rate (or a burst of them) cannot add up to more than the velocity limits allow.
-    """
-
-    def __init__(self, names: Sequence[str], vmax: np.ndarray, period: float, max_periods: float = 2.0,
-                 tolerance: float = 1e-9, jitter_s: float = 0.004):
-        self.names, self.vmax = tuple(names), np.asarray(vmax, dtype=float)  # (n,)
-        self._vmax = self.vmax.tolist()  # the per-command test runs on floats (a dozen numpy calls cost more)
-        self.period, self.max_periods, self.tolerance = float(period), float(max_periods), float(tolerance)
-        self.jitter = float(jitter_s)
-        self.q: np.ndarray | None = None  # (n,) the last accepted command
-        self._q: list[float] = []  # the same as floats
-        self.t = 0.0  # its time [s] (steady clock)
-        self._history: deque[tuple[float, list[float]]] = deque()  # accepted (time, q as floats), from the one
-        # in force a period ago on
-
-    def _dt(self, now: float) -> float:
-        """The time the step from the last accepted command may take at `now`: clamped to [1, max_periods]
-        periods."""
-        return min(max(now - self.t, self.period), self.max_periods * self.period)
-
-    def _in_force(self, now: float) -> tuple[float, list[float]] | None:
-        """(time, q) of the command that was in force one period before `now` (None: no command yet)."""
-        h = self._history
-        while len(h) >= 2 and h[1][0] <= now - self.period:
-            h.popleft()
-        return h[0] if h else None
-
-    def violations(self, q: np.ndarray, now: float, strict: bool = False) -> list[str]:
-        """Why `q` moves too fast (empty: fine, or no command yet); `strict`: bound (2) without the jitter
-        allowance (for commands known to be late, which must not use it to catch up)."""
-        steps, bursts = self.split_violations(q, now, strict)
-        return steps + bursts
-
-    def split_violations(self, q: np.ndarray, now: float, strict: bool = False) -> tuple[list[str], list[str]]:
-        """(bound (1): the step from the last accepted command; bound (2): the commands since the one in force a
-        period ago, together, only for joints within bound (1); `strict`: without the jitter allowance) — why `q`
-        moves too fast at `now`."""
-        if self.q is None:
-            return [], []
-        values = q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
-        dt, tol = self._dt(now), self.tolerance
-        t_ref, q_ref = self._in_force(now)
-        several = t_ref < self.t  # commands since the one in force a period ago: together within limits too
-        span = min(now - t_ref, 2 * self.period) + (0.0 if strict else self.jitter)
-        out: list[str] = []
-        late: list[str] = []
-        for i, (x, last, ref, v) in enumerate(zip(values, self._q, q_ref, self._vmax)):
-            step, limit = abs(x - last), v * dt + tol
-            if not step <= limit:  # (NaN is a violation)
-                out.append(f"velocity limit: {self.names[i]} moves {step:.4f} rad, at most {limit:.4f} in "
-                           f"{(now - self.t) * 1e3:.1f} ms")
-            elif several and not abs(x - ref) <= v * span + tol:
-                late.append(f"velocity limit: {self.names[i]} moves {abs(x - ref):.4f} rad in "
-                            f"{(now - t_ref) * 1e3:.1f} ms over several commands, at most {v * span + tol:.4f}")
-        if len(values) != len(self._q):
-            out.append(f"velocity limit: {len(values)} joint values, the stream has {len(self._q)}")
-        return out, late
-
-    def accept(self, q: np.ndarray, now: float) -> None:
-        self.q, self.t = np.array(q, dtype=float), float(now)
-        self._q = self.q.tolist()
-        self._history.append((self.t, self._q))
-        self._in_force(now)  # (trims the history)
 
 
 # ------------------------------------------------------------------------------------------ running nodes

@@ -2,20 +2,35 @@
 std_msgs/Float64MultiArray or trajectory_msgs/JointTrajectory (`output_type`, `output_topic`), with the
 joints renamed to `output_joints` when the hardware names them differently.
 
-Every command is checked before it goes out: finite values for the robot's joints, joint limits, the
-capsules and exact geometry (`check_collisions`), and the velocity limits against the last output
-(`StepGate`). A command too far from the last output is not jumped to: the driver ramps there with the
-velocity/acceleration limiter (every step checked) and then relays again. Watchdog: when no valid command
-came for `watchdog_s`, the last output is held; after `ease_after_s` more, the driver eases to `safe_pose`
-at `ease_velocity_scale` of the velocity limits (stopping short, holding, where a step would not be safe).
-Under `/lwl2/estop` it holds the last output and ignores commands. While holding or easing the output is
-repeated every control period.
+Closed loop (the default; the only way on a real robot): the driver needs the robot's measured joint states
+on `state_topic` (sensor_msgs/JointState, named as `output_joints`; required) and sends nothing until they
+arrive (commands before are refused: `no_state`). They are relayed to `/joint_states` with the robot's names
+(unless `state_topic` is `/joint_states`: then the hardware publishes there itself). The first output starts
+at the measured pose: a first command within the velocity limits of it is relayed (when early, after waiting
+its turn), a farther one is ramped to from the measured pose. While running, a measured pose farther than
+`tracking_tolerance_rad` from the last output (any joint) for longer than `tracking_timeout_s`, or no
+measured state for that long, is a stall (the robot does not follow: blocked, a collision with the world, a
+dead controller): the driver holds the last output, refuses commands and reports `stall` (ERROR) until the
+measured pose is back within `tracking_tolerance_rad` of the held one (the robot follows again; the next
+command is relayed or ramped to as after any hold) or `clear_stall()` is called (re-arm).
 
-`/joint_states`: with `state_topic` empty the driver publishes its own output (open loop), and before
-the first command the pose the robot is assumed to start in (`start_pose`, default `safe_pose`); with
-`/joint_states` the hardware publishes there itself; any other topic (sensor_msgs/JointState, hardware
-names) is relayed to `/joint_states` with the robot's names. The first command must start within a step
-of that pose (assumed or measured), else it is ramped to. The URDF goes on `/robot_description`.
+Open loop only with `open_loop: true` and an explicit `start_pose` (and no `state_topic`): the robot is
+assumed to stand at `start_pose`; the driver publishes it, then its own output, as `/joint_states`. Logged as
+an ERROR at start and in every status on `/diagnostics`: for simulation and bench tests, never a real robot.
+
+Every output is checked before it goes out: finite values for the robot's joints, joint limits, the capsules
+and exact geometry (`check_collisions`), and the velocity limits in real time (`core.velocity_gate`, as in
+the collision guard: any two outputs D seconds apart differ by at most the velocity limits × (D +
+`jitter_s`), a step covers at most `max_step_periods` periods; a command that comes early waits for its turn,
+at most `pace_max_s`). When the fast verdict refuses a command and the full report finds no reason, it is
+refused all the same and an ERROR `disagreement` is reported (fail closed). A command too far from the last
+output is not jumped to: the driver ramps there with the velocity/acceleration limiter (every step checked)
+and then relays again. Watchdog: when no valid command came for `watchdog_s`, the last output is held; after
+`ease_after_s` more, the driver eases to `safe_pose` at `ease_velocity_scale` of the velocity limits (stopping
+short, holding, where a step would not be safe). Under `/lwl2/estop` it holds the last output and ignores
+commands. A hold is a fresh output of the held pose (zero velocity, stamped now), at most one per control
+period: every period while holding, easing is done or the e-stop or a stall lasts, and once in the next
+period after a refused command. Every safety parameter is read-only. The URDF goes on `/robot_description`.
 """
 
 from __future__ import annotations
@@ -30,10 +45,13 @@ from std_msgs.msg import Bool, Float64MultiArray, MultiArrayDimension, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from lwl2_ros.core.command_stream import CommandLimiter
+from lwl2_ros.core.limits import LIMIT_TOLERANCE
+from lwl2_ros.core.velocity_gate import GO, WAIT, Pacer, VelocityGate
 
 from .common import (
     COMMANDS,
     DESCRIPTION,
+    ERROR,
     ESTOP,
     LATCHED_QOS,
     OK,
@@ -47,7 +65,6 @@ from .common import (
     Params,
     Reporter,
     RobotModels,
-    StepGate,
     period_param,
     robot_param,
     spin_nodes,
@@ -57,10 +74,16 @@ from .common import (
 
 OUTPUT_TYPES = {"joint_state": JointState, "float64_multi_array": Float64MultiArray,
                 "joint_trajectory": JointTrajectory}
+DISAGREEMENT = "the verdicts disagree: the fast one refuses the pose, the full report finds no reason (fail closed)"
+STATUS = {"no_state": "waiting for the measured joint states", "waiting": "waiting for the first command",
+          "relay": "relaying", "catch_up": "ramping to the commands", "hold": "holding",
+          "ease": "watchdog: easing to the safe pose", "safe": "at the safe pose", "estop": "e-stop: holding",
+          "stall": "stall: the robot does not follow; holding"}
 
 
 class RobotDriver(Node):
-    """Relays checked commands to a robot, with a watchdog, a safe pose and e-stop."""
+    """Relays checked commands to a robot, closed loop, with a watchdog, a safe pose, stall detection and
+    e-stop."""
 
     def __init__(self, **kwargs):
         super().__init__("robot_driver", **kwargs)
@@ -72,27 +95,44 @@ class RobotDriver(Node):
                   read_only=True),
             Param("output_joints", [], "joint names of the output, one per controlled joint in the robot's order "
                   "([] = the robot's names)", kind="string_array", read_only=True),
-            Param("state_topic", "", "the hardware's JointState topic ('' = publish the output as /joint_states, "
-                  "'/joint_states' = the hardware publishes there itself)", read_only=True),
+            Param("state_topic", "", "the robot's measured joint states (sensor_msgs/JointState, named as the "
+                  "output); required unless open_loop ('/joint_states' = the hardware publishes there itself, "
+                  "any other topic is relayed to /joint_states with the robot's names)", read_only=True),
+            Param("open_loop", False, "no measured states: the robot is assumed to stand at start_pose and the "
+                  "output is published as /joint_states (simulation and bench tests only; logged as an ERROR)",
+                  read_only=True),
+            Param("start_pose", [], "open loop only (required there): the pose the robot is assumed to stand in "
+                  "at start-up", kind="double_array", read_only=True),
+            Param("tracking_tolerance_rad", 0.3, "a measured pose farther than this from the last output (any "
+                  "joint) for longer than tracking_timeout_s is a stall: hold and report", low=0.001, high=3.2,
+                  read_only=True),
+            Param("tracking_timeout_s", 0.5, "how long the measured pose may stay beyond tracking_tolerance_rad "
+                  "(or the measured states stay away) before the driver holds and reports a stall [s]", low=0.01,
+                  high=60.0, read_only=True),
             Param("watchdog_s", 0.1, "hold the last output when no valid command came for this long [s]",
-                  low=0.001, high=60.0),
-            Param("ease_after_s", 2.0, "after holding this long, ease to safe_pose [s]", low=0.0, high=3600.0),
+                  low=0.001, high=60.0, read_only=True),
+            Param("ease_after_s", 2.0, "after holding this long, ease to safe_pose [s]", low=0.0, high=3600.0,
+                  read_only=True),
             Param("safe_pose", [], "pose eased to after silence ([] = zero pose)", kind="double_array",
                   read_only=True),
-            Param("start_pose", [], "open loop (state_topic ''): the pose the robot is assumed to be in at start-up "
-                  "([] = safe_pose)", kind="double_array", read_only=True),
             Param("ease_velocity_scale", 0.2, "fraction of the velocity limits for easing to the safe pose",
-                  low=0.01, high=1.0),
+                  low=0.01, high=1.0, read_only=True),
             Param("catch_up_velocity_scale", 0.5, "fraction of the velocity limits for ramping to a command too "
-                  "far from the last output", low=0.01, high=1.0),
+                  "far from the last output", low=0.01, high=1.0, read_only=True),
             Param("acceleration", 10.0, "acceleration limit for easing and catching up [rad/s²]", low=0.1,
-                  high=10000.0),
+                  high=10000.0, read_only=True),
             velocity_scale_param("a relayed command"),
-            Param("max_step_periods", 1.0, "after a pause a relayed step may cover at most this many periods at "
-                  "the velocity limit", low=1.0, high=100.0, read_only=True),
+            Param("max_step_periods", 1.0, "a step from the last output covers at most this many periods at the "
+                  "velocity limits (also after a pause)", low=1.0, high=100.0, read_only=True),
+            Param("jitter_s", 0.001, "the velocity gate's one timing slack: any two outputs D s apart differ by at "
+                  "most the velocity limits × (D + jitter_s); a command that comes earlier waits for its turn [s]",
+                  low=0.0, high=0.01, read_only=True),
+            Param("pace_max_s", 0.05, "a command that only comes early waits for its turn at most this long, else "
+                  "it is ramped to [s]", low=0.0, high=1.0, read_only=True),
             Param("trajectory_time_s", 0.0, "joint_trajectory: time_from_start of the point (0 = one period)",
-                  low=0.0, high=10.0),
-            Param("check_collisions", True, "check capsules and exact geometry of every output (limits always)"),
+                  low=0.0, high=10.0, read_only=True),
+            Param("check_collisions", True, "check capsules and exact geometry of every output (limits always)",
+                  read_only=True),
             Param("publish_description", True, "publish the URDF on /robot_description (latched)", read_only=True),
             Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
         ])
@@ -103,6 +143,18 @@ class RobotDriver(Node):
             reason = self.models.pose_check(name)(p[name])
             if reason:
                 raise NodeConfigError(f"robot_driver: {reason}")
+        self.open_loop = bool(p["open_loop"])
+        if self.open_loop and (p["state_topic"] or not p["start_pose"]):
+            raise NodeConfigError("robot_driver: open_loop needs an explicit start_pose (where the robot is assumed "
+                                  "to stand) and no state_topic (got state_topic="
+                                  f"{p['state_topic']!r}, start_pose={p['start_pose']})")
+        if not self.open_loop and not p["state_topic"]:
+            raise NodeConfigError("robot_driver: state_topic is required: the robot's measured joint states "
+                                  "(sensor_msgs/JointState); the driver sends nothing before they arrive. Open "
+                                  "loop only with open_loop: true and a start_pose")
+        if not self.open_loop and p["start_pose"]:
+            raise NodeConfigError("robot_driver: start_pose is for open_loop only: closed loop starts from the "
+                                  f"measured pose on {p['state_topic']}")
         out_names = p["output_joints"] or list(kin.joint_names)
         if len(out_names) != kin.n or len(set(out_names)) != kin.n:
             raise NodeConfigError(f"robot_driver: output_joints needs {kin.n} distinct names (one per joint of "
@@ -112,19 +164,25 @@ class RobotDriver(Node):
         self.out_names = list(out_names)
         self.hw_joints = JointMap(out_names)
         self.report = Reporter(self, hardware_id=kin.spec.name)
-        self.gate = StepGate(kin.joint_names, kin.velocity_limit * p["velocity_scale"], self.period,
-                             p["max_step_periods"])
-        self.state = "waiting"  # waiting, relay, catch_up, hold, ease, safe, estop
+        self.gate = VelocityGate(kin.joint_names, kin.velocity_limit * p["velocity_scale"], self.period,
+                                 p["max_step_periods"], allowance_s=p["jitter_s"])
+        self.pacer = Pacer(self.gate, p["pace_max_s"])  # waiting items: the command (n,)
+        self.state = "waiting" if self.open_loop else "no_state"  # see STATUS
         self.estop = False
         self.last_out: np.ndarray | None = None  # (n,)
         self.last_cmd_t = 0.0  # steady time of the last valid command
         self.goal: np.ndarray | None = None  # catching up to this command
         self.limiter: CommandLimiter | None = None
-        self.relayed = self.generated = 0
-        self.assumed: np.ndarray | None = None  # open loop: where the robot is assumed to start
-        if not p["state_topic"]:
-            self.assumed = np.asarray(p["start_pose"], dtype=float) if p["start_pose"] else self.safe_pose()
-            self.gate.accept(self.assumed, time.monotonic())
+        self.relayed = self.generated = self.holds = 0
+        self.measured: np.ndarray | None = None  # (n,) the last measured pose (closed loop)
+        self.measured_t = 0.0  # when it came (steady clock)
+        self._far_since: float | None = None  # since when the measured pose is beyond the tracking tolerance
+        self._hold_due = False  # a refused command: hold in the next period
+        self.assumed: np.ndarray | None = None  # open loop: where the robot is assumed to stand
+        if self.open_loop:
+            self.assumed = np.asarray(p["start_pose"], dtype=float)
+            self.gate.reset(self.assumed, time.monotonic())
+        self.verdict_path = "native" if self.models.checker.native is not None else "python"
         self.pub = self.create_publisher(OUTPUT_TYPES[p["output_type"]], p["output_topic"], STREAM_QOS)
         self.state_pub = None
         if p["state_topic"] != STATES:
@@ -136,9 +194,20 @@ class RobotDriver(Node):
             self.description_pub.publish(String(data=kin.spec.urdf_path.read_text()))
         self.create_subscription(JointState, COMMANDS, self._on_command, STREAM_QOS)
         self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)
-        self.create_timer(self.period, self._tick, clock=steady_clock())
-        self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
-        self.get_logger().info(f"{kin.spec.name}: {COMMANDS} → {p['output_topic']} ({p['output_type']})")
+        self._steady = steady_clock()
+        self._wake = None  # a one-shot timer: the next waiting command's turn
+        self.create_timer(self.period, self._tick, clock=self._steady)
+        self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=self._steady)
+        loop = ("OPEN LOOP (no measured states: the robot is assumed to stand at start_pose)" if self.open_loop
+                else f"closed loop on {p['state_topic']}")
+        self.get_logger().info(f"{kin.spec.name}: {COMMANDS} → {p['output_topic']} ({p['output_type']}), {loop}, "
+                               f"verdict path {self.verdict_path}")
+        if self.open_loop:
+            self.get_logger().error("open_loop: the driver does not know where the robot is; it assumes start_pose "
+                                    f"{self.assumed.round(4).tolist()}. For simulation and bench tests only, never "
+                                    "a real robot")
+            self.report.status(ERROR, "OPEN LOOP: no measured joint states (simulation and bench tests only)",
+                               {"open_loop": True})
 
     # ------------------------------------------------------------------ inputs
     def safe_pose(self) -> np.ndarray:
@@ -149,33 +218,91 @@ class RobotDriver(Node):
         """Why q may not be sent (empty: it may)."""
         kin, checker = self.models.kin, self.models.checker
         if not self.params["check_collisions"]:
-            return [] if kin.within_limits(q) else ["outside the joint limits"]
-        return [] if checker.is_feasible(q) else checker.check(q).reasons
+            return [] if kin.within_limits(q, tol=LIMIT_TOLERANCE) else ["outside the joint limits"]
+        if checker.is_feasible(q):
+            return []
+        return list(checker.check(q).reasons) or [DISAGREEMENT]
 
     def _on_command(self, msg: JointState) -> None:
-        now = time.monotonic()
         try:
             q, _ = self.joints.read(msg)
         except NodeInputError as err:
-            self.report.problem("malformed", f"{err}: ignored (keeping the last output)")
+            self._refused("malformed", f"{err}: ignored (holding the last output)")
+            return
+        if not self.open_loop and self.measured is None:
+            self.report.problem("no_state", f"no measured joint states on {self.params['state_topic']} yet: "
+                                "command ignored (nothing is sent before they arrive)")
             return
         reasons = self._safe(q)
         if reasons:
-            self.report.problem("unsafe", f"{'; '.join(reasons[:3])}: ignored (keeping the last output)")
+            kind = "disagreement" if reasons == [DISAGREEMENT] else "unsafe"
+            self._refused(kind, f"{'; '.join(reasons[:3])}: ignored (holding the last output)",
+                          ERROR if kind == "disagreement" else WARN)
             return
         if self.estop:
             self.report.problem("estop", "e-stop is active: command ignored", level=OK)
             return
-        self.last_cmd_t = now
-        if self.gate.q is None or not self.gate.violations(q, now):
-            self.state, self.goal, self.limiter = "relay", None, None
-            self._output(q, now, relayed=True)
+        if self.state == "stall":
+            self.report.problem("stall", "the robot does not follow: command ignored (holding)", level=ERROR)
             return
+        now = time.monotonic()
+        self.last_cmd_t = now
+        if self.state == "catch_up":  # ramping: towards the newest command
+            self.goal = q
+            return
+        if self.last_out is None and not len(self.pacer) and not self.open_loop:
+            self.gate.reset(self.measured, now)  # the first output starts where the robot stands
+        verdict, why = self.pacer.offer(q, q, now)
+        if verdict == GO:
+            self._relay(q)
+        elif verdict == WAIT:
+            if len(self.pacer) == 1:
+                self._wake_up()
+        else:
+            self._catch_up(q, why)
+
+    def _refused(self, kind: str, message: str, level: bytes = WARN) -> None:
+        """A refused command: say why; hold in the next period (fresh, zero velocity)."""
+        self.report.problem(kind, message, level=level)
+        self._hold_due = self.last_out is not None
+
+    def _relay(self, q: np.ndarray) -> None:
+        self.state, self.goal, self.limiter = "relay", None, None
+        self._output(q, relayed=True)
+
+    def _catch_up(self, q: np.ndarray, why: list[str]) -> None:
+        """Ramp to q (and the commands after it) with the limiter, from the last output (or the measured pose)."""
+        self.pacer.clear()
         if self.state != "catch_up":
-            self._start_limiter(self.gate.q, self.params["catch_up_velocity_scale"])
-            self.report.problem("catch_up", f"command {np.max(np.abs(q - self.gate.q)):.3f} rad from the last "
-                                "output: ramping there within the limits", level=OK)
+            start = self.last_out if self.last_out is not None else self._start_pose()
+            self._start_limiter(start, self.params["catch_up_velocity_scale"])
+            self.report.problem("catch_up", f"command {np.max(np.abs(q - start)):.3f} rad from the last output "
+                                f"({why[0] if why else 'too far'}): ramping there within the limits", level=OK)
         self.state, self.goal = "catch_up", q
+
+    def _on_pace(self) -> None:
+        """A waiting command's turn: relay the waiting commands in order as the velocity gate passes them; one
+        that would wait longer than `pace_max_s` is ramped to (with the ones after it)."""
+        while len(self.pacer) and self.state not in ("estop", "stall"):
+            newest = self.pacer.newest
+            verdict, q, reasons, _ = self.pacer.next(time.monotonic())
+            if verdict == WAIT:
+                break
+            if verdict == GO:
+                self._relay(q)
+                continue
+            self._catch_up(newest[0] if newest is not None else q, reasons)
+            break
+        self._wake_up()
+
+    def _wake_up(self) -> None:
+        if self._wake is not None:
+            self.destroy_timer(self._wake)
+            self._wake = None
+        now = time.monotonic()
+        due = self.pacer.due(now)
+        if due is not None:
+            self._wake = self.create_timer(max(due - now, 1e-5), self._on_pace, clock=self._steady)
 
     def _on_estop(self, msg: Bool) -> None:
         if bool(msg.data) == self.estop:
@@ -183,9 +310,9 @@ class RobotDriver(Node):
         self.estop = bool(msg.data)
         if self.estop:
             self.state, self.goal, self.limiter = "estop", None, None
+            self.pacer.clear()
             self.get_logger().warning("e-stop: holding")
-            if self.last_out is not None:
-                self._output(self.last_out, time.monotonic())
+            self._hold()
         else:
             self.state = "hold" if self.last_out is not None else "waiting"
             self.last_cmd_t = time.monotonic()  # the watchdog counts from the release
@@ -196,60 +323,124 @@ class RobotDriver(Node):
         try:
             q, v = self.hw_joints.read(msg, allow_extra=True)
         except NodeInputError as err:
-            self.report.problem("bad_state", f"{self.params['state_topic']}: {err}: not relayed")
+            self.report.problem("bad_state", f"{self.params['state_topic']}: {err}: not used")
             return
-        if self.last_out is None and self.models.kin.within_limits(q):  # the first command must start here
-            self.gate.accept(q, time.monotonic())
+        now = time.monotonic()
+        self.measured, self.measured_t = q, now
+        if self.state == "no_state":
+            self.state = "waiting"
+            self.get_logger().info(f"measured joint states on {self.params['state_topic']}: ready")
         if self.state_pub is not None:
             self.state_pub.publish(self.joints.msg(q, v, stamp=msg.header.stamp, frame_id=msg.header.frame_id))
+        self._track(q, now)
+
+    def _track(self, q: np.ndarray, now: float) -> None:
+        """The stall check: the measured pose against the last output."""
+        if self.last_out is None:
+            return
+        error = float(np.max(np.abs(q - self.last_out)))
+        if not error > self.params["tracking_tolerance_rad"]:
+            self._far_since = None
+            if self.state == "stall":
+                self.state = "hold"
+                self.get_logger().info(f"the robot follows again ({error:.3f} rad from the held pose)")
+                self.report.status(OK, "the robot follows again: taking commands", {"tracking_error_rad": error})
+            return
+        if self._far_since is None:
+            self._far_since = now
+        elif now - self._far_since > self.params["tracking_timeout_s"] and self.state != "stall":
+            self._stall(f"the measured pose is {error:.3f} rad from the commanded one (at most "
+                        f"{self.params['tracking_tolerance_rad']:g}) for {now - self._far_since:.2f} s")
+
+    def _stall(self, reason: str) -> None:
+        self.state, self.goal, self.limiter = "stall", None, None
+        self.pacer.clear()
+        self.report.problem("stall", f"{reason}: holding the last output; commands are refused until the robot is "
+                            "back within tracking_tolerance_rad of it (or a re-arm)", level=ERROR)
+        self._hold()
+
+    def clear_stall(self) -> None:
+        """Leave a stall (the re-arm): the driver takes commands again from the held pose."""
+        if self.state == "stall":
+            self.state, self._far_since = "hold", None
+            self.last_cmd_t = time.monotonic()
+            self.get_logger().info("stall cleared")
 
     # ------------------------------------------------------------------ output
+    def _start_pose(self) -> np.ndarray:
+        """Where the robot stands before the first output: the measured pose (clipped into the limits, for the
+        limiter), or the assumed one (open loop)."""
+        if self.open_loop:
+            return self.assumed
+        return self.models.kin.clip(self.measured)
+
     def _start_limiter(self, q0: np.ndarray, velocity_scale: float) -> None:
         self.limiter = CommandLimiter(self.models.checker, q0, self.period, velocity_scale,
                                       self.params["acceleration"])
 
+    def _limited(self, goal: np.ndarray, what: str) -> None:
+        """One limiter step towards `goal`, taking the time since the last output (so it passes the gate)."""
+        dt = min(max(time.monotonic() - self.gate.t, 1e-6), self.period) if self.gate.q is not None else self.period
+        cmd = self.limiter.step(goal, dt)
+        if cmd.held and cmd.reason:
+            self.report.problem(cmd.kind or "held", f"{what}: {cmd.reason}",
+                                level=ERROR if cmd.kind == "disagreement" else WARN)
+        if not self._output(cmd.q):
+            self._start_limiter(self.last_out if self.last_out is not None else self._start_pose(),
+                                self.limiter.velocity_scale)
+
     def _tick(self) -> None:
+        now = time.monotonic()
+        p = self.params
+        if not self.open_loop:
+            if self.measured is None:
+                return  # nothing is sent before the measured states
+            stale = now - self.measured_t
+            if self.last_out is not None and stale > p["tracking_timeout_s"] and self.state != "stall":
+                self._stall(f"no measured joint state on {p['state_topic']} for {stale:.2f} s")
         if self.last_out is None:
             if self.assumed is not None and self.state_pub is not None and self.state != "catch_up":
                 self.state_pub.publish(self.joints.msg(self.assumed, np.zeros(self.joints.n),
                                                        stamp=self.get_clock().now().to_msg()))
             if self.state != "catch_up":
                 return
-        now = time.monotonic()
-        p = self.params
         silence = now - self.last_cmd_t
-        if self.state == "estop":
-            self._output(self.last_out, now)
+        if self.state in ("estop", "stall"):
+            self._hold()
             return
-        ref = self.last_out if self.last_out is not None else self.gate.q
+        ref = self.last_out if self.last_out is not None else self._start_pose()
         if self.state in ("relay", "catch_up", "hold") and silence > p["watchdog_s"] + p["ease_after_s"]:
             self.state = "ease"
+            self.pacer.clear()
             self._start_limiter(ref, p["ease_velocity_scale"])
             self.report.problem("watchdog", f"no command for {silence:.2f} s: easing to the safe pose")
         elif self.state in ("relay", "catch_up") and silence > p["watchdog_s"]:
             self.state, self.goal, self.limiter = "hold", None, None
+            self.pacer.clear()
             self.report.problem("watchdog", f"no command for {silence:.3f} s: holding")
         if self.state == "catch_up":
-            cmd = self.limiter.step(self.goal)
-            if cmd.held and cmd.reason:
-                self.report.problem("held", f"catching up: {cmd.reason}")
-            self._output(cmd.q, now)
-            if np.all(np.abs(cmd.q - self.goal) < 1e-9):
+            self._limited(self.goal, "catching up")
+            if self.last_out is not None and np.all(np.abs(self.last_out - self.goal) < 1e-9):
                 self.state, self.goal, self.limiter = "relay", None, None
         elif self.state == "ease":
-            cmd = self.limiter.step(self.safe_pose())
-            if cmd.held and cmd.reason:
-                self.report.problem("held", f"easing: {cmd.reason}")
-            self._output(cmd.q, now)
-            if np.all(np.abs(cmd.q - self.safe_pose()) < 1e-9):
+            self._limited(self.safe_pose(), "easing")
+            if self.last_out is not None and np.all(np.abs(self.last_out - self.safe_pose()) < 1e-9):
                 self.state = "safe"
                 self.get_logger().info("at the safe pose")
-        elif self.state in ("hold", "safe"):
-            self._output(ref, now)
+        elif self.state in ("hold", "safe") or self._hold_due:
+            self._hold()
 
-    def _output(self, q: np.ndarray, now: float, relayed: bool = False) -> None:
+    def _hold(self) -> None:
+        """A fresh output of the held pose (zero velocity, stamped now); nothing before the first output."""
+        self._hold_due = False
+        if self.last_out is not None and self._output(self.last_out, hold=True):
+            self.holds += 1
+
+    def _output(self, q: np.ndarray, relayed: bool = False, hold: bool = False) -> bool:
+        """Send q if it passes the velocity gate at the time it goes out (fail closed); False when it did not."""
         prev = self.last_out
-        v = np.zeros_like(q) if prev is None else (q - prev) / max(now - self.gate.t, self.period)
+        v = (np.zeros_like(q) if hold or prev is None else
+             (q - prev) / max(time.monotonic() - self.gate.t, self.period))
         stamp = self.get_clock().now().to_msg()
         kind = self.params["output_type"]
         if kind == "joint_state":
@@ -264,25 +455,40 @@ class RobotDriver(Node):
                                          time_from_start=Duration(sec=int(t), nanosec=int(round((t % 1) * 1e9))))
             msg = JointTrajectory(joint_names=self.out_names, points=[point])
             msg.header.stamp = stamp
+        now = time.monotonic()  # the gate judges the time it goes out
+        why = self.gate.violations(q, now)
+        if why:
+            self.report.problem("velocity", f"output refused by the velocity gate: {why[0]}", level=ERROR)
+            return False
         self.pub.publish(msg)
-        if self.state_pub is not None and not self.params["state_topic"]:
-            self.state_pub.publish(self.joints.msg(q, v, stamp=stamp))
         self.gate.accept(q, now)
+        if self.open_loop and self.state_pub is not None:
+            self.state_pub.publish(self.joints.msg(q, v, stamp=stamp))
         self.last_out = np.array(q, dtype=float)
         if relayed:
             self.relayed += 1
-        else:
+            self._hold_due = False
+        elif not hold:
             self.generated += 1
+        return True
 
     def _diagnose(self) -> None:
-        values = {"state": self.state, "relayed": self.relayed, "generated": self.generated,
+        values = {"state": self.state, "relayed": self.relayed, "generated": self.generated, "holds": self.holds,
+                  "open_loop": self.open_loop, "verdict_path": self.verdict_path,
                   "since_command_s": time.monotonic() - self.last_cmd_t if self.last_cmd_t else -1.0}
+        if self.measured is not None and self.last_out is not None:
+            values["tracking_error_rad"] = float(np.max(np.abs(self.measured - self.last_out)))
         values.update({f"rejected_{k}": n for k, n in self.report.counts.items()})
-        level = OK if self.state in ("relay", "catch_up", "waiting") else WARN
-        self.report.status(level, {"waiting": "waiting for the first command", "relay": "relaying",
-                                   "catch_up": "ramping to the commands", "hold": "watchdog: holding",
-                                   "ease": "watchdog: easing to the safe pose", "safe": "at the safe pose",
-                                   "estop": "e-stop: holding"}[self.state], values)
+        if self.state == "stall" or self.open_loop:
+            level = ERROR
+        else:
+            level = OK if self.state in ("relay", "catch_up", "waiting") else WARN
+        message = STATUS[self.state]
+        if self.state == "no_state":
+            message += f" on {self.params['state_topic']} (nothing is sent before they arrive)"
+        if self.open_loop:
+            message = "OPEN LOOP (no measured joint states): " + message
+        self.report.status(level, message, values)
 
 
 def main(args: list[str] | None = None) -> None:

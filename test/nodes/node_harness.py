@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 
@@ -24,16 +25,39 @@ class Harness:
         self.probe = Node("probe", context=context)
         self.executor.add_node(self.probe)
         self.nodes: list[Node] = [self.probe]
+        self._apart: list[tuple] = []  # (node, executor, stop event, thread) of the nodes spun apart
 
     def add(self, node: Node) -> Node:
         self.executor.add_node(node)
         self.nodes.append(node)
         return node
 
-    def make(self, cls: type, **params) -> Node:
-        """A node of class `cls` in this context with parameters `params` (dotted names as `a__b`)."""
+    def make(self, cls: type, remaps: dict[str, str] | None = None, **params) -> Node:
+        """A node of class `cls` in this context with parameters `params` (dotted names as `a__b`) and topic
+        remappings {from: to}."""
         overrides = [Parameter(k.replace("__", "."), value=v) for k, v in params.items()]
-        return self.add(cls(context=self.context, parameter_overrides=overrides))
+        args = ["--ros-args", *[x for a, b in (remaps or {}).items() for x in ("-r", f"{a}:={b}")]] if remaps else None
+        return self.add(cls(context=self.context, parameter_overrides=overrides, cli_args=args))
+
+    def make_apart(self, cls: type, **params) -> Node:
+        """`make`, but the node is spun by an executor of its own (the nodes' EventsExecutor) in a thread of its
+        own, so the probe's work does not hold up its callbacks (tests of its behaviour in real time)."""
+        from rclpy.experimental.events_executor import EventsExecutor
+
+        overrides = [Parameter(k.replace("__", "."), value=v) for k, v in params.items()]
+        node = cls(context=self.context, parameter_overrides=overrides)
+        executor = EventsExecutor(context=self.context)
+        executor.add_node(node)
+        stop = threading.Event()
+
+        def spin() -> None:
+            while not stop.is_set() and self.context.ok():
+                executor.spin_once(timeout_sec=0.05)
+
+        thread = threading.Thread(target=spin, daemon=True)
+        thread.start()
+        self._apart.append((node, executor, stop, thread))
+        return node
 
     def spin_until(self, done: Callable[[], bool], timeout: float = 3.0) -> bool:
         """Spin until `done()` or `timeout` seconds; returns done()."""
@@ -74,6 +98,21 @@ class Harness:
                                        qos or STREAM_QOS)
         return got
 
+    def collect_stamped(self, msg_type: type, topic: str, qos=None) -> list:
+        """A list that fills with (source time [s], receipt time [s], message) of `topic`: when the publisher
+        sent it and when this process's middleware received it (both system clock), apart from when the
+        executor got round to it."""
+        from lwl2_ros.nodes.common import STREAM_QOS
+
+        got: list = []
+
+        def keep(msg, info) -> None:
+            sent, came = info.get("source_timestamp"), info.get("received_timestamp")
+            got.append((sent / 1e9 if sent else time.time(), came / 1e9 if came else time.time(), msg))
+
+        self.probe.create_subscription(msg_type, topic, keep, qos or STREAM_QOS)
+        return got
+
     def publisher(self, msg_type: type, topic: str, qos=None):
         from lwl2_ros.nodes.common import STREAM_QOS
 
@@ -83,6 +122,12 @@ class Harness:
         return self.spin_until(lambda: pub.get_subscription_count() >= count, timeout)
 
     def close(self) -> None:
+        for node, executor, stop, thread in self._apart:
+            stop.set()
+            thread.join(timeout=5.0)
+            executor.remove_node(node)
+            executor.shutdown(timeout_sec=1.0)
+            node.destroy_node()
         self.executor.shutdown(timeout_sec=1.0)
         for node in reversed(self.nodes):
             node.destroy_node()
@@ -106,6 +151,25 @@ def last_values(arrays: list, name: str) -> dict[str, str]:
             if st.name == name and "kind" not in values:
                 return values
     return {}
+
+
+def window_ratios(times: np.ndarray, q: np.ndarray, vmax: np.ndarray,
+                  windows: tuple[float, ...] = (0.010, 0.025, 0.050, 0.100)) -> dict[float, float]:
+    """{window W [s]: the largest speed over any two commands at least W apart, as a fraction of the limit}:
+    max over pairs i < j with t_j - t_i >= W of max_joint |q_j - q_i| / (vmax (t_j - t_i)). `times` (T,) in
+    order of the stream, `q` (T, n)."""
+    order = np.argsort(times, kind="stable")
+    t, q = np.asarray(times, dtype=float)[order], np.asarray(q, dtype=float)[order]
+    out = {}
+    for w in windows:
+        worst = 0.0
+        for i in range(len(t)):
+            later = np.flatnonzero(t[i + 1:] - t[i] >= w) + i + 1
+            if later.size:
+                ratio = np.abs(q[later] - q[i]) / (vmax * (t[later] - t[i])[:, None])
+                worst = max(worst, float(ratio.max()))
+        out[w] = worst
+    return out
 
 
 # Hand-built poses with both hands pulled across the chest (the values of test/conftest.py): they collide.

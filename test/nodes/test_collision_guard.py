@@ -1,19 +1,24 @@
 """collision_guard in rclpy: forwards a good command with its stamp; refuses colliding, out-of-limit,
-too-fast and malformed commands (holding the last safe one, saying why); e-stop; capsule markers."""
+too-fast and malformed commands (holding the last safe one with a fresh, rate-bounded hold, saying why);
+keeps the velocity limits over every window; fails closed on a disagreement; judges order by arrival, not by
+stamps; read-only safety parameters; e-stop; capsule markers."""
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from node_harness import ARMS_CROSSED, crossing, diagnostics_text, last_values
+from node_harness import ARMS_CROSSED, crossing, diagnostics_text, last_values, window_ratios
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from visualization_msgs.msg import MarkerArray
 
 from lwl2_ros.core.exact_collision import FclExactChecker
+from lwl2_ros.core.stream_feasibility import StreamFeasibility
 from lwl2_ros.nodes.collision_guard import CollisionGuard
-from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS, PLANNED_QOS, to_stamp
+from lwl2_ros.nodes.common import DIAG_QOS, ERROR, LATCHED_QOS, PLANNED_QOS, to_stamp
 from lwl2_ros.nodes.qos_depths import PIPELINE_DEPTH, PLANNED_DEPTH
 
 NAME = "lwl2_ros/collision_guard"
@@ -22,9 +27,10 @@ NAME = "lwl2_ros/collision_guard"
 class Rig:
     """A guard, a probe publishing /joint_states and /lwl2/planned, and the collected outputs."""
 
-    def __init__(self, ros, q_state: np.ndarray, **params):
+    def __init__(self, ros, q_state: np.ndarray, apart: bool = False, **params):
         self.ros = ros
-        self.guard = ros.make(CollisionGuard, robot="theo", diagnostics_period_s=0.2, **params)
+        make = ros.make_apart if apart else ros.make  # apart: spun in a thread of its own (real-time tests)
+        self.guard = make(CollisionGuard, robot="theo", diagnostics_period_s=0.2, **params)
         self.kin = self.guard.models.kin
         self.step = self.kin.velocity_limit * self.guard.period
         self.out = ros.collect(JointState, "/joint_commands")
@@ -86,9 +92,10 @@ def test_refuses_colliding_and_too_fast_commands(ros):
     assert len(rig.out) == 1 and rig.out[-1].header.stamp == good.header.stamp
 
     assert not rig.holds
-    bad = rig.send(colliding)  # collides: the last good command is republished
-    assert len(rig.out) == 2 and rig.out[-1].header.stamp == good.header.stamp
+    bad = rig.send(colliding)  # collides: a fresh hold of the last good command (zero velocity, stamped now)
+    assert len(rig.out) == 2 and rig.out[-1].header.stamp != good.header.stamp
     np.testing.assert_array_equal(rig.out[-1].position, free)
+    np.testing.assert_array_equal(rig.out[-1].velocity, np.zeros(13))
     assert ros.spin_until(lambda: len(rig.holds) == 1)  # the hold notice: what it holds, for which command
     assert rig.holds[0].header.stamp == bad.header.stamp and list(rig.holds[0].name) == list(kin.joint_names)
     np.testing.assert_array_equal(rig.holds[0].position, free)
@@ -130,9 +137,9 @@ def _record_forwards(guard) -> list[float]:
     times: list[float] = []
     forward = guard._forward
 
-    def recording(raw, q, ns, now):
+    def recording(raw, q, now):
         times.append(now)
-        forward(raw, q, ns, now)
+        forward(raw, q, now)
 
     guard._forward = recording
     return times
@@ -142,8 +149,9 @@ def _record_forwards(guard) -> list[float]:
 def test_a_burst_waits_for_its_turn_or_is_refused(ros, pace):
     """Six full steps arriving at once after a pause (commands held up on the way): the first two together are
     within what the velocity gate allows after a pause, the others come too soon. With `pace_max_s` they wait
-    and go out in order, without a hold, no faster than the velocity limits (without the gate's jitter
-    allowance: every second one at least two periods after the one two before); with 0 the third is refused."""
+    and go out in order, without a hold, no faster than the velocity limits (the gate's allowance counts once
+    over the whole stream: the sixth at least four periods less one allowance after the second); with 0 the
+    second is refused."""
     rig = Rig(ros, np.zeros(13), pace_max_s=0.05 if pace else 0.0)
     q0 = rig.kin.neutral()
     rig.states.publish(rig.guard.joints.msg(q0))
@@ -163,11 +171,11 @@ def test_a_burst_waits_for_its_turn_or_is_refused(ros, pace):
         assert len(got) == 6 and not rig.holds and rig.guard.paced >= 1 and rig.guard.rejected == 0
         for q, sent in zip(got, burst):
             np.testing.assert_array_equal(q, sent)
-        assert len(times) == 6 and times[5] - times[1] >= 4 * rig.guard.period - 1e-3
+        assert len(times) == 6 and times[5] - times[1] >= 4 * rig.guard.period - rig.guard.gate.allowance - 1e-9
         assert ros.spin_until(lambda: "paced_wait_max_ms=" in diagnostics_text(rig.diags))
     else:
         assert rig.guard.paced == 0 and rig.guard.rejected >= 1 and rig.holds
-        assert "over several commands" in diagnostics_text(rig.diags)
+        assert "from the command of" in diagnostics_text(rig.diags) and "would wait" in diagnostics_text(rig.diags)
     for msg in rig.out:
         assert rig.guard.models.checker.is_feasible(np.array(msg.position))
 
@@ -211,7 +219,7 @@ def test_a_waiting_command_that_never_passes_is_refused(ros):
     burst = [q0 + (k + 1) * step for k in range(5)]
     for k, q in enumerate(burst):
         rig.planned.publish(rig.guard.joints.msg(q, np.zeros(13), stamp=to_stamp((200 + k) * 10**9)))
-    assert ros.spin_until(lambda: len(rig.guard._queue) >= 2, timeout=1.0)  # the last ones wait (~2 periods more)
+    assert ros.spin_until(lambda: len(rig.guard.pacer) >= 2, timeout=1.0)  # the last ones wait (~2 periods more)
     too_far = q0 + 7 * step  # two periods in one step from the last
     rig.planned.publish(rig.guard.joints.msg(too_far, np.zeros(13), stamp=to_stamp(205 * 10**9)))
     assert ros.spin_until(lambda: len(rig.holds) == 1, timeout=2.0)
@@ -251,14 +259,14 @@ def test_malformed_and_estop(ros):
     garbage = b"\x00\x01\x00\x00" + bytes(range(40))  # bytes that are no JointState, sent as one
     for msg in (nan, short, unknown, garbage):
         rig.send(None, msg=msg)
-    older = rig.guard.joints.msg(kin.neutral(), stamp=to_stamp(100_600_000_000))  # 0.4 s before the good one
-    rig.send(None, msg=older)
-    assert rig.guard.report.counts["malformed"] == 4 and rig.guard.report.counts["out_of_order"] == 1
+    assert rig.guard.report.counts["malformed"] == 4
     text = diagnostics_text(rig.diags)
-    for words in ("NaN", "wrong array length", "unknown joint names", "JointState frame_id of",
-                  "older than the last forwarded"):
+    for words in ("NaN", "wrong array length", "unknown joint names", "JointState frame_id of"):
         assert words in text, words
-    assert len(rig.out) == n + 5 and all(m.header.stamp == good.header.stamp for m in rig.out[n:])
+    assert len(rig.out) == n + 4  # a hold for each (0.2 s apart): fresh, the held pose at zero velocity
+    for m in rig.out[n:]:
+        assert m.header.stamp != good.header.stamp and not any(m.velocity)
+        np.testing.assert_array_equal(m.position, kin.neutral())
 
     estop = ros.publisher(Bool, "/lwl2/estop", LATCHED_QOS)
     assert ros.wait_matched(estop)
@@ -299,3 +307,224 @@ def test_capsule_markers(ros, colliding):
     red = [m for m in arr.markers if m.color.r > 0.9 and m.color.g < 0.5]
     assert bool(red) == colliding
     assert arr.markers[0].header.frame_id == kin.spec.base_link
+
+
+# ---------------------------------------------------------------------------------------------- real time
+def _play(ros, pub, msgs: list, rate: float) -> None:
+    """Publish `msgs` at `rate` Hz on their own schedule (a late one does not delay the ones after it), spinning
+    in between (the guard runs on the same executor)."""
+    t0 = time.monotonic()
+    for k, msg in enumerate(msgs):
+        due = t0 + k / rate
+        while time.monotonic() < due:
+            ros.executor.spin_once(timeout_sec=min(0.0005, max(0.0, due - time.monotonic())))
+        pub.publish(msg)
+
+
+def _ramp(rig, q0: np.ndarray, joint: int, speed: float, rate: float, seconds: float, sign: float) -> list:
+    """Planned commands moving `joint` from q0 at `speed` [rad/s] for `seconds`, `rate` Hz (velocity field 0)."""
+    n = int(round(seconds * rate))
+    out = []
+    for k in range(1, n + 1):
+        q = q0.copy()
+        q[joint] += sign * speed * k / rate
+        out.append(rig.guard.joints.msg(q, np.zeros(len(q)), stamp=to_stamp(10**12 + len(out) * 10**6)))
+    return out
+
+
+def test_the_forwarded_stream_keeps_the_velocity_limits_over_every_window(ros):
+    """Streams of 1.1–2× the velocity limit at 125 Hz – 1 kHz, and bursts of full steps published at once: over
+    every window of 10, 25, 50 and 100 ms of what leaves the guard (receipt times of this process's middleware)
+    no joint moves faster than 1.25× the limit (10 ms, 25 ms) or 1.05× (50 ms, 100 ms); by the guard's own send
+    times never faster than the limit × (1 + jitter_s / window). Streams within the limit at 125 and 240 Hz
+    pass without one refusal."""
+    rig = Rig(ros, np.zeros(13), apart=True)
+    guard, kin = rig.guard, rig.kin
+    out = ros.collect_stamped(JointState, "/joint_commands")
+    rig.planned = ros.publisher(JointState, "/lwl2/planned", PLANNED_QOS)  # (the planner's depth: none lost)
+    assert ros.wait_matched(rig.planned)
+    q0 = kin.neutral()
+    rig.states.publish(guard.joints.msg(q0))
+    assert ros.spin_until(lambda: np.allclose(guard.measured, q0))
+    rig.send(q0)
+    vmax, joint = guard.vmax, 5  # r_arm_wr_r: ±2.83 rad of range, free of the body all the way
+    checker = guard.models.checker
+    plays = []
+    for factor, rate in ((1.0, 125), (1.0, 240), (1.1, 125), (1.5, 240), (2.0, 1000), (1.2, 500), (1.9, 125),
+                         ("burst", 0)):
+        start = guard.gate.q.copy()
+        sign = 1.0 if start[joint] < 0 else -1.0  # towards the far side of the range
+        before = (guard.rejected, len(out))
+        if factor == "burst":  # 20 full steps at once
+            step = kin.velocity_limit[joint] * guard.period
+            msgs = []
+            for k in range(1, 21):
+                q = start.copy()
+                q[joint] += sign * step * k
+                msgs.append(guard.joints.msg(q, np.zeros(13), stamp=to_stamp(2 * 10**12 + k)))
+            for msg in msgs:
+                rig.planned.publish(msg)
+        else:
+            room = (kin.upper[joint] if sign > 0 else -kin.lower[joint]) - sign * start[joint] - 0.05
+            msgs = _ramp(rig, start, joint, factor * vmax[joint], rate, min(0.25, room / (factor * vmax[joint])),
+                         sign)
+            _play(ros, rig.planned, msgs, rate)
+        assert all(checker.is_feasible(np.array(m.position)) for m in msgs)
+        ros.spin_for(0.3)
+        plays.append((factor, rate, len(msgs), guard.rejected - before[0], len(out) - before[1]))
+    for factor, _, n_in, refused, n_out in plays:
+        if factor == 1.0:  # within the limit: every command passes (some wait their turn)
+            assert refused == 0 and n_out == n_in, plays
+    sent = np.array([s for s, _, _ in out])
+    came = np.array([r for _, r, _ in out])
+    q = np.array([m.position for _, _, m in out])
+    for m in out:  # everything that left is safe: the planned poses or holds of them
+        assert checker.is_feasible(np.array(m[2].position))
+    by_receipt = window_ratios(came, q, vmax)
+    by_send = window_ratios(sent, q, vmax)
+    print("speed / limit over windows [ms]: by receipt",
+          {round(w * 1e3): round(r, 3) for w, r in by_receipt.items()},
+          "by send", {round(w * 1e3): round(r, 3) for w, r in by_send.items()}, "plays", plays)
+    for w, ratio in by_send.items():  # the guard's guarantee on its own clock (+ the source stamp's rounding)
+        assert ratio <= 1 + (guard.gate.allowance + 2e-4) / w + 1e-6, (w, ratio)
+    for w, ratio in by_receipt.items():
+        assert ratio <= (1.25 if w < 0.05 else 1.05), (w, ratio)
+
+
+def test_a_flood_of_refused_commands_gets_at_most_one_fresh_hold_per_period(ros):
+    """2 kHz of malformed, then of colliding commands: /joint_commands carries at most one hold per control
+    period (and so does the notice topic), each a fresh JointState of the held pose with zero velocity."""
+    rig = Rig(ros, np.zeros(13), apart=True)
+    guard, kin = rig.guard, rig.kin
+    out = ros.collect_stamped(JointState, "/joint_commands")
+    q0 = kin.neutral()
+    rig.states.publish(guard.joints.msg(q0))
+    assert ros.spin_until(lambda: np.allclose(guard.measured, q0))
+    good = rig.send(q0)
+    n0, notices0 = len(out), len(rig.holds)
+    malformed = guard.joints.msg(q0, stamp=to_stamp(300 * 10**9))
+    malformed.position[3] = float("nan")
+    crossed = np.clip(np.array(ARMS_CROSSED["theo"]), kin.lower, kin.upper)
+    assert not guard.models.checker.is_feasible(crossed)
+    colliding = guard.joints.msg(crossed, np.zeros(13), stamp=to_stamp(301 * 10**9))
+    seconds = 0.5
+    for flood in (malformed, colliding):
+        t_start = time.time()
+        received = guard.received
+        _play(ros, rig.planned, [flood] * int(2000 * seconds), 2000.0)
+        ros.spin_for(0.1)
+        t_end = time.time()
+        got = [(s, m) for s, _, m in out[n0:] if t_start <= s <= t_end]
+        allowed = (t_end - t_start) / guard.period + 2
+        print(f"flood: {guard.received - received} refused, {len(got)} holds out in {t_end - t_start:.2f} s")
+        assert guard.received - received > 100 and 0 < len(got) <= allowed
+        for sent, m in got:
+            assert not any(m.velocity) and m.header.stamp != good.header.stamp
+            assert abs(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - sent) < 0.5  # stamped when sent
+            np.testing.assert_array_equal(m.position, q0)
+        gaps = np.diff([s for s, _ in got])
+        assert np.all(gaps >= guard.period - 1e-3), gaps.min()
+        n0 = len(out)
+    assert len(rig.holds) - notices0 <= 2 * (2 * seconds / guard.period + 4)
+
+
+class LyingVerdict(StreamFeasibility):
+    """A fault injected on purpose: the fast verdict refuses every pose, while the full report is the real one,
+    so the two disagree on every safe command."""
+
+    def feasible_clearance(self, q: np.ndarray) -> float | None:
+        return None
+
+
+def test_a_disagreement_between_the_verdicts_refuses_and_reports_an_error(ros):
+    rig = Rig(ros, np.zeros(13))
+    guard = rig.guard
+    q0 = rig.kin.neutral()
+    guard.verdict = LyingVerdict(guard.models.checker)
+    assert guard.models.checker.check(q0).ok  # the full report finds nothing
+    rig.send(q0, wait_out=False)
+    ros.spin_for(0.2)
+    assert not rig.out and guard.rejected == 1
+    assert ros.spin_until(lambda: any(st.level == ERROR and "disagreement" in st.message
+                                      and {kv.key: kv.value for kv in st.values}.get("kind") == "disagreement"
+                                      for arr in rig.diags for st in arr.status))
+
+
+def test_order_is_judged_by_arrival_not_by_stamps(ros):
+    """A command stamped 0.9 s in the future, then genuine ones: every genuine one goes out; the odd stamp is
+    counted (`stamp`), nothing refused."""
+    rig = Rig(ros, np.zeros(13))
+    guard = rig.guard
+    q0 = rig.kin.neutral()
+    rig.send(q0)
+    base = 500 * 10**9
+    step = np.zeros(13)
+    step[0] = 0.3 * rig.step[0]
+    spoof = guard.joints.msg(q0 + step, np.zeros(13), stamp=to_stamp(base + 900_000_000))
+    rig.send(None, msg=spoof)
+    genuine = [guard.joints.msg(q0 + (k + 2) * step, np.zeros(13), stamp=to_stamp(base + k * 8_000_000))
+               for k in range(10)]
+    n = len(rig.out)
+    _play(ros, rig.planned, genuine, 125.0)
+    assert ros.spin_until(lambda: len(rig.out) >= n + 10)
+    got = rig.out[n:]
+    assert [m.header.stamp for m in got] == [m.header.stamp for m in genuine]
+    assert guard.rejected == 0 and guard.report.counts["stamp"] == 1
+    assert ros.spin_until(lambda: last_values(rig.diags, NAME).get("stamp") == "1")
+
+
+# ---------------------------------------------------------------------------------------------- parameters
+WRITABLE = {"markers_period_s", "markers_frame", "diagnostics_period_s"}  # not safety parameters
+
+
+def other_value(node, name: str):
+    """A valid value of parameter `name` different from its current one."""
+    spec = node.params.specs[name]
+    value = node.params[name]
+    kind = spec.type
+    if kind == "bool":
+        return not value
+    if kind in ("double", "int"):
+        high = spec.high if spec.high is not None else value + 1
+        new = (value + high) / 2 if high > value else (value + (spec.low or 0.0)) / 2
+        return int(new) if kind == "int" else float(new)
+    if kind == "string":
+        if name == "robot":
+            return "coman" if value != "coman" else "theo"
+        others = [c for c in spec.choices if c != value]
+        return others[0] if others else value + "_x"
+    if kind == "double_array":
+        return node.models.kin.neutral().tolist()
+    return [f"j{i}" for i in range(node.models.kin.n)]
+
+
+def assert_safety_parameters_read_only(ros, node, writable: set[str]) -> list[str]:
+    """set_parameters from another node (a real parameter client) on every parameter of `node` but `writable`:
+    each refused and unchanged; a writable one goes through (the client works). The refused names."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+
+    client = AsyncParameterClient(ros.probe, node.get_name())
+    assert client.wait_for_services(timeout_sec=5.0)
+    refused = []
+    for name in node.params.specs:
+        if name in writable:
+            continue
+        before = node.params[name]
+        future = client.set_parameters([Parameter(name, value=other_value(node, name))])
+        assert ros.spin_until(future.done, timeout=5.0), name
+        result = future.result().results[0]
+        assert not result.successful and "read-only" in result.reason, (name, result.reason)
+        assert node.params[name] == before
+        refused.append(name)
+    name = sorted(writable)[0]
+    future = client.set_parameters([Parameter(name, value=other_value(node, name))])
+    assert ros.spin_until(future.done, timeout=5.0) and future.result().results[0].successful
+    return refused
+
+
+def test_safety_parameters_are_read_only(ros):
+    guard = ros.make(CollisionGuard, robot="theo")
+    refused = assert_safety_parameters_read_only(ros, guard, WRITABLE)
+    assert {"robot", "control_period_s", "velocity_scale", "jitter_s", "max_step_periods", "pace_max_s",
+            "require_joint_states", "start_tolerance_rad", "republish_on_reject", "keep_states"} <= set(refused)

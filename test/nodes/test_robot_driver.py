@@ -1,22 +1,44 @@
-"""robot_driver in rclpy: relays to the configured topic and type, the watchdog holds then eases to the safe
-pose within the velocity limits, far commands are ramped to, malformed/unsafe commands and e-stop hold."""
+"""robot_driver in rclpy: closed loop (nothing sent before measured states, the first output from the measured
+pose, a stall holds and reports), open loop only on request; relays to the configured topic and type; the
+watchdog holds then eases to the safe pose; far commands are ramped to; malformed/unsafe commands, floods and
+e-stop hold with fresh, rate-bounded holds; the velocity limits over every window; fail closed on a
+disagreement; read-only safety parameters."""
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from node_harness import ARMS_CROSSED, diagnostics_text
+from node_harness import ARMS_CROSSED, diagnostics_text, window_ratios
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
+from test_collision_guard import _play, assert_safety_parameters_read_only
 from trajectory_msgs.msg import JointTrajectory
 
-from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS
+from lwl2_ros.core.feasibility import FeasibilityChecker
+from lwl2_ros.nodes.common import DIAG_QOS, ERROR, LATCHED_QOS, NodeConfigError
+from lwl2_ros.nodes.pybullet_sim import PyBulletSim
 from lwl2_ros.nodes.robot_driver import RobotDriver
+
+NAME = "lwl2_ros/robot_driver"
+
+
+def open_loop(ros, **params) -> RobotDriver:
+    """A driver in open loop, assumed to start at the neutral pose (13 zeros for Theo)."""
+    return ros.make(RobotDriver, robot="theo", open_loop=True, start_pose=[0.0] * 13, **params)
+
+
+def errors(diags: list, kind: str | None = None) -> list[str]:
+    """Messages of the driver's ERROR statuses (of `kind`)."""
+    return [st.message for arr in diags for st in arr.status if st.name == NAME and st.level == ERROR
+            and (kind is None or {kv.key: kv.value for kv in st.values}.get("kind") == kind)]
 
 
 def test_watchdog_holds_then_eases_to_the_safe_pose(ros):
-    driver = ros.make(RobotDriver, robot="theo", output_type="float64_multi_array", output_topic="/test/command",
-                      watchdog_s=0.1, ease_after_s=0.3, ease_velocity_scale=0.5, diagnostics_period_s=0.2)
+    driver = open_loop(ros, output_type="float64_multi_array", output_topic="/test/command", watchdog_s=0.1,
+                       ease_after_s=0.3, ease_velocity_scale=0.5, diagnostics_period_s=0.2)
     kin = driver.models.kin
     step = kin.velocity_limit * driver.period
     out = ros.collect_timed(Float64MultiArray, "/test/command")
@@ -53,8 +75,8 @@ def test_watchdog_holds_then_eases_to_the_safe_pose(ros):
 
 def test_trajectory_output_renamed_and_ramped_to_far_commands(ros):
     names = [f"hw_{i}" for i in range(13)]
-    driver = ros.make(RobotDriver, robot="theo", output_type="joint_trajectory", output_topic="/test/trajectory",
-                      output_joints=names, catch_up_velocity_scale=0.5, watchdog_s=1.0)
+    driver = open_loop(ros, output_type="joint_trajectory", output_topic="/test/trajectory", output_joints=names,
+                       catch_up_velocity_scale=0.5, watchdog_s=1.0)
     kin = driver.models.kin
     step = kin.velocity_limit * driver.period
     out = ros.collect(JointTrajectory, "/test/trajectory")
@@ -80,8 +102,7 @@ def test_trajectory_output_renamed_and_ramped_to_far_commands(ros):
 
 
 def test_refuses_malformed_and_unsafe_commands_and_obeys_estop(ros):
-    driver = ros.make(RobotDriver, robot="theo", output_topic="/test/joints", watchdog_s=5.0,
-                      diagnostics_period_s=0.2)
+    driver = open_loop(ros, output_topic="/test/joints", watchdog_s=5.0, diagnostics_period_s=0.2)
     kin = driver.models.kin
     out = ros.collect(JointState, "/test/joints")
     diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
@@ -106,6 +127,7 @@ def test_refuses_malformed_and_unsafe_commands_and_obeys_estop(ros):
     text = diagnostics_text(diags)
     assert "malformed" in text and "unsafe" in text and "joint limit" in text and "capsules" in text
     assert all(np.array_equal(m.position, good) for m in out)
+    assert len(out) == 6 and not any(np.any(m.velocity) for m in out[1:])  # a fresh hold after each refusal
 
     estop.publish(Bool(data=True))
     assert ros.spin_until(lambda: driver.estop)
@@ -121,22 +143,36 @@ def test_refuses_malformed_and_unsafe_commands_and_obeys_estop(ros):
     assert ros.spin_until(lambda: np.allclose(out[-1].position, moved))
 
 
-def test_start_pose_open_loop_and_hardware_states(ros):
+def test_open_loop_only_on_request_and_loudly(ros):
     start = [0.0] * 13
     start[1] = 0.3
-    driver = ros.make(RobotDriver, robot="theo", output_topic="/test/open", start_pose=start)
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    driver = ros.make(RobotDriver, robot="theo", output_topic="/test/open", open_loop=True, start_pose=start,
+                      diagnostics_period_s=0.2)
     kin = driver.models.kin
     states = ros.collect(JointState, "/joint_states")
     out = ros.collect(JointState, "/test/open")
     assert ros.spin_until(lambda: len(states) >= 3)
     np.testing.assert_allclose(states[-1].position, start)  # the assumed pose, before any command
     assert not out
+    assert ros.spin_until(lambda: any("OPEN LOOP" in m for m in errors(diags)))
     cmd = ros.publisher(JointState, "/joint_commands")
     assert ros.wait_matched(cmd)
     cmd.publish(driver.joints.msg(kin.neutral()))  # 0.3 rad away from the assumed pose: ramped, not jumped
     assert ros.spin_until(lambda: out and np.allclose(out[-1].position, kin.neutral(), atol=1e-9), timeout=4.0)
     q = np.array([start] + [m.position for m in out])
     assert len(q) > 3 and np.all(np.abs(np.diff(q, axis=0)) <= kin.velocity_limit * driver.period + 1e-9)
+
+
+@pytest.mark.parametrize("params, words", [
+    ({}, "state_topic is required"),
+    ({"open_loop": True}, "open_loop needs an explicit start_pose"),
+    ({"open_loop": True, "start_pose": [0.0] * 13, "state_topic": "/hw/states"}, "no state_topic"),
+    ({"state_topic": "/hw/states", "start_pose": [0.0] * 13}, "start_pose is for open_loop only"),
+])
+def test_measured_states_are_required_unless_open_loop_is_asked_for(ros, params, words):
+    with pytest.raises(NodeConfigError, match=words):
+        ros.make(RobotDriver, robot="theo", **params)
 
 
 def test_relays_hardware_states_with_the_robot_names(ros):
@@ -153,4 +189,258 @@ def test_relays_hardware_states_with_the_robot_names(ros):
     assert ros.spin_until(lambda: bool(states))
     assert list(states[-1].name) == list(driver.joints.names)
     np.testing.assert_allclose(states[-1].position, q)
-    np.testing.assert_allclose(driver.gate.q, q)  # the first command must start there
+    np.testing.assert_allclose(driver.measured, q)  # the first output will start there
+
+
+class Robot:
+    """The robot's measured states, published by the test at 125 Hz: it stands at `q` (`follow`: it takes every
+    driver output as its new pose, a robot that tracks perfectly; `alive` False: it falls silent)."""
+
+    def __init__(self, ros, q: np.ndarray, topic: str = "/hw/states", output: str = "/hw/command"):
+        self.ros, self.q, self.follow, self.alive = ros, np.array(q, dtype=float), False, True
+        self.pub = ros.publisher(JointState, topic)
+        ros.probe.create_subscription(JointState, output, self._on_output, 10)
+        ros.probe.create_timer(0.008, self._tick)
+        self.names: list[str] = []
+
+    def _on_output(self, msg: JointState) -> None:
+        if self.follow:
+            self.q = np.array(msg.position)
+
+    def _tick(self) -> None:
+        if self.alive:
+            self.pub.publish(JointState(name=self.names, position=self.q.tolist()))
+
+
+def closed_loop(ros, q_robot: np.ndarray, **params) -> tuple[RobotDriver, Robot, list, list]:
+    """A driver with a Robot standing at q_robot: (driver, robot, outputs (time, msg), diagnostics)."""
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    driver = ros.make(RobotDriver, robot="theo", output_topic="/hw/command", state_topic="/hw/states",
+                      diagnostics_period_s=0.2, **params)
+    robot = Robot(ros, q_robot)
+    robot.names = list(driver.joints.names)
+    out = ros.collect_timed(JointState, "/hw/command")
+    assert ros.wait_matched(robot.pub)
+    return driver, robot, out, diags
+
+
+def test_nothing_is_sent_before_measured_states_then_the_first_output_starts_there(ros):
+    """No states: commands are refused (`no_state`) and nothing goes out, not even /joint_states. A robot standing
+    at a non-zero pose then reports: the ramp to the commands starts within a step of that pose, no jump."""
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    driver = ros.make(RobotDriver, robot="theo", output_topic="/hw/command", state_topic="/hw/states",
+                      diagnostics_period_s=0.2)
+    kin = driver.models.kin
+    out = ros.collect_timed(JointState, "/hw/command")
+    states = ros.collect(JointState, "/joint_states")
+    cmd = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(cmd)
+    for _ in range(20):
+        cmd.publish(driver.joints.msg(kin.neutral()))
+        ros.spin_for(driver.period)
+    ros.spin_for(0.3)
+    assert not out and not states and driver.report.counts["no_state"] > 0
+    assert "waiting for the measured joint states" in diagnostics_text(diags)
+
+    standing = kin.neutral()
+    standing[[1, 8, 4]] = [-0.5, 0.4, 0.3]  # the robot stands away from the commands
+    robot = Robot(ros, standing)
+    robot.names = list(driver.joints.names)
+    robot.follow = True
+    assert ros.spin_until(lambda: driver.measured is not None)
+    assert not out
+    target = kin.neutral()
+    for _ in range(10):
+        cmd.publish(driver.joints.msg(target))
+        ros.spin_for(driver.period)
+    assert ros.spin_until(lambda: out and np.allclose(out[-1][1].position, target, atol=1e-9), timeout=6.0)
+    q = np.array([m.position for _, m in out])
+    step = kin.velocity_limit * driver.period
+    assert np.all(np.abs(q[0] - standing) <= step + 1e-9)  # the first output: within a step of the robot
+    assert np.all(np.abs(np.diff(q, axis=0)) <= step + 1e-9)  # and a ramp from there
+    assert driver.state != "stall"
+
+
+def test_the_first_output_starts_at_a_simulated_robots_pose(ros):
+    """PyBullet (DIRECT) as the hardware, standing at a non-zero pose: it takes the driver's output and publishes
+    its joint states; the driver's first output is within a step of where the simulated robot stands and the
+    robot follows the ramp without a jump."""
+    standing = [0.0] * 13
+    standing[1], standing[8] = -0.4, 0.4
+    sim = ros.make(PyBulletSim, robot="theo", initial_pose=standing, gravity=False, publish_description=False,
+                   remaps={"/joint_commands": "/hw/command", "/joint_states": "/hw/states"})
+    driver = ros.make(RobotDriver, robot="theo", output_topic="/hw/command", state_topic="/hw/states")
+    kin = driver.models.kin
+    out = ros.collect(JointState, "/hw/command")
+    cmd = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(cmd) and ros.spin_until(lambda: driver.measured is not None, timeout=5.0)
+    measured = driver.measured.copy()
+    np.testing.assert_allclose(measured, standing, atol=1e-3)
+    target = kin.neutral()
+    for _ in range(5):
+        cmd.publish(driver.joints.msg(target))
+        ros.spin_for(driver.period)
+    assert ros.spin_until(lambda: out and np.allclose(out[-1].position, target, atol=1e-9), timeout=6.0)
+    step = kin.velocity_limit * driver.period
+    first = np.array(out[0].position)
+    assert np.all(np.abs(first - measured) <= step + 1e-6)
+    assert ros.spin_until(lambda: np.max(np.abs(sim.positions()[:13] - target)) < 0.02, timeout=5.0)
+    assert driver.state != "stall"
+
+
+def test_a_robot_that_stops_following_is_a_stall(ros):
+    """The commands move on while the measured pose stays behind: after tracking_timeout_s the driver holds the
+    last output, refuses commands and reports `stall` (ERROR); when the robot reaches the held pose it takes
+    commands again. A robot that falls silent is a stall too."""
+    kin_q = np.zeros(13)
+    driver, robot, out, diags = closed_loop(ros, kin_q, tracking_tolerance_rad=0.05, tracking_timeout_s=0.2,
+                                            watchdog_s=2.0)
+    kin = driver.models.kin
+    step = kin.velocity_limit * driver.period
+    cmd = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(cmd) and ros.spin_until(lambda: driver.measured is not None)
+    q = kin.neutral()
+    for _ in range(60):  # 0.5 step per period on one joint; the robot stays where it is
+        q = q.copy()
+        q[4] += 0.5 * step[4]
+        cmd.publish(driver.joints.msg(q))
+        ros.spin_for(driver.period)
+        if driver.state == "stall":
+            break
+    assert ros.spin_until(lambda: driver.state == "stall", timeout=2.0)
+    assert ros.spin_until(lambda: errors(diags, "stall"))
+    held = np.array(out[-1][1].position)
+    n = len(out)
+    for _ in range(10):
+        q = q.copy()
+        q[4] += 0.5 * step[4]
+        cmd.publish(driver.joints.msg(q))
+        ros.spin_for(driver.period)
+    ros.spin_for(0.1)
+    later = out[n:]
+    assert len(later) >= 5 and all(np.array_equal(m.position, held) and not any(m.velocity) for _, m in later)
+    assert max(t for t, _ in later) - min(t for t, _ in later) > 0.05  # holds every period, fresh
+    robot.q = held.copy()  # the robot reaches the held pose: it follows again
+    assert ros.spin_until(lambda: driver.state != "stall")
+    cmd.publish(driver.joints.msg(held + 0.2 * step))
+    assert ros.spin_until(lambda: np.allclose(out[-1][1].position, held + 0.2 * step))
+
+    robot.follow, robot.alive = True, False  # falls silent
+    assert ros.spin_until(lambda: driver.state == "stall", timeout=2.0)
+    assert ros.spin_until(lambda: any("no measured joint state" in m for m in errors(diags, "stall")))
+
+
+def test_a_flood_of_refused_commands_gets_at_most_one_fresh_hold_per_period(ros):
+    """2 kHz of malformed, then of colliding commands on /joint_commands: the driver's output carries at most one
+    hold per control period, each a fresh JointState of the held pose with zero velocity."""
+    driver = ros.make_apart(RobotDriver, robot="theo", output_topic="/test/flood", open_loop=True,
+                            start_pose=[0.0] * 13, watchdog_s=5.0)
+    kin = driver.models.kin
+    out = ros.collect_stamped(JointState, "/test/flood")
+    cmd = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(cmd)
+    good = kin.neutral()
+    cmd.publish(driver.joints.msg(good))
+    assert ros.spin_until(lambda: len(out) == 1)
+    malformed = driver.joints.msg(good)
+    malformed.position[2] = float("nan")
+    colliding = driver.joints.msg(np.clip(np.array(ARMS_CROSSED["theo"]), kin.lower, kin.upper))
+    for flood in (malformed, colliding):
+        n0 = len(out)
+        t_start = time.time()
+        _play(ros, cmd, [flood] * 1000, 2000.0)
+        ros.spin_for(0.1)
+        t_end = time.time()
+        got = [(s, m) for s, _, m in out[n0:] if t_start <= s <= t_end]
+        assert 0 < len(got) <= (t_end - t_start) / driver.period + 2
+        for sent, m in got:
+            assert not any(m.velocity) and abs(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - sent) < 0.5
+            np.testing.assert_array_equal(m.position, good)
+    assert driver.report.counts["malformed"] > 100 and driver.report.counts["unsafe"] > 50
+
+
+def test_the_output_keeps_the_velocity_limits_over_every_window(ros):
+    """Streams of 1.1–2× the velocity limit at 125 Hz – 1 kHz and a burst, straight onto /joint_commands (no guard
+    before the driver): over every window of 10 and 25 ms of the output no joint moves faster than 1.25× the limit,
+    over 50 and 100 ms than 1.05×; streams within the limit at 125 and 240 Hz are relayed as they came."""
+    driver = ros.make_apart(RobotDriver, robot="theo", output_topic="/test/windows", open_loop=True,
+                            start_pose=[0.0] * 13, watchdog_s=1.0)
+    kin = driver.models.kin
+    out = ros.collect_stamped(JointState, "/test/windows")
+    cmd = ros.publisher(JointState, "/joint_commands", DIAG_QOS)  # (deep: none lost on the way)
+    assert ros.wait_matched(cmd)
+    joint, vmax = 5, kin.velocity_limit
+    cmd.publish(driver.joints.msg(kin.neutral()))
+    assert ros.spin_until(lambda: len(out) == 1)
+    plays = []
+    for factor, rate in ((1.0, 125), (1.0, 240), (1.1, 125), (1.5, 240), (2.0, 1000), (1.2, 500), ("burst", 0)):
+        ros.spin_for(0.3)
+        start = driver.last_out.copy()
+        sign = 1.0 if start[joint] < 0 else -1.0
+        n0, relayed = len(out), driver.relayed
+        if factor == "burst":
+            msgs = []
+            for k in range(1, 21):
+                q = start.copy()
+                q[joint] += sign * vmax[joint] * driver.period * k
+                msgs.append(driver.joints.msg(q))
+            for msg in msgs:
+                cmd.publish(msg)
+        else:
+            room = (kin.upper[joint] if sign > 0 else -kin.lower[joint]) - sign * start[joint] - 0.05
+            n = int(min(0.25, room / (factor * vmax[joint])) * rate)
+            msgs = []
+            for k in range(1, n + 1):
+                q = start.copy()
+                q[joint] += sign * factor * vmax[joint] * k / rate
+                msgs.append(driver.joints.msg(q))
+            _play(ros, cmd, msgs, rate)
+        ros.spin_until(lambda msgs=msgs: np.allclose(driver.last_out, msgs[-1].position), timeout=3.0)
+        plays.append((factor, rate, len(msgs), driver.relayed - relayed, len(out) - n0))
+    for factor, _, n_in, relayed, _ in plays:
+        if factor == 1.0:
+            assert relayed == n_in, plays
+    sent = np.array([s for s, _, _ in out])
+    came = np.array([r for _, r, _ in out])
+    q = np.array([m.position for _, _, m in out])
+    by_receipt, by_send = window_ratios(came, q, vmax), window_ratios(sent, q, vmax)
+    print("driver: speed / limit over windows [ms]: by receipt",
+          {round(w * 1e3): round(r, 3) for w, r in by_receipt.items()},
+          "by send", {round(w * 1e3): round(r, 3) for w, r in by_send.items()}, "plays", plays)
+    for w, ratio in by_send.items():
+        assert ratio <= 1 + (driver.gate.allowance + 2e-4) / w + 1e-6, (w, ratio)
+    for w, ratio in by_receipt.items():
+        assert ratio <= (1.25 if w < 0.05 else 1.05), (w, ratio)
+
+
+class LyingChecker(FeasibilityChecker):
+    """A fault injected on purpose: the fast verdict refuses every pose, while the full report is the real one,
+    so the two disagree on every safe command."""
+
+    def feasible_clearance(self, q: np.ndarray) -> float | None:
+        return None
+
+
+def test_a_disagreement_between_the_verdicts_refuses_and_reports_an_error(ros):
+    driver = open_loop(ros, output_topic="/test/lies", diagnostics_period_s=0.2)
+    kin = driver.models.kin
+    real = driver.models.checker
+    driver.models.checker = LyingChecker(kin, real.capsules, real.exact, native=False)
+    out = ros.collect(JointState, "/test/lies")
+    diags = ros.collect(DiagnosticArray, "/diagnostics", DIAG_QOS)
+    cmd = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(cmd)
+    assert real.check(kin.neutral()).ok  # the full report finds nothing
+    ros.publish_refused(cmd, driver.joints.msg(kin.neutral()), driver)
+    ros.spin_for(0.1)
+    assert not out and driver.report.counts["disagreement"] == 1
+    assert ros.spin_until(lambda: errors(diags, "disagreement"))
+
+
+def test_safety_parameters_are_read_only(ros):
+    driver = open_loop(ros)
+    refused = assert_safety_parameters_read_only(ros, driver, {"diagnostics_period_s"})
+    assert {"check_collisions", "watchdog_s", "ease_after_s", "open_loop", "state_topic", "start_pose",
+            "tracking_tolerance_rad", "tracking_timeout_s", "velocity_scale", "catch_up_velocity_scale",
+            "ease_velocity_scale", "acceleration", "jitter_s", "pace_max_s", "max_step_periods", "safe_pose",
+            "control_period_s", "trajectory_time_s"} <= set(refused)
