@@ -63,14 +63,13 @@ collision_guard:
     control_period_s: 0.008
     velocity_scale: 1.0
     max_step_periods: 1.0
-    jitter_s: 0.004                 # arrival jitter allowed when a control period's commands are added up
-    pace_max_s: 0.05                # a burst held up on the way waits for its turn (in order), not refused
+    jitter_s: 0.001                 # velocity gate: two commands D s apart move at most vmax x (D + jitter_s)
+    pace_max_s: 0.05                # an early command (jitter, a burst held up on the way) waits its turn
     require_joint_states: true
     start_tolerance_rad: 0.05
-    republish_on_reject: true
+    republish_on_reject: true       # a refusal holds: a fresh zero-velocity hold, at most one per period
     markers_period_s: 0.1           # /lwl2/capsules at most 10 Hz (0 = off)
     markers_frame: ""               # "" = the robot's base link
-    stamp_reset_s: 1.0
     diagnostics_period_s: 1.0
 
 pybullet_sim:
@@ -96,7 +95,10 @@ robot_driver:
     control_period_s: 0.008
     output_topic: /theo/joint_command
     output_type: joint_state        # joint_state, float64_multi_array or joint_trajectory
-    state_topic: ""                 # "" = publish the output as /joint_states (open loop)
+    state_topic: /theo/joint_states  # the robot's measured joint states (required: nothing is sent before them)
+    open_loop: false                # true (with start_pose, no state_topic): simulation and bench tests only
+    tracking_tolerance_rad: 0.3     # measured this far from the command (any joint) ...
+    tracking_timeout_s: 0.5         # ... for this long, or no measured state for this long: stall (hold, ERROR)
     watchdog_s: 0.1
     ease_after_s: 2.0
     ease_velocity_scale: 0.2
@@ -104,6 +106,8 @@ robot_driver:
     acceleration: 10.0
     velocity_scale: 1.0
     max_step_periods: 1.0
+    jitter_s: 0.001
+    pace_max_s: 0.05
     trajectory_time_s: 0.0          # joint_trajectory: 0 = one control period
     check_collisions: true
     publish_description: true

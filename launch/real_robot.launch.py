@@ -1,10 +1,12 @@
 """Puppeteering a real robot: (mocap_player) → retargeter → transition_planner → collision_guard → robot_driver.
 
     ros2 launch lwl2_ros real_robot.launch.py robot:=theo output_topic:=/theo/joint_command \
-        output_type:=joint_state source:=''        # '' = a live mocap bridge publishes /mocap/skeleton
+        state_topic:=/theo/joint_states output_type:=joint_state source:=''   # '' = a live mocap bridge
 
-Parameters come from config/<robot>.yaml (or `params_file:=...`); `suite:=true` runs the nodes in one
-process. Publish `std_msgs/Bool true` on /lwl2/estop (latched) to stop. `launch` and `launch_ros` are
+The driver runs closed loop: `state_topic` is the robot's measured joint states (sensor_msgs/JointState); it
+sends nothing before they arrive and starts from the measured pose. Parameters come from config/<robot>.yaml
+(or `params_file:=...`); `suite:=true` runs the nodes in one process. Publish `std_msgs/Bool true` on
+/lwl2/estop to stop. `launch` and `launch_ros` are
 imported inside generate_launch_description, so this file can be compiled and checked without them.
 """
 
@@ -28,7 +30,8 @@ def generate_launch_description():
     overrides = {
         "retargeter": {"method": LaunchConfiguration("method")},
         "robot_driver": {"output_topic": LaunchConfiguration("output_topic"),
-                         "output_type": LaunchConfiguration("output_type")},
+                         "output_type": LaunchConfiguration("output_type"),
+                         "state_topic": LaunchConfiguration("state_topic")},
     }
     args = [
         DeclareLaunchArgument("robot", default_value="theo", description="robot folder name (theo, coman)"),
@@ -40,6 +43,8 @@ def generate_launch_description():
         DeclareLaunchArgument("method", default_value="lwl2", description="retargeting method: lwl2 or ik"),
         DeclareLaunchArgument("output_topic", default_value=["/", robot, "/joint_command"],
                               description="the robot's command topic"),
+        DeclareLaunchArgument("state_topic", default_value=["/", robot, "/joint_states"],
+                              description="the robot's measured joint states (required: the driver runs closed loop)"),
         DeclareLaunchArgument("output_type", default_value="joint_state",
                               description="joint_state, float64_multi_array or joint_trajectory"),
         DeclareLaunchArgument("suite", default_value="false", description="run the nodes in one process"),

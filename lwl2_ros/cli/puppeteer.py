@@ -1,5 +1,6 @@
 """`lwl2 puppeteer`: the node suite as separate processes (or in one process with `--in-process`), from a
-mocap clip or bag to the simulated robot (`pybullet_sim`) or a real one (`robot_driver`).
+mocap clip or bag to the simulated robot (`pybullet_sim`) or a real one (`robot_driver`, closed loop on the
+robot's measured joint states; `--sim-hardware` puts a simulated robot in the real one's place).
 
 Parameters come from `config/<robot>.yaml` (when present), then from a generated params file with this
 command's choices (`<log dir>/params.yaml`), then from `--param node.name=value`. Downstream nodes start
@@ -23,8 +24,11 @@ START_ORDER = ("recorder", "pybullet_sim", "robot_driver", "collision_guard", "t
                "mocap_player")
 ROBOT_NODES = ("retargeter", "transition_planner", "collision_guard", "pybullet_sim", "robot_driver")
 DEFAULT_SOURCE = "humanoid3d_punch"
+SIM_HARDWARE = "sim_hardware"  # the node name of the pybullet_sim process that stands in for the robot
+SIM_HARDWARE_TOPICS = {"output_topic": "/sim_hardware/joint_command", "state_topic": "/sim_hardware/joint_states"}
 READY = {  # the log line each node writes once it is built (the planner's: once it has /joint_states)
     "recorder": r"\[recorder\]: recording",
+    SIM_HARDWARE: r"\[sim_hardware\]: .* in PyBullet",
     "pybullet_sim": r"\[pybullet_sim\]: .* in PyBullet",
     "robot_driver": r"\[robot_driver\]: .* → ",
     "collision_guard": r"\[collision_guard\]: guarding",
@@ -42,6 +46,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--nodes", default=",".join(SIM_CHAIN),
                         help="comma-separated nodes to start (default the sim chain: " + ",".join(SIM_CHAIN)
                         + "; use robot_driver instead of pybullet_sim for a real robot)")
+    parser.add_argument("--sim-hardware", action="store_true",
+                        help="with robot_driver: a simulated robot (pybullet_sim, DIRECT) in the real robot's place: "
+                        "it takes the driver's output and publishes the measured joint states the driver needs (the "
+                        "real-robot chain, closed loop, without a robot)")
     parser.add_argument("--model", type=Path, default=None, help="LWL² model folder (default models/<robot>/lwl2)")
     parser.add_argument("--method", choices=("lwl2", "ik"), default=None, help="retargeting method (default lwl2)")
     parser.add_argument("--seconds", type=float, default=None,
@@ -97,13 +105,21 @@ def parse_param_overrides(items: Sequence[str]) -> dict[str, dict[str, object]]:
 
 def chain_parameters(nodes: Sequence[str], robot: str, *, model: Path | str | None = None,
                      method: str | None = None, source: str | None = None, loop: bool = False,
-                     rate: float = 1.0, record: Path | str | None = None,
+                     rate: float = 1.0, record: Path | str | None = None, sim_hardware: bool = False,
                      extra: Mapping[str, Mapping[str, object]] | None = None) -> dict[str, dict[str, object]]:
-    """Per-node parameters of a run: the robot for the robot nodes, the model, the source, the recording."""
+    """Per-node parameters of a run: the robot for the robot nodes, the model, the source, the recording;
+    `sim_hardware`: a pybullet_sim node named `sim_hardware` in the robot's place (on the driver's topics)."""
     per: dict[str, dict[str, object]] = {n: {} for n in nodes}
     for n in nodes:
         if n in ROBOT_NODES:
             per[n]["robot"] = str(robot)
+    if sim_hardware:
+        if "robot_driver" not in per:
+            from lwl2_ros.core.errors import ConfigError
+
+            raise ConfigError("--sim-hardware stands in for the robot the driver drives: add robot_driver to --nodes")
+        per[SIM_HARDWARE] = {"robot": str(robot), "publish_description": False}
+        per["robot_driver"].update({**SIM_HARDWARE_TOPICS, "output_type": "joint_state", "output_joints": []})
     if "retargeter" in per:
         if model is not None:
             per["retargeter"]["model_dir"] = str(Path(model).resolve())
@@ -158,6 +174,13 @@ def start_chain(group, nodes: Sequence[str], per_node: Mapping[str, Mapping[str,
     files = node_params_files(robot, overrides)
     ordered = sorted(nodes, key=lambda n: START_ORDER.index(n) if n in START_ORDER else -1)
     names = []
+    if SIM_HARDWARE in per_node:  # the robot first: the driver sends nothing before its joint states
+        topics = {**SIM_HARDWARE_TOPICS, **per_node.get("robot_driver", {})}
+        group.start_node("pybullet_sim", params_file=files, node_name=SIM_HARDWARE,
+                         remaps={"/joint_commands": str(topics["output_topic"]),
+                                 "/joint_states": str(topics["state_topic"])})
+        names.append(SIM_HARDWARE)
+        _wait_ready(group, [(SIM_HARDWARE, SIM_HARDWARE)], [SIM_HARDWARE], ready_timeout_s)
     if in_process:  # the recorder is not one of the suite's nodes: its own process
         if "recorder" in nodes:
             group.start_node("recorder", params_file=files)
@@ -222,7 +245,7 @@ def run(args: argparse.Namespace) -> int:
     out = console()
     per_node = chain_parameters(nodes, args.robot, model=args.model, method=args.method, source=args.source,
                                 loop=args.seconds is not None, rate=args.rate, record=args.record,
-                                extra=parse_param_overrides(args.param))
+                                sim_hardware=args.sim_hardware, extra=parse_param_overrides(args.param))
     group = ProcessGroup(args.log_dir, domain_id=args.domain_id, loopback=not args.no_loopback)
     stop = StopSignals()
     started = time.monotonic()

@@ -2,7 +2,8 @@
 
 One chain for the module (starting six processes costs seconds on two cores): a skeleton bag written here →
 mocap_player → retargeter (a tiny trained model) → transition_planner → collision_guard → robot_driver →
-pybullet_sim as the robot's hardware (it takes the driver's output and publishes /joint_states). The tests
+pybullet_sim as the robot's hardware (`lwl2 puppeteer --sim-hardware`: it takes the driver's output and publishes
+the measured joint states, which the driver relays to /joint_states: closed loop). The tests
 run in file order on it and each first waits for the state it needs: safe commands from the bag, a
 restarted retargeter picked up, e-stop, a killed mocap source (hold), a killed guard (driver watchdog).
 """
@@ -17,9 +18,9 @@ from e2e_harness import Observer, wait_until
 
 from lwl2_ros.cli.main import main as lwl2
 from lwl2_ros.cli.processes import ProcessGroup, random_domain_id
-from lwl2_ros.cli.puppeteer import chain_parameters, start_chain
+from lwl2_ros.cli.puppeteer import SIM_HARDWARE_TOPICS, chain_parameters, start_chain
 
-HW_TOPIC = "/robot/joint_command"
+HW_TOPIC = SIM_HARDWARE_TOPICS["output_topic"]
 NODES = ["mocap_player", "retargeter", "transition_planner", "collision_guard", "robot_driver"]
 
 
@@ -47,13 +48,10 @@ def chain(tmp_path_factory, tiny_model):
     try:
         observer = Observer(domain)
         per_node = chain_parameters(NODES, "theo", model=tiny_model("theo"), source=str(bag), loop=True,
-                                    extra={"robot_driver": {"output_topic": HW_TOPIC, "state_topic": "/joint_states",
-                                                            "watchdog_s": 0.15},
-                                           "mocap_player": {"wait_for_subscribers": 1}})
-        # the "hardware": PyBullet driven by the driver's output topic, publishing /joint_states
-        group.start_node("pybullet_sim", {"robot": "theo", "publish_description": False},
-                         remaps={"/joint_commands": HW_TOPIC})
-        assert group.wait_for_log("pybullet_sim", r"in PyBullet", 60), group.get("pybullet_sim").log()
+                                    sim_hardware=True, extra={"robot_driver": {"watchdog_s": 0.15},
+                                                              "mocap_player": {"wait_for_subscribers": 1}})
+        # the "hardware" (started first by start_chain): PyBullet driven by the driver's output topic, publishing
+        # the measured joint states on the driver's state_topic
         start_chain(group, NODES, per_node, "theo", ready_timeout_s=60.0)
         observer.watch(HW_TOPIC)
         yield group, observer
