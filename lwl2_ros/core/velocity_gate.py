@@ -186,17 +186,20 @@ class VelocityGate:
 class Pacer:
     """Commands through a `VelocityGate` in arrival order: one that passes goes out now; a safe one that only
     comes early waits for its turn (`earliest`), and the ones after it queue behind it, in order; one that
-    would wait longer than `max_wait_s` after it came is refused (0: every early one is refused).
+    would wait longer than `max_wait_s` after it came is refused (0: every early one is refused). When its turn
+    comes late (a busy CPU) and newer ones pass too, the newest of them goes out and the ones before it are
+    left out (`skipped`): sending each would cost a wake-up's lateness per command, which a stream near the
+    limits can make up only slowly; skipping costs it once.
 
     The caller sends each GO command and accepts it into the gate before it asks again (`next`), and asks
-    again at `due()` (a one-shot timer: each millisecond of lateness in sending is a millisecond the stream
-    can only make up slowly)."""
+    again at `due()` (a one-shot timer)."""
 
     def __init__(self, gate: VelocityGate, max_wait_s: float):
         if not max_wait_s >= 0:
             raise ConfigError(f"pacer: max_wait_s must be >= 0, got {max_wait_s}")
         self.gate, self.max_wait = gate, float(max_wait_s)
         self._queue: deque[tuple[np.ndarray, Any, float]] = deque()  # (q, item, arrival time), oldest first
+        self.skipped = 0  # waiting commands left out because a newer one passed at the same time
 
     def __len__(self) -> int:
         return len(self._queue)
@@ -229,13 +232,19 @@ class Pacer:
 
     def next(self, now: float) -> tuple[str, Any, list[str], float]:
         """The verdict on the oldest waiting command at `now`: (verdict, item, reasons, how long it waited [s]).
-        GO and REFUSE take it off the queue; (WAIT, None, [], 0) also when nothing waits."""
+        GO takes it off the queue, with the waiting ones after it that pass now too (the newest of them is the
+        one returned); REFUSE takes it off; (WAIT, None, [], 0) also when nothing waits."""
         if not self._queue:
             return WAIT, None, [], 0.0
         q, item, came = self._queue[0]
         verdict, reasons = self._judge(q, came, now)
-        if verdict != WAIT:
-            self._queue.popleft()
+        if verdict == WAIT:
+            return verdict, item, reasons, now - came
+        self._queue.popleft()
+        if verdict == GO:
+            while self._queue and not any(self.gate.split_violations(self._queue[0][0], now)):
+                _, item, came = self._queue.popleft()
+                self.skipped += 1
         return verdict, item, reasons, now - came
 
     def _judge(self, q: np.ndarray, came: float, now: float) -> tuple[str, list[str]]:

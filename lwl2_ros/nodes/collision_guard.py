@@ -13,9 +13,10 @@ report finds no reason, the command is refused all the same and an ERROR `disagr
 
 A safe command that only comes early — it would pass the velocity gate a little later: arrival jitter, or a
 burst of commands held up on the way by a stalled process — waits for its turn (at most `pace_max_s`), and
-the commands after it queue behind it, in order; each goes out as soon as the gate passes it, so what goes
-out keeps the velocity limits over any window and a delay on the way does not stop the robot. One that would
-wait longer is refused.
+the commands after it queue behind it, in order; each goes out as soon as the gate passes it (when a turn
+comes late and newer ones pass too, the newest goes out and the ones before it are left out: `skipped`), so
+what goes out keeps the velocity limits over any window and a delay on the way does not stop the robot. One
+that would wait longer is refused.
 
 Any other command that fails, or one that is malformed (NaN or missing joints, wrong array lengths, unknown
 joint names), or arrives under e-stop, is not forwarded: the guard says why on `/diagnostics` and holds. A
@@ -337,7 +338,8 @@ class CollisionGuard(Node):
         if q is not None and (always or self.params["republish_on_reject"]):
             hold = self.joints.cdr(q, self._zeros, stamp=self.get_clock().now().to_msg())
             self.pub.publish(hold)
-            self.gate.accept(q, max(now, time.monotonic()))  # (the time it went out)
+            self._last_hold = time.monotonic()  # (once it went out: the next one a full period after it)
+            self.gate.accept(q, self._last_hold)
             self.holds += 1
         # the hold notice: where the robot was told to stay (nothing when nothing was forwarded yet)
         stamp = self._hold_stamp
@@ -389,7 +391,8 @@ class CollisionGuard(Node):
         unsafe, self.unsafe = self.unsafe, 0
         values: dict = {"received": self.received, "forwarded": self.forwarded, "rejected": self.rejected,
                         "unsafe_refused": unsafe, "estop": self.estop, "paced": self.paced, "holds": self.holds,
-                        "stamp": self.report.counts["stamp"], "verdict_path": self.verdict_path}
+                        "skipped": self.pacer.skipped, "stamp": self.report.counts["stamp"],
+                        "verdict_path": self.verdict_path}
         waited, self._waited = self._waited, []
         if waited:
             values["paced_wait_max_ms"] = float(max(waited) * 1e3)

@@ -75,6 +75,8 @@ from .common import (
 OUTPUT_TYPES = {"joint_state": JointState, "float64_multi_array": Float64MultiArray,
                 "joint_trajectory": JointTrajectory}
 DISAGREEMENT = "the verdicts disagree: the fast one refuses the pose, the full report finds no reason (fail closed)"
+HOLD_SLACK_S = 0.001
+"""Holds come from the control-period timer: two are at least a period less this apart (the timer's jitter)."""
 STATUS = {"no_state": "waiting for the measured joint states", "waiting": "waiting for the first command",
           "relay": "relaying", "catch_up": "ramping to the commands", "hold": "holding",
           "ease": "watchdog: easing to the safe pose", "safe": "at the safe pose", "estop": "e-stop: holding",
@@ -178,6 +180,7 @@ class RobotDriver(Node):
         self.measured_t = 0.0  # when it came (steady clock)
         self._far_since: float | None = None  # since when the measured pose is beyond the tracking tolerance
         self._hold_due = False  # a refused command: hold in the next period
+        self._last_hold = -1e9  # when the last hold went out (steady clock)
         self.assumed: np.ndarray | None = None  # open loop: where the robot is assumed to stand
         if self.open_loop:
             self.assumed = np.asarray(p["start_pose"], dtype=float)
@@ -431,9 +434,13 @@ class RobotDriver(Node):
             self._hold()
 
     def _hold(self) -> None:
-        """A fresh output of the held pose (zero velocity, stamped now); nothing before the first output."""
+        """A fresh output of the held pose (zero velocity, stamped now), at most one per control period;
+        nothing before the first output."""
+        if time.monotonic() - self._last_hold < self.period - HOLD_SLACK_S:
+            return  # one went out this period: the robot holds already (the next tick sends the next)
         self._hold_due = False
         if self.last_out is not None and self._output(self.last_out, hold=True):
+            self._last_hold = time.monotonic()
             self.holds += 1
 
     def _output(self, q: np.ndarray, relayed: bool = False, hold: bool = False) -> bool:
@@ -474,6 +481,7 @@ class RobotDriver(Node):
 
     def _diagnose(self) -> None:
         values = {"state": self.state, "relayed": self.relayed, "generated": self.generated, "holds": self.holds,
+                  "skipped": self.pacer.skipped,
                   "open_loop": self.open_loop, "verdict_path": self.verdict_path,
                   "since_command_s": time.monotonic() - self.last_cmd_t if self.last_cmd_t else -1.0}
         if self.measured is not None and self.last_out is not None:

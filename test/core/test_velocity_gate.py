@@ -189,3 +189,25 @@ def test_the_pacer_keeps_order_and_bounds_the_wait():
     assert late[0] == REFUSE and "would wait" in late[1][-1]
     assert Pacer(g, 0.0).offer(g.q + STEP, "x", now + 0.001)[0] == REFUSE
     assert Pacer(g, 0.0).offer(g.q + STEP, "x", now + PERIOD)[0] == GO
+
+
+def test_a_late_turn_sends_the_newest_waiting_command_that_passes():
+    """Quarter steps queued behind one that waits; the turn comes 6 ms late: the newest of those that pass then
+    goes out (still within the rule against every earlier command), the ones before it are left out."""
+    g = gate()
+    g.accept(STEP, PERIOD)
+    pacer = Pacer(g, max_wait_s=0.05)
+    t = PERIOD + 0.0001
+    burst = [STEP + (k + 1) * STEP / 4 for k in range(8)]  # two periods' worth in quarter steps
+    history = [(0.0, np.zeros(2)), (PERIOD, STEP.copy())]
+    for k, q in enumerate(burst):
+        verdict, _ = pacer.offer(q, k, t)
+        if verdict == GO:
+            g.accept(q, t)
+            history.append((t, q))
+    first_due = pacer.due(t)
+    late = first_due + 0.006
+    verdict, item, _, _ = pacer.next(late)
+    assert verdict == GO and item > 0 and pacer.skipped == item - (len(history) - 2)
+    assert brute_force(history, VMAX, burst[item], late, 1.0, g.horizon)  # what goes out passes the rule
+    assert item + 1 >= len(burst) or not brute_force(history, VMAX, burst[item + 1], late, 1.0, g.horizon)

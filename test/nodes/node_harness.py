@@ -26,6 +26,7 @@ class Harness:
         self.executor.add_node(self.probe)
         self.nodes: list[Node] = [self.probe]
         self._apart: list[tuple] = []  # (node, executor, stop event, thread) of the nodes spun apart
+        self._unfreeze: Callable[[], None] | None = None
 
     def add(self, node: Node) -> Node:
         self.executor.add_node(node)
@@ -41,11 +42,20 @@ class Harness:
 
     def make_apart(self, cls: type, **params) -> Node:
         """`make`, but the node is spun by an executor of its own (the nodes' EventsExecutor) in a thread of its
-        own, so the probe's work does not hold up its callbacks (tests of its behaviour in real time)."""
+        own, so the probe's work does not hold up its callbacks (tests of its behaviour in real time); the objects
+        alive then are frozen out of the garbage collector's reach, as a node process does (a full collection
+        over the models of the earlier tests would pause the thread for tens of ms)."""
+        import gc
+
         from rclpy.experimental.events_executor import EventsExecutor
+
+        from lwl2_ros.nodes.common import freeze_startup_objects
 
         overrides = [Parameter(k.replace("__", "."), value=v) for k, v in params.items()]
         node = cls(context=self.context, parameter_overrides=overrides)
+        if not self._apart:
+            freeze_startup_objects()
+            self._unfreeze = gc.unfreeze
         executor = EventsExecutor(context=self.context)
         executor.add_node(node)
         stop = threading.Event()
@@ -131,6 +141,8 @@ class Harness:
         self.executor.shutdown(timeout_sec=1.0)
         for node in reversed(self.nodes):
             node.destroy_node()
+        if self._unfreeze is not None:
+            self._unfreeze()
 
 
 def diagnostics_text(arrays: list) -> str:

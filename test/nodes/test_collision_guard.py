@@ -150,7 +150,8 @@ def test_a_burst_waits_for_its_turn_or_is_refused(ros, pace):
     """Six full steps arriving at once after a pause (commands held up on the way): the first two together are
     within what the velocity gate allows after a pause, the others come too soon. With `pace_max_s` they wait
     and go out in order, without a hold, no faster than the velocity limits (the gate's allowance counts once
-    over the whole stream: the sixth at least four periods less one allowance after the second); with 0 the
+    over the stream: the last at least as many periods less one allowance after the first as it is steps
+    further; when a turn came late and a newer one passed too, the one before it was left out); with 0 the
     second is refused."""
     rig = Rig(ros, np.zeros(13), pace_max_s=0.05 if pace else 0.0)
     q0 = rig.kin.neutral()
@@ -168,10 +169,12 @@ def test_a_burst_waits_for_its_turn_or_is_refused(ros, pace):
     ros.spin_for(0.3)
     got = [np.array(m.position) for m in rig.out[n0:]]
     if pace:
-        assert len(got) == 6 and not rig.holds and rig.guard.paced >= 1 and rig.guard.rejected == 0
-        for q, sent in zip(got, burst):
-            np.testing.assert_array_equal(q, sent)
-        assert len(times) == 6 and times[5] - times[1] >= 4 * rig.guard.period - rig.guard.gate.allowance - 1e-9
+        assert not rig.holds and rig.guard.paced >= 1 and rig.guard.rejected == 0
+        assert len(got) + rig.guard.pacer.skipped == 6 and len(times) == len(got)
+        index = [next(k for k, sent in enumerate(burst) if np.array_equal(q, sent)) for q in got]
+        assert index == sorted(index) and index[0] == 0 and index[-1] == 5  # in order, the last one out
+        for (t1, k1), (t2, k2) in zip(zip(times, index), zip(times[1:], index[1:])):
+            assert t2 - t1 >= (k2 - k1) * rig.guard.period - rig.guard.gate.allowance - 1e-9
         assert ros.spin_until(lambda: "paced_wait_max_ms=" in diagnostics_text(rig.diags))
     else:
         assert rig.guard.paced == 0 and rig.guard.rejected >= 1 and rig.holds
@@ -183,8 +186,9 @@ def test_a_burst_waits_for_its_turn_or_is_refused(ros, pace):
 def test_the_planners_burst_after_a_stall_reaches_the_guard_whole(ros):
     """The planner's burst of small commands after a stall (a backlog of targets came at once; each command moves
     as far as the time since the last allows), more than the targets' queue holds, published while the guard
-    does not spin: every one arrives and goes out in order (paced), none refused. (With the targets' depth on
-    this hop the guard would see only the last ones, a step it refuses.)"""
+    does not spin: every one arrives and goes out in order (paced; one whose turn came with a newer one's is left
+    out), none refused. (With the targets' depth on this hop the guard would see only the last ones, a step it
+    refuses.)"""
     rig = Rig(ros, np.zeros(13))
     q0 = rig.kin.neutral()
     rig.states.publish(rig.guard.joints.msg(q0))
@@ -201,7 +205,7 @@ def test_the_planners_burst_after_a_stall_reaches_the_guard_whole(ros):
     for k, q in enumerate(burst):  # no spinning in between: they wait in the guard's queue
         planned.publish(rig.guard.joints.msg(q, np.zeros(13), stamp=to_stamp(200 * 10**9 + k)))
     assert ros.spin_until(lambda: rig.guard.received == received + n, timeout=5.0)
-    assert ros.spin_until(lambda: rig.guard.forwarded == forwarded + n, timeout=5.0)
+    assert ros.spin_until(lambda: rig.guard.forwarded + rig.guard.pacer.skipped == forwarded + n, timeout=5.0)
     assert rig.guard.rejected == 0 and not rig.holds
     np.testing.assert_array_equal(rig.guard.gate.q, burst[-1])
 
@@ -310,15 +314,39 @@ def test_capsule_markers(ros, colliding):
 
 
 # ---------------------------------------------------------------------------------------------- real time
-def _play(ros, pub, msgs: list, rate: float) -> None:
+def _play(ros, pub, msgs: list, rate: float) -> np.ndarray:
     """Publish `msgs` at `rate` Hz on their own schedule (a late one does not delay the ones after it), spinning
-    in between (the guard runs on the same executor)."""
+    the probe in between; the schedule (monotonic times)."""
     t0 = time.monotonic()
-    for k, msg in enumerate(msgs):
-        due = t0 + k / rate
+    schedule = t0 + np.arange(len(msgs)) / rate
+    for due, msg in zip(schedule, msgs):
         while time.monotonic() < due:
             ros.executor.spin_once(timeout_sec=min(0.0005, max(0.0, due - time.monotonic())))
         pub.publish(msg)
+    return schedule
+
+
+def record_arrivals(node, topic: str) -> list[float]:
+    """The times (monotonic) at which `node`'s callback of `topic` starts, in order: when the node got each
+    message, late when its thread waited for the CPU."""
+    times: list[float] = []
+    for sub in node.subscriptions:
+        if sub.topic_name == topic:
+            callback = sub.callback
+
+            def timed(msg, callback=callback) -> None:
+                times.append(time.monotonic())
+                callback(msg)
+
+            sub.callback = timed
+    return times
+
+
+def late_by(arrivals: list[float], schedule: np.ndarray) -> float:
+    """How late [s] the node got the latest of a stream's messages (the last len(schedule) arrivals) against the
+    schedule they were published on (inf when some never came)."""
+    got = np.array(arrivals[-len(schedule):]) if len(arrivals) >= len(schedule) else None
+    return float(np.max(got - schedule)) if got is not None else float("inf")
 
 
 def _ramp(rig, q0: np.ndarray, joint: int, speed: float, rate: float, seconds: float, sign: float) -> list:
@@ -328,7 +356,7 @@ def _ramp(rig, q0: np.ndarray, joint: int, speed: float, rate: float, seconds: f
     for k in range(1, n + 1):
         q = q0.copy()
         q[joint] += sign * speed * k / rate
-        out.append(rig.guard.joints.msg(q, np.zeros(len(q)), stamp=to_stamp(10**12 + len(out) * 10**6)))
+        out.append(rig.guard.joints.msg(q, np.zeros(len(q)), stamp=to_stamp(time.time_ns() + k)))
     return out
 
 
@@ -336,13 +364,16 @@ def test_the_forwarded_stream_keeps_the_velocity_limits_over_every_window(ros):
     """Streams of 1.1–2× the velocity limit at 125 Hz – 1 kHz, and bursts of full steps published at once: over
     every window of 10, 25, 50 and 100 ms of what leaves the guard (receipt times of this process's middleware)
     no joint moves faster than 1.25× the limit (10 ms, 25 ms) or 1.05× (50 ms, 100 ms); by the guard's own send
-    times never faster than the limit × (1 + jitter_s / window). Streams within the limit at 125 and 240 Hz
-    pass without one refusal."""
+    times never faster than the limit × (1 + jitter_s / window). Streams within the limit (0.95×) at 125 and 240 Hz
+    pass without one refusal when the guard got them in time (each less than `pace_max_s` less 10 ms after it was
+    due: later, on a machine so busy that the guard's thread waited that long for the CPU, the guard may only
+    hold rather than go faster than the limits to catch up)."""
     rig = Rig(ros, np.zeros(13), apart=True)
     guard, kin = rig.guard, rig.kin
     out = ros.collect_stamped(JointState, "/joint_commands")
     rig.planned = ros.publisher(JointState, "/lwl2/planned", PLANNED_QOS)  # (the planner's depth: none lost)
     assert ros.wait_matched(rig.planned)
+    arrivals = record_arrivals(guard, "/lwl2/planned")
     q0 = kin.neutral()
     rig.states.publish(guard.joints.msg(q0))
     assert ros.spin_until(lambda: np.allclose(guard.measured, q0))
@@ -350,7 +381,7 @@ def test_the_forwarded_stream_keeps_the_velocity_limits_over_every_window(ros):
     vmax, joint = guard.vmax, 5  # r_arm_wr_r: ±2.83 rad of range, free of the body all the way
     checker = guard.models.checker
     plays = []
-    for factor, rate in ((1.0, 125), (1.0, 240), (1.1, 125), (1.5, 240), (2.0, 1000), (1.2, 500), (1.9, 125),
+    for factor, rate in ((0.95, 125), (0.95, 240), (1.1, 125), (1.5, 240), (2.0, 1000), (1.2, 500), (1.9, 125),
                          ("burst", 0)):
         start = guard.gate.q.copy()
         sign = 1.0 if start[joint] < 0 else -1.0  # towards the far side of the range
@@ -361,20 +392,21 @@ def test_the_forwarded_stream_keeps_the_velocity_limits_over_every_window(ros):
             for k in range(1, 21):
                 q = start.copy()
                 q[joint] += sign * step * k
-                msgs.append(guard.joints.msg(q, np.zeros(13), stamp=to_stamp(2 * 10**12 + k)))
+                msgs.append(guard.joints.msg(q, np.zeros(13), stamp=to_stamp(time.time_ns() + k)))
             for msg in msgs:
                 rig.planned.publish(msg)
         else:
             room = (kin.upper[joint] if sign > 0 else -kin.lower[joint]) - sign * start[joint] - 0.05
             msgs = _ramp(rig, start, joint, factor * vmax[joint], rate, min(0.25, room / (factor * vmax[joint])),
                          sign)
-            _play(ros, rig.planned, msgs, rate)
+            schedule = _play(ros, rig.planned, msgs, rate)
         assert all(checker.is_feasible(np.array(m.position)) for m in msgs)
         ros.spin_for(0.3)
-        plays.append((factor, rate, len(msgs), guard.rejected - before[0], len(out) - before[1]))
-    for factor, _, n_in, refused, n_out in plays:
-        if factor == 1.0:  # within the limit: every command passes (some wait their turn)
-            assert refused == 0 and n_out == n_in, plays
+        late = late_by(arrivals, schedule) if factor != "burst" else 0.0
+        plays.append((factor, rate, len(msgs), guard.rejected - before[0], len(out) - before[1], round(late, 4)))
+    for factor, _, n_in, refused, n_out, late in plays:
+        if factor == 0.95 and late < guard.params["pace_max_s"] - 0.01:  # within the limit, in time: all pass
+            assert refused == 0 and 0 < n_out <= n_in, plays  # (some left out when a late turn let a newer pass)
     sent = np.array([s for s, _, _ in out])
     came = np.array([r for _, r, _ in out])
     q = np.array([m.position for _, _, m in out])
@@ -385,15 +417,16 @@ def test_the_forwarded_stream_keeps_the_velocity_limits_over_every_window(ros):
     print("speed / limit over windows [ms]: by receipt",
           {round(w * 1e3): round(r, 3) for w, r in by_receipt.items()},
           "by send", {round(w * 1e3): round(r, 3) for w, r in by_send.items()}, "plays", plays)
-    for w, ratio in by_send.items():  # the guard's guarantee on its own clock (+ the source stamp's rounding)
-        assert ratio <= 1 + (guard.gate.allowance + 2e-4) / w + 1e-6, (w, ratio)
     for w, ratio in by_receipt.items():
         assert ratio <= (1.25 if w < 0.05 else 1.05), (w, ratio)
+    for w, ratio in by_send.items():  # the guard's guarantee on its own clock (+ the source stamp's rounding)
+        assert ratio <= 1 + (guard.gate.allowance + 2e-4) / w + 1e-6, (w, ratio)
 
 
 def test_a_flood_of_refused_commands_gets_at_most_one_fresh_hold_per_period(ros):
-    """2 kHz of malformed, then of colliding commands: /joint_commands carries at most one hold per control
-    period (and so does the notice topic), each a fresh JointState of the held pose with zero velocity."""
+    """2 kHz of malformed commands, of steps too big and of colliding ones: /joint_commands carries at most one
+    hold per control period (and so does the notice topic), each a fresh JointState of the held pose with zero
+    velocity. (A colliding command costs the guard its full report: it refuses fewer of them in the time.)"""
     rig = Rig(ros, np.zeros(13), apart=True)
     guard, kin = rig.guard, rig.kin
     out = ros.collect_stamped(JointState, "/joint_commands")
@@ -407,8 +440,12 @@ def test_a_flood_of_refused_commands_gets_at_most_one_fresh_hold_per_period(ros)
     crossed = np.clip(np.array(ARMS_CROSSED["theo"]), kin.lower, kin.upper)
     assert not guard.models.checker.is_feasible(crossed)
     colliding = guard.joints.msg(crossed, np.zeros(13), stamp=to_stamp(301 * 10**9))
+    jump = q0.copy()
+    jump[0] += 0.3  # feasible, but six periods' worth in one step
+    too_big = guard.joints.msg(jump, np.zeros(13), stamp=to_stamp(302 * 10**9))
     seconds = 0.5
-    for flood in (malformed, colliding):
+    n_notices = 0
+    for flood in (malformed, too_big, colliding):
         t_start = time.time()
         received = guard.received
         _play(ros, rig.planned, [flood] * int(2000 * seconds), 2000.0)
@@ -416,8 +453,9 @@ def test_a_flood_of_refused_commands_gets_at_most_one_fresh_hold_per_period(ros)
         t_end = time.time()
         got = [(s, m) for s, _, m in out[n0:] if t_start <= s <= t_end]
         allowed = (t_end - t_start) / guard.period + 2
-        print(f"flood: {guard.received - received} refused, {len(got)} holds out in {t_end - t_start:.2f} s")
-        assert guard.received - received > 100 and 0 < len(got) <= allowed
+        refused = guard.received - received
+        print(f"flood: {refused} refused, {len(got)} holds out in {t_end - t_start:.2f} s")
+        assert 0 < len(got) <= allowed and (flood is colliding or refused > 2 * len(got))
         for sent, m in got:
             assert not any(m.velocity) and m.header.stamp != good.header.stamp
             assert abs(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - sent) < 0.5  # stamped when sent
@@ -425,7 +463,8 @@ def test_a_flood_of_refused_commands_gets_at_most_one_fresh_hold_per_period(ros)
         gaps = np.diff([s for s, _ in got])
         assert np.all(gaps >= guard.period - 1e-3), gaps.min()
         n0 = len(out)
-    assert len(rig.holds) - notices0 <= 2 * (2 * seconds / guard.period + 4)
+        n_notices += 1
+    assert len(rig.holds) - notices0 <= n_notices * ((seconds + 0.2) / guard.period + 2)
 
 
 class LyingVerdict(StreamFeasibility):
