@@ -175,6 +175,8 @@ class CollisionGuard(Node):
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
         self._steady = steady_clock()
         self._wake = None  # a one-shot timer: the next waiting command's turn, or a hold's period
+        self._wake_at = 0.0  # when it is due (steady clock)
+        self.wake_late_max = 0.0  # how late it fired at most [s] (a CPU too busy to keep the pace)
         self.get_logger().info(f"guarding {kin.spec.name}: {len(self.models.caps.pairs)} capsule pairs, "
                                f"{len(self.models.exact.pairs)} exact pairs (coal + python-fcl), verdict path "
                                f"{self.verdict_path}")
@@ -256,6 +258,7 @@ class CollisionGuard(Node):
         """When a waiting command's turn or a hold is due: forward the waiting commands in order as the velocity
         gate passes them (their poses were checked when they came), refuse the first one that would wait longer
         than `pace_max_s`; send a hold that is due; wake up again for the next."""
+        self.wake_late_max = max(self.wake_late_max, time.monotonic() - self._wake_at)
         now = time.monotonic()
         while len(self.pacer):
             now = time.monotonic()
@@ -282,7 +285,8 @@ class CollisionGuard(Node):
         due = [t for t in (self.pacer.due(now), self._last_hold + self.period if self._hold_due else None)
                if t is not None]
         if due:
-            self._wake = self.create_timer(max(min(due) - now, 1e-5), self._on_pace, clock=self._steady)
+            self._wake_at = max(min(due), now)
+            self._wake = self.create_timer(max(self._wake_at - now, 1e-5), self._on_pace, clock=self._steady)
 
     def _flush(self) -> None:
         """Nothing that waits goes out."""
@@ -391,8 +395,8 @@ class CollisionGuard(Node):
         unsafe, self.unsafe = self.unsafe, 0
         values: dict = {"received": self.received, "forwarded": self.forwarded, "rejected": self.rejected,
                         "unsafe_refused": unsafe, "estop": self.estop, "paced": self.paced, "holds": self.holds,
-                        "skipped": self.pacer.skipped, "stamp": self.report.counts["stamp"],
-                        "verdict_path": self.verdict_path}
+                        "skipped": self.pacer.skipped, "wake_late_max_ms": self.wake_late_max * 1e3,
+                        "stamp": self.report.counts["stamp"], "verdict_path": self.verdict_path}
         waited, self._waited = self._waited, []
         if waited:
             values["paced_wait_max_ms"] = float(max(waited) * 1e3)

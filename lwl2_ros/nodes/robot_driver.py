@@ -24,10 +24,11 @@ the collision guard: any two outputs D seconds apart differ by at most the veloc
 `jitter_s`), a step covers at most `max_step_periods` periods; a command that comes early waits for its turn,
 at most `pace_max_s`). When the fast verdict refuses a command and the full report finds no reason, it is
 refused all the same and an ERROR `disagreement` is reported (fail closed). A command too far from the last
-output is not jumped to: the driver ramps there with the velocity/acceleration limiter (every step checked)
-and then relays again. Watchdog: when no valid command came for `watchdog_s`, the last output is held; after
-`ease_after_s` more, the driver eases to `safe_pose` at `ease_velocity_scale` of the velocity limits (stopping
-short, holding, where a step would not be safe). Under `/lwl2/estop` it holds the last output and ignores
+output is not jumped to: the driver ramps towards the newest command with the velocity/acceleration limiter
+(every step checked) and relays again as soon as a command is within one ramp step of the last output.
+Watchdog: when no valid command came for `watchdog_s`, the last output is held; after `ease_after_s` more, the
+driver eases to `safe_pose` at `ease_velocity_scale` of the velocity limits (stopping short, holding, where a
+step would not be safe). Under `/lwl2/estop` it holds the last output and ignores
 commands. A hold is a fresh output of the held pose (zero velocity, stamped now), at most one per control
 period: every period while holding, easing is done or the e-stop or a stall lasts, and once in the next
 period after a refused command. Every safety parameter is read-only. The URDF goes on `/robot_description`.
@@ -199,6 +200,8 @@ class RobotDriver(Node):
         self.create_subscription(Bool, ESTOP, self._on_estop, LATCHED_QOS)
         self._steady = steady_clock()
         self._wake = None  # a one-shot timer: the next waiting command's turn
+        self._wake_at = 0.0  # when it is due (steady clock)
+        self.wake_late_max = 0.0  # how late it fired at most [s] (a CPU too busy to keep the pace)
         self.create_timer(self.period, self._tick, clock=self._steady)
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=self._steady)
         loop = ("OPEN LOOP (no measured states: the robot is assumed to stand at start_pose)" if self.open_loop
@@ -250,8 +253,11 @@ class RobotDriver(Node):
             return
         now = time.monotonic()
         self.last_cmd_t = now
-        if self.state == "catch_up":  # ramping: towards the newest command
-            self.goal = q
+        if self.state == "catch_up":  # ramping towards the newest command, until one is within reach again
+            if self._within_reach(q):
+                self._relay(q)
+            else:
+                self.goal = q
             return
         if self.last_out is None and not len(self.pacer) and not self.open_loop:
             self.gate.reset(self.measured, now)  # the first output starts where the robot stands
@@ -283,9 +289,20 @@ class RobotDriver(Node):
                                 f"({why[0] if why else 'too far'}): ramping there within the limits", level=OK)
         self.state, self.goal = "catch_up", q
 
+    def _within_reach(self, q: np.ndarray) -> bool:
+        """While ramping: q is within one ramp step of the last output (at `catch_up_velocity_scale` of the limits
+        over the time since it, at most a period) and passes the velocity gate: relayed from there on."""
+        if self.last_out is None:
+            return False
+        now = time.monotonic()
+        dt = min(now - self.gate.t + self.gate.allowance, self.period)  # (as the ramp's own steps)
+        reach = self.params["catch_up_velocity_scale"] * self.gate.vmax * dt + self.gate.tolerance
+        return bool(np.all(np.abs(q - self.last_out) <= reach)) and not self.gate.violations(q, now)
+
     def _on_pace(self) -> None:
         """A waiting command's turn: relay the waiting commands in order as the velocity gate passes them; one
         that would wait longer than `pace_max_s` is ramped to (with the ones after it)."""
+        self.wake_late_max = max(self.wake_late_max, time.monotonic() - self._wake_at)
         while len(self.pacer) and self.state not in ("estop", "stall"):
             newest = self.pacer.newest
             verdict, q, reasons, _ = self.pacer.next(time.monotonic())
@@ -305,7 +322,8 @@ class RobotDriver(Node):
         now = time.monotonic()
         due = self.pacer.due(now)
         if due is not None:
-            self._wake = self.create_timer(max(due - now, 1e-5), self._on_pace, clock=self._steady)
+            self._wake_at = max(due, now)
+            self._wake = self.create_timer(max(self._wake_at - now, 1e-5), self._on_pace, clock=self._steady)
 
     def _on_estop(self, msg: Bool) -> None:
         if bool(msg.data) == self.estop:
@@ -422,9 +440,10 @@ class RobotDriver(Node):
             self.pacer.clear()
             self.report.problem("watchdog", f"no command for {silence:.3f} s: holding")
         if self.state == "catch_up":
-            self._limited(self.goal, "catching up")
-            if self.last_out is not None and np.all(np.abs(self.last_out - self.goal) < 1e-9):
-                self.state, self.goal, self.limiter = "relay", None, None
+            if self._within_reach(self.goal):
+                self._relay(self.goal)  # the newest command is within reach again
+            else:
+                self._limited(self.goal, "catching up")
         elif self.state == "ease":
             self._limited(self.safe_pose(), "easing")
             if self.last_out is not None and np.all(np.abs(self.last_out - self.safe_pose()) < 1e-9):
@@ -481,7 +500,7 @@ class RobotDriver(Node):
 
     def _diagnose(self) -> None:
         values = {"state": self.state, "relayed": self.relayed, "generated": self.generated, "holds": self.holds,
-                  "skipped": self.pacer.skipped,
+                  "skipped": self.pacer.skipped, "wake_late_max_ms": self.wake_late_max * 1e3,
                   "open_loop": self.open_loop, "verdict_path": self.verdict_path,
                   "since_command_s": time.monotonic() - self.last_cmd_t if self.last_cmd_t else -1.0}
         if self.measured is not None and self.last_out is not None:

@@ -365,9 +365,9 @@ def test_the_forwarded_stream_keeps_the_velocity_limits_over_every_window(ros):
     every window of 10, 25, 50 and 100 ms of what leaves the guard (receipt times of this process's middleware)
     no joint moves faster than 1.25× the limit (10 ms, 25 ms) or 1.05× (50 ms, 100 ms); by the guard's own send
     times never faster than the limit × (1 + jitter_s / window). Streams within the limit (0.95×) at 125 and 240 Hz
-    pass without one refusal when the guard got them in time (each less than `pace_max_s` less 10 ms after it was
-    due: later, on a machine so busy that the guard's thread waited that long for the CPU, the guard may only
-    hold rather than go faster than the limits to catch up)."""
+    pass without one refusal when the guard kept time: it got each less than `pace_max_s` less 10 ms after it
+    was due, its wake-ups late by less than that too (on a machine so busy that the guard's thread waited
+    longer for the CPU, it may only hold rather than go faster than the limits to catch up)."""
     rig = Rig(ros, np.zeros(13), apart=True)
     guard, kin = rig.guard, rig.kin
     out = ros.collect_stamped(JointState, "/joint_commands")
@@ -386,6 +386,7 @@ def test_the_forwarded_stream_keeps_the_velocity_limits_over_every_window(ros):
         start = guard.gate.q.copy()
         sign = 1.0 if start[joint] < 0 else -1.0  # towards the far side of the range
         before = (guard.rejected, len(out))
+        guard.wake_late_max = 0.0
         if factor == "burst":  # 20 full steps at once
             step = kin.velocity_limit[joint] * guard.period
             msgs = []
@@ -402,7 +403,7 @@ def test_the_forwarded_stream_keeps_the_velocity_limits_over_every_window(ros):
             schedule = _play(ros, rig.planned, msgs, rate)
         assert all(checker.is_feasible(np.array(m.position)) for m in msgs)
         ros.spin_for(0.3)
-        late = late_by(arrivals, schedule) if factor != "burst" else 0.0
+        late = (late_by(arrivals, schedule) + guard.wake_late_max) if factor != "burst" else 0.0
         plays.append((factor, rate, len(msgs), guard.rejected - before[0], len(out) - before[1], round(late, 4)))
     for factor, _, n_in, refused, n_out, late in plays:
         if factor == 0.95 and late < guard.params["pace_max_s"] - 0.01:  # within the limit, in time: all pass

@@ -143,6 +143,40 @@ def test_refuses_malformed_and_unsafe_commands_and_obeys_estop(ros):
     assert ros.spin_until(lambda: np.allclose(out[-1].position, moved))
 
 
+def test_after_a_gap_it_relays_again_as_soon_as_the_commands_are_within_reach(ros):
+    """A stream swinging one joint back and forth (up to 0.6× the velocity limit) loses 100 ms of commands on the
+    way: the next one is too far to jump to, so the driver ramps (at half the limits); as soon as the swinging
+    stream comes within the velocity gate of its output again it relays it as it comes, instead of ramping
+    behind it."""
+    driver = open_loop(ros, output_topic="/test/gap", watchdog_s=1.0)
+    kin = driver.models.kin
+    cmd = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(cmd)
+    joint, amplitude = 5, 0.3
+    omega = 0.6 * kin.velocity_limit[joint] / amplitude
+    msgs, lost = [], 0
+    for k in range(190):  # 1.5 s at 125 Hz
+        t = k * driver.period
+        if 0.2 <= t < 0.3:
+            lost += 1
+            continue
+        q = kin.neutral()
+        q[joint] = amplitude * np.sin(omega * t)
+        msgs.append((t, driver.joints.msg(q)))
+    t0 = time.monotonic()
+    caught_up = None
+    for t, msg in msgs:
+        while time.monotonic() < t0 + t:
+            ros.executor.spin_once(timeout_sec=0.0005)
+        cmd.publish(msg)
+        if t > 0.3 and caught_up is None and driver.state == "relay" and driver.report.counts["catch_up"]:
+            caught_up = t
+    ros.spin_for(0.05)
+    assert lost and driver.report.counts["catch_up"] >= 1  # the gap: a ramp (more on a CPU too busy to keep up)
+    assert caught_up is not None and driver.state == "relay", driver.state  # and back to relaying
+    print(f"relaying again {caught_up - 0.3:.3f} s after the gap")
+
+
 def test_open_loop_only_on_request_and_loudly(ros):
     start = [0.0] * 13
     start[1] = 0.3
@@ -309,7 +343,8 @@ def test_a_robot_that_stops_following_is_a_stall(ros):
             break
     assert ros.spin_until(lambda: driver.state == "stall", timeout=2.0)
     assert ros.spin_until(lambda: errors(diags, "stall"))
-    held = np.array(out[-1][1].position)
+    held = driver.last_out.copy()
+    ros.spin_for(0.05)
     n = len(out)
     for _ in range(10):
         q = q.copy()
@@ -382,6 +417,7 @@ def test_the_output_keeps_the_velocity_limits_over_every_window(ros):
         start = driver.last_out.copy()
         sign = 1.0 if start[joint] < 0 else -1.0
         n0, relayed, skipped = len(out), driver.relayed, driver.pacer.skipped
+        driver.wake_late_max = 0.0
         if factor == "burst":
             msgs = []
             for k in range(1, 21):
@@ -400,7 +436,7 @@ def test_the_output_keeps_the_velocity_limits_over_every_window(ros):
                 msgs.append(driver.joints.msg(q))
             schedule = _play(ros, cmd, msgs, rate)
         ros.spin_until(lambda msgs=msgs: np.allclose(driver.last_out, msgs[-1].position), timeout=3.0)
-        late = late_by(arrivals, schedule) if factor != "burst" else 0.0
+        late = (late_by(arrivals, schedule) + driver.wake_late_max) if factor != "burst" else 0.0
         plays.append((factor, rate, len(msgs), driver.relayed - relayed, len(out) - n0, round(late, 4),
                       driver.pacer.skipped - skipped))
     for factor, _, n_in, relayed, _, late, skipped in plays:
