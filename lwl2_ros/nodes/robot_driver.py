@@ -335,7 +335,8 @@ class RobotDriver(Node):
             self.get_logger().warning("e-stop: holding")
             self._hold()
         else:
-            self.state = "hold" if self.last_out is not None else "waiting"
+            self.state = ("hold" if self.last_out is not None else
+                          "waiting" if self.open_loop or self.measured is not None else "no_state")
             self.last_cmd_t = time.monotonic()  # the watchdog counts from the release
             self.get_logger().info("e-stop released")
         self.report.status(WARN if self.estop else OK, "e-stop active" if self.estop else "e-stop released")
