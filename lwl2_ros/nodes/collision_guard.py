@@ -22,9 +22,9 @@ Any other command that fails, or one that is malformed (NaN or missing joints, w
 joint names), or arrives under e-stop, is not forwarded: the guard says why on `/diagnostics` and holds. A
 hold is a fresh JointState (the held pose, zero velocity, stamped now), at most one per control period
 however fast refusals come (`republish_on_reject`; one due within a period goes out when the period is up,
-unless a command was forwarded meanwhile); with each hold goes a notice on `/lwl2/guard_hold` (JointState:
-the held pose with the refused command's stamp; no positions when nothing was forwarded yet) so the planner
-can re-plan from where the robot stands.
+unless a command was forwarded meanwhile), and every period while the e-stop lasts; with each hold goes a
+notice on `/lwl2/guard_hold` (JointState: the held pose with the refused command's stamp; no positions when
+nothing was forwarded yet) so the planner can re-plan from where the robot stands.
 
 Order is judged by arrival: header stamps are carried for latency only, and a command whose stamp is older
 than the previous one's (a spoofed or future stamp before it) is forwarded like any other and counted
@@ -199,6 +199,8 @@ class CollisionGuard(Node):
             self.report.status(WARN if self.estop else OK, "e-stop active" if self.estop else "e-stop released")
             if self.estop:
                 self._request_hold(time.monotonic(), None, always=True)
+            else:
+                self._hold_due = self._hold_always = False
 
     def _on_planned(self, raw: bytes) -> None:
         t0 = time.perf_counter()
@@ -240,8 +242,11 @@ class CollisionGuard(Node):
                                 f"{last / 1e9:.6f} s: judged by arrival like any other (stamps only carry latency)")
 
     def _forward(self, raw: bytes, q: np.ndarray, now: float) -> None:
+        """Send it (judged by the gate at `now`, before it goes out) and take it into the gate at the time it has
+        gone out: so the gate's bound holds between the times the commands really went out, however long the
+        process was held up in between (each judged no later than it goes out, each taken in no earlier)."""
         self.pub.publish(raw)  # the planner's message as it is: same names, stamp, position, velocity
-        self.gate.accept(q, now)
+        self.gate.accept(q, max(now, time.monotonic()))
         self._hold_due = False  # a newer command supersedes a hold still due
         self.forwarded += 1
         if self._states_sub is not None and not self.params["keep_states"]:
@@ -350,6 +355,9 @@ class CollisionGuard(Node):
         notice = (self.joints.cdr(q, stamp=stamp) if q is not None else
                   JointState(header=Header(stamp=stamp) if stamp is not None else Header()))
         self.hold_pub.publish(notice)
+        if self.estop:  # under e-stop the guard holds every control period, commands or not
+            self._hold_due = self._hold_always = True
+            self._wake_up()
 
     # ------------------------------------------------------------------ markers and status
     def markers(self, q: np.ndarray) -> MarkerArray:

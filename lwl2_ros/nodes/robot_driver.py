@@ -76,8 +76,9 @@ from .common import (
 OUTPUT_TYPES = {"joint_state": JointState, "float64_multi_array": Float64MultiArray,
                 "joint_trajectory": JointTrajectory}
 DISAGREEMENT = "the verdicts disagree: the fast one refuses the pose, the full report finds no reason (fail closed)"
-HOLD_SLACK_S = 0.001
-"""Holds come from the control-period timer: two are at least a period less this apart (the timer's jitter)."""
+HOLD_SPACING = 0.5
+"""Holds come from the control-period timer, one per tick; an immediate one (e-stop, stall) is left out when one
+went out less than this many periods before (the next tick sends it)."""
 STATUS = {"no_state": "waiting for the measured joint states", "waiting": "waiting for the first command",
           "relay": "relaying", "catch_up": "ramping to the commands", "hold": "holding",
           "ease": "watchdog: easing to the safe pose", "safe": "at the safe pose", "estop": "e-stop: holding",
@@ -456,8 +457,8 @@ class RobotDriver(Node):
     def _hold(self) -> None:
         """A fresh output of the held pose (zero velocity, stamped now), at most one per control period;
         nothing before the first output."""
-        if time.monotonic() - self._last_hold < self.period - HOLD_SLACK_S:
-            return  # one went out this period: the robot holds already (the next tick sends the next)
+        if time.monotonic() - self._last_hold < HOLD_SPACING * self.period:
+            return  # one went out just now: the robot holds already (the next tick sends the next)
         self._hold_due = False
         if self.last_out is not None and self._output(self.last_out, hold=True):
             self._last_hold = time.monotonic()
@@ -488,7 +489,7 @@ class RobotDriver(Node):
             self.report.problem("velocity", f"output refused by the velocity gate: {why[0]}", level=ERROR)
             return False
         self.pub.publish(msg)
-        self.gate.accept(q, now)
+        self.gate.accept(q, max(now, time.monotonic()))  # judged before it went out, taken in after (as the guard)
         if self.open_loop and self.state_pub is not None:
             self.state_pub.publish(self.joints.msg(q, v, stamp=stamp))
         self.last_out = np.array(q, dtype=float)

@@ -287,6 +287,26 @@ def test_malformed_and_estop(ros):
         assert checker.is_feasible(np.array(msg.position))
 
 
+def test_under_estop_the_guard_holds_every_period_without_input(ros):
+    """While the e-stop lasts the guard holds every control period, commands or not: fresh holds of the last
+    forwarded pose, zero velocity, one per period."""
+    rig = Rig(ros, np.zeros(13))
+    q0 = rig.kin.neutral()
+    rig.send(q0)
+    out = ros.collect_stamped(JointState, "/joint_commands")
+    estop = ros.publisher(Bool, "/lwl2/estop", LATCHED_QOS)
+    assert ros.wait_matched(estop)
+    estop.publish(Bool(data=True))
+    assert ros.spin_until(lambda: rig.guard.estop)
+    t0 = time.time()
+    ros.spin_for(0.5)
+    got = [(s, m) for s, _, m in out if s >= t0]
+    period = rig.guard.period
+    assert 0.5 * 0.5 / period <= len(got) <= 0.5 / period + 2, len(got)
+    assert all(not any(m.velocity) and np.array_equal(m.position, q0) for _, m in got)
+    assert np.all(np.diff([s for s, _ in got]) >= period - 1e-3)
+
+
 def test_first_command_must_start_at_the_joint_states(ros):
     rig = Rig(ros, np.zeros(13))
     far = rig.kin.neutral()
@@ -342,11 +362,11 @@ def record_arrivals(node, topic: str) -> list[float]:
     return times
 
 
-def late_by(arrivals: list[float], schedule: np.ndarray) -> float:
-    """How late [s] the node got the latest of a stream's messages (the last len(schedule) arrivals) against the
-    schedule they were published on (inf when some never came)."""
-    got = np.array(arrivals[-len(schedule):]) if len(arrivals) >= len(schedule) else None
-    return float(np.max(got - schedule)) if got is not None else float("inf")
+def late_by(arrivals: list[float], since: int, schedule: np.ndarray) -> float:
+    """How late [s] the node got a stream's messages (its arrivals from index `since` on) against the schedule
+    they were published on; inf when some never came (dropped from the reader's queue while it waited)."""
+    got = np.array(arrivals[since:])
+    return float(np.max(got - schedule)) if len(got) == len(schedule) else float("inf")
 
 
 def _ramp(rig, q0: np.ndarray, joint: int, speed: float, rate: float, seconds: float, sign: float) -> list:
@@ -386,7 +406,7 @@ def test_the_forwarded_stream_keeps_the_velocity_limits_over_every_window(ros):
         start = guard.gate.q.copy()
         sign = 1.0 if start[joint] < 0 else -1.0  # towards the far side of the range
         before = (guard.rejected, len(out))
-        guard.wake_late_max = 0.0
+        guard.wake_late_max, since = 0.0, len(arrivals)
         if factor == "burst":  # 20 full steps at once
             step = kin.velocity_limit[joint] * guard.period
             msgs = []
@@ -403,7 +423,7 @@ def test_the_forwarded_stream_keeps_the_velocity_limits_over_every_window(ros):
             schedule = _play(ros, rig.planned, msgs, rate)
         assert all(checker.is_feasible(np.array(m.position)) for m in msgs)
         ros.spin_for(0.3)
-        late = (late_by(arrivals, schedule) + guard.wake_late_max) if factor != "burst" else 0.0
+        late = (late_by(arrivals, since, schedule) + guard.wake_late_max) if factor != "burst" else 0.0
         plays.append((factor, rate, len(msgs), guard.rejected - before[0], len(out) - before[1], round(late, 4)))
     for factor, _, n_in, refused, n_out, late in plays:
         if factor == 0.95 and late < guard.params["pace_max_s"] - 0.01:  # within the limit, in time: all pass

@@ -387,9 +387,9 @@ def test_a_flood_of_refused_commands_gets_at_most_one_fresh_hold_per_period(ros)
         ros.spin_for(0.1)
         t_end = time.time()
         got = [(s, m) for s, _, m in out[n0:] if t_start <= s <= t_end]
-        assert 0 < len(got) <= (t_end - t_start) / driver.period + 2
+        assert 0 < len(got) <= (t_end - t_start) / driver.period + 2  # one per control-period tick at most
         gaps = np.diff([s for s, _ in got])
-        assert np.all(gaps >= driver.period - 1e-3), gaps.min()  # one per control period (the timer's jitter)
+        assert np.all(gaps >= 0.5 * driver.period - 1e-3), gaps.min()  # (ticks of a periodic timer)
         for sent, m in got:
             assert not any(m.velocity) and abs(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - sent) < 0.5
             np.testing.assert_array_equal(m.position, good)
@@ -417,7 +417,7 @@ def test_the_output_keeps_the_velocity_limits_over_every_window(ros):
         start = driver.last_out.copy()
         sign = 1.0 if start[joint] < 0 else -1.0
         n0, relayed, skipped = len(out), driver.relayed, driver.pacer.skipped
-        driver.wake_late_max = 0.0
+        driver.wake_late_max, since = 0.0, len(arrivals)
         if factor == "burst":
             msgs = []
             for k in range(1, 21):
@@ -436,7 +436,7 @@ def test_the_output_keeps_the_velocity_limits_over_every_window(ros):
                 msgs.append(driver.joints.msg(q))
             schedule = _play(ros, cmd, msgs, rate)
         ros.spin_until(lambda msgs=msgs: np.allclose(driver.last_out, msgs[-1].position), timeout=3.0)
-        late = (late_by(arrivals, schedule) + driver.wake_late_max) if factor != "burst" else 0.0
+        late = (late_by(arrivals, since, schedule) + driver.wake_late_max) if factor != "burst" else 0.0
         plays.append((factor, rate, len(msgs), driver.relayed - relayed, len(out) - n0, round(late, 4),
                       driver.pacer.skipped - skipped))
     for factor, _, n_in, relayed, _, late, skipped in plays:
