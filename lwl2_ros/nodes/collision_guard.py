@@ -52,6 +52,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from lwl2_ros.core.capsules import _z_to
 from lwl2_ros.core.limits import STEP_TOLERANCE
 from lwl2_ros.core.stream_feasibility import StreamFeasibility
+from lwl2_ros.core.swept import SweptChecker
 from lwl2_ros.core.velocity_gate import GO, WAIT, Pacer, VelocityGate
 
 from .common import (
@@ -91,9 +92,11 @@ are its steps divided by their time, rounded."""
 
 
 def reason_kind(reasons: list[str]) -> str:
-    """The kind of a refusal, for counting: disagreement, collision, joint_limit, start_jump or velocity."""
+    """The kind of a refusal, for counting: disagreement, swept, collision, joint_limit, start_jump or velocity."""
     if DISAGREEMENT in reasons:
         return "disagreement"
+    if any(r.startswith("swept") for r in reasons):
+        return "swept"
     text = " ".join(reasons)
     if "capsules" in text or "exact" in text:
         return "collision"
@@ -137,6 +140,8 @@ class CollisionGuard(Node):
         p = self.params
         self.models = RobotModels.load(p["robot"], second_opinion=True)  # coal + python-fcl
         self.verdict = StreamFeasibility(self.models.checker)  # its verdicts, certified shortcuts on a stream
+        self.swept = SweptChecker(self.models.checker)  # the motion from the last forwarded command, certified
+        self._clearance: float | None = None  # a lower bound of the last forwarded command's capsule clearance
         kin = self.models.kin
         self.period = self.models.period(p["control_period_s"])
         self.joints = JointMap(kin.joint_names)
@@ -217,16 +222,17 @@ class CollisionGuard(Node):
         if self.estop:
             self._reject("estop", "e-stop is active", level=OK, stamp=stamp)
             return
-        reasons = self._check(q, v, stamp)
-        if reasons is None:
+        checked = self._check(q, v, stamp)
+        if checked is None:
             return
+        reasons, clearance = checked
         if reasons:
             self._refuse(reasons, stamp)
             return
         now = time.monotonic()  # the gate judges the time it goes out (the checks above took some)
-        verdict, why = self.pacer.offer(q, (raw, q, stamp), now)
+        verdict, why = self.pacer.offer(q, (raw, q, stamp, clearance), now)
         if verdict == GO:
-            self._forward(raw, q, now)
+            self._forward(raw, q, now, stamp, clearance)
             self._times.append(time.perf_counter() - t0)
         elif verdict == WAIT:  # safe, only early: it waits for its turn (behind the ones that wait already)
             self.paced += 1
@@ -242,13 +248,22 @@ class CollisionGuard(Node):
             self.report.problem("stamp", f"stamp {ns / 1e9:.6f} s is older than the previous command's "
                                 f"{last / 1e9:.6f} s: judged by arrival like any other (stamps only carry latency)")
 
-    def _forward(self, raw: bytes, q: np.ndarray, now: float) -> None:
+    def _forward(self, raw: bytes, q: np.ndarray, now: float, stamp: Time, clearance: float) -> bool:
         """Send it (judged by the gate at `now`, before it goes out) and take it into the gate at the time it has
         gone out: so the gate's bound holds between the times the commands really went out, however long the
-        process was held up in between (each judged no later than it goes out, each taken in no earlier)."""
+        process was held up in between (each judged no later than it goes out, each taken in no earlier). Its
+        motion from the command before it (or from the robot's measured pose, for a first one) must be certified
+        collision free (`SweptChecker`), else it is refused and the guard holds. False when refused."""
+        start, d0 = (self.gate.q, self._clearance) if self.gate.q is not None else (
+            (self.models.kin.clip(self.measured), None) if self.measured is not None else (None, None))
+        if start is not None:
+            if not self.swept.is_free(start, q, d0, clearance):
+                self._refuse([self.swept.why(start, q, d0, clearance)], stamp)
+                return False
         self.pub.publish(raw)  # the planner's message as it is: same names, stamp, position, velocity
         self.gate.accept(q, max(now, time.monotonic()))
         self._hold_due = False  # a newer command supersedes a hold still due
+        self._clearance = clearance
         self.forwarded += 1
         if self._states_sub is not None and not self.params["keep_states"]:
             self.destroy_subscription(self._states_sub)  # from now on every command is checked against the last
@@ -271,9 +286,10 @@ class CollisionGuard(Node):
             verdict, item, reasons, waited = self.pacer.next(now)
             if verdict == WAIT:
                 break
-            raw, q, stamp = item
+            raw, q, stamp, clearance = item
             if verdict == GO:
-                self._forward(raw, q, now)
+                if not self._forward(raw, q, now, stamp, clearance):
+                    break  # refused: the guard holds, nothing that waited goes out
                 self._waited.append(waited)
                 continue
             self._refuse([f"waited {waited * 1e3:.0f} ms for its turn", *reasons], stamp)
@@ -298,12 +314,14 @@ class CollisionGuard(Node):
         """Nothing that waits goes out."""
         self.pacer.clear()
 
-    def _check(self, q: np.ndarray, v: np.ndarray | None, stamp: Time) -> list[str] | None:
-        """Why q is not safe to forward (its pose, the start, its velocity field; the velocity gate is asked
-        apart), empty when it is; None when already refused (no reference pose yet)."""
+    def _check(self, q: np.ndarray, v: np.ndarray | None, stamp: Time) -> tuple[list[str], float] | None:
+        """(Why q is not safe to forward: its pose, the start, its velocity field — the velocity gate and the
+        motion from the last command are asked when it goes out —, empty when it is; a lower bound of its capsule
+        clearance [m], NaN when refused); None when already refused (no reference pose yet)."""
         reasons = []
-        if self.verdict.feasible_clearance(q) is None:
-            reasons = list(self.models.checker.check(q).reasons) or [DISAGREEMENT]
+        clearance = self.verdict.feasible_clearance(q)
+        if clearance is None:
+            reasons, clearance = list(self.models.checker.check(q).reasons) or [DISAGREEMENT], math.nan
         if self.gate.q is None:  # the first command: against the robot's own pose
             if self.measured is None:
                 if self.params["require_joint_states"]:
@@ -317,7 +335,7 @@ class CollisionGuard(Node):
         if v is not None:  # (floats: cheaper than a few numpy calls per command; NaN is refused)
             reasons += [f"velocity limit: {self.joints.names[i]} velocity {x:.3f} rad/s (max {self.vmax[i]:.3f})"
                         for i, (x, lim) in enumerate(zip(v.tolist(), self._vfield_limit)) if not abs(x) <= lim]
-        return reasons
+        return reasons, clearance
 
     def _reject(self, kind: str, message: str, level: bytes = WARN, stamp: Time | None = None) -> None:
         self.rejected += 1

@@ -19,7 +19,8 @@ assumed to stand at `start_pose`; the driver publishes it, then its own output, 
 an ERROR at start and in every status on `/diagnostics`: for simulation and bench tests, never a real robot.
 
 Every output is checked before it goes out: finite values for the robot's joints, joint limits, the capsules
-and exact geometry (`check_collisions`), and the velocity limits in real time (`core.velocity_gate`, as in
+and exact geometry and the motion from the last output certified collision free (`core.swept`; all three with
+`check_collisions`), and the velocity limits in real time (`core.velocity_gate`, as in
 the collision guard: any two outputs D seconds apart differ by at most the velocity limits × (D +
 `jitter_s`), a step covers at most `max_step_periods` periods; a command that comes early waits for its turn,
 at most `pace_max_s`). When the fast verdict refuses a command and the full report finds no reason, it is
@@ -48,6 +49,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from lwl2_ros.core.command_stream import CommandLimiter
 from lwl2_ros.core.limits import LIMIT_TOLERANCE
+from lwl2_ros.core.swept import SweptChecker
 from lwl2_ros.core.velocity_gate import GO, WAIT, Pacer, VelocityGate
 
 from .common import (
@@ -143,6 +145,7 @@ class RobotDriver(Node):
         ])
         p = self.params
         self.models = RobotModels.load(p["robot"])
+        self.swept = SweptChecker(self.models.checker)  # every output's motion from the last one, certified
         kin = self.models.kin
         for name in ("safe_pose", "start_pose"):
             reason = self.models.pose_check(name)(p[name])
@@ -490,6 +493,12 @@ class RobotDriver(Node):
                                          time_from_start=Duration(sec=int(t), nanosec=int(round((t % 1) * 1e9))))
             msg = JointTrajectory(joint_names=self.out_names, points=[point])
             msg.header.stamp = stamp
+        if not hold and self.params["check_collisions"]:  # the motion there from the last output, certified
+            start = prev if prev is not None else self._start_pose()
+            if not self.swept.is_free(start, q):
+                self.report.problem("swept", f"output refused: {self.swept.why(start, q)}")
+                self._hold_due = prev is not None
+                return False
         now = time.monotonic()  # the gate judges the time it goes out
         why = self.gate.violations(q, now)
         if why:
