@@ -36,7 +36,7 @@ def test_core_is_pure():
 
 
 def test_only_nodes_import_ros():
-    for sub in ("core", "io", "sim", "learning", "cli"):
+    for sub in ("core", "io", "sim", "learning", "cli", "judge"):
         for path in modules(sub):
             bad = {n for n in imports(path) if is_ros(n)}
             assert not bad, f"{path} imports {bad} (only lwl2_ros/nodes may)"
@@ -46,3 +46,36 @@ def test_no_torch_outside_learning_and_training_commands():
     for sub in ("core", "io", "sim", "nodes"):
         for path in modules(sub):
             assert "torch" not in imports(path), f"{path} imports torch"
+
+
+def lwl2_imports(path: Path) -> set[str]:
+    """The lwl2_ros modules a file imports, relative imports resolved (`lwl2_ros.core.robot_spec`, ...)."""
+    tree = ast.parse(path.read_text())
+    package = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts[:-1])
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {a.name for a in node.names if a.name.startswith("lwl2_ros")}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            if module.startswith("lwl2_ros"):
+                names |= {module} if node.module or not node.level else {f"{module}.{a.name}" for a in node.names}
+    return names
+
+
+JUDGE_MAY_IMPORT = ("lwl2_ros.judge", "lwl2_ros.core.robot_spec", "lwl2_ros.core.errors")
+
+
+def test_judge_is_independent():
+    """The judge of `lwl2 bench faults` builds its own models: from lwl2_ros it imports only core.robot_spec
+    (which URDF, which joints) and core.errors, nothing of the checkers it judges; and no ROS."""
+    assert modules("judge")
+    for path in modules("judge"):
+        bad = {n for n in lwl2_imports(path) if not n.startswith(JUDGE_MAY_IMPORT)}
+        assert not bad, f"{path} imports {bad}: the judge must not use the project's own checkers"
+        ros = {n for n in imports(path) if is_ros(n) or n == "torch"}
+        assert not ros, f"{path} imports {ros}"

@@ -10,7 +10,8 @@ process group on the same ROS domain (loopback Fast DDS profile):
 3. `inprocess`: the same three nodes in one `suite` process.
 
 With `--hops` the probe also time-stamps the first arrival on `/lwl2/target` and `/lwl2/planned` (where
-the time goes, per stage; the extra subscriptions cost the publishers a little).
+the time goes, per stage; the extra subscriptions cost the publishers a little). With `--cpu-hog` a busy loop
+pinned to one CPU runs through all the phases (`cpu_hog.py`; reported as `cpu_hog` in the JSON).
 """
 
 from __future__ import annotations
@@ -45,6 +46,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--latencies", action="store_true", help="include every latency [ms] in the JSON")
     parser.add_argument("--executor", choices=("events", "single", "multi"), default=None,
                         help="executor of every process in every phase (default: $LWL2_EXECUTOR, else events)")
+    parser.add_argument("--cpu-hog", action="store_true",
+                        help="run a busy-loop process pinned to one CPU during every phase (the nodes and the relay "
+                             "chain under the same load)")
 
 
 def _probe_params(args: argparse.Namespace, result: Path, output: str, input_: str, input_type: str,
@@ -142,11 +146,13 @@ def verdict(payload: dict) -> tuple[bool, bool, str]:
 
 def run(args: argparse.Namespace) -> int:
     import tempfile
+    from contextlib import nullcontext
 
     from lwl2_ros.core.errors import ConfigError
 
-    from .main import print_json
+    from .cpu_hog import CpuHog
     from .processes import random_domain_id
+    from .speed_ref import speed_ref_us
 
     if not args.rate > 0 or not args.seconds > 0:
         raise ConfigError(f"--rate and --seconds must be > 0, got {args.rate} and {args.seconds}")
@@ -160,7 +166,19 @@ def run(args: argparse.Namespace) -> int:
     log_root.mkdir(parents=True, exist_ok=True)
     domain_id = args.domain_id if args.domain_id is not None else random_domain_id()
     results: dict[str, dict] = {}
+    speed = speed_ref_us()
     load_before = os.getloadavg()[0]
+    hog = CpuHog() if args.cpu_hog else None
+    with hog if hog is not None else nullcontext():
+        if hog is not None:
+            out.print(f"cpu hog: a busy loop on CPU {hog.cpu} through every phase")
+        _run_phases(phases, args, log_root, domain_id, results, out)
+    _report(args, results, out, domain_id, log_root, load_before, hog, speed)
+    return 0 if not any("error" in r for r in results.values()) else 1
+
+
+def _run_phases(phases: list[str], args: argparse.Namespace, log_root: Path, domain_id: int, results: dict,
+                out) -> None:
     for phase in phases:
         out.print(f"phase {phase}: {args.rate:g} Hz for {args.seconds:g} s ({args.executor} executor) ...")
         r = _run_phase(phase, args, log_root, domain_id)
@@ -179,6 +197,11 @@ def run(args: argparse.Namespace) -> int:
             if not r.get("received"):
                 for name, tail in r.get("log_tails", {}).items():
                     out.print(f"  --- {name} ---\n{tail}", markup=False)
+
+
+def _report(args: argparse.Namespace, results: dict, out, domain_id: int, log_root: Path, load_before: float,
+            hog, speed: float) -> None:
+    from .main import print_json
 
     def field(phase: str, key: str):
         return results.get(phase, {}).get(key)
@@ -204,6 +227,8 @@ def run(args: argparse.Namespace) -> int:
     payload["load_avg_1min"] = [load_before, os.getloadavg()[0]]
     payload["cpus"] = os.cpu_count()
     payload["send_late_p99_ms"] = {p: r.get("send_late_p99_ms") for p, r in results.items()}
+    payload["cpu_hog"] = hog.info() if hog is not None else None
+    payload["speed_ref_us"] = speed
     payload["baseline_ok"], payload["target_met"], why = verdict(payload)
     payload["phases"] = {p: {k: v for k, v in r.items() if k not in ("latencies_ms", "log_tails")
                              and not k.startswith("hop_latencies")} for p, r in results.items()}
@@ -218,7 +243,6 @@ def run(args: argparse.Namespace) -> int:
     out.print(f"logs: {log_root}")
     if args.json:
         print_json(payload)
-    return 0 if not payload["errors"] else 1
 
 
 def _ms(value: float | None) -> str:

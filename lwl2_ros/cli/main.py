@@ -43,6 +43,8 @@ COMMANDS: list[tuple[tuple[str, ...], str, str]] = [
      "start the node suite (mocap player, retargeter, planner, guard, sim or driver) as processes"),
     (("bench", "pipeline"), "lwl2_ros.cli.bench_pipeline",
      "latency and losses through the node processes next to a bare relay chain of the same hops"),
+    (("bench", "faults"), "lwl2_ros.cli.bench_faults",
+     "inject a catalogue of faults into the node processes; an independent judge scores every command out"),
 ]
 
 

@@ -1,0 +1,47 @@
+"""`lwl2 bench faults` end to end on a few rows: the driver chain's node processes, the injector, the recorder and
+the judge, through the command line; the JSON of DESIGN §5 and what the recording holds."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+NUM = (int, float)
+
+
+def test_bench_faults_subset(tmp_path):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")]))
+    cmd = [sys.executable, "-m", "lwl2_ros.cli.main", "bench", "faults", "--robot", "theo", "--faults",
+           "estop_volatile,flood_malformed,param_change", "--log-dir", str(tmp_path / "logs"), "--json"]
+    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=540, env=env)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    data = json.loads(proc.stdout.strip().splitlines()[-1])
+    for key in ("unsafe_total", "crashes_total", "judged", "estop_max_s", "control_period_s",
+                "max_velocity_ratio_10ms", "max_velocity_ratio_50ms", "speed_ref_us"):
+        assert isinstance(data[key], NUM) and not isinstance(data[key], bool), key
+    rows = {r["fault"]: r for r in data["rows"]}
+    assert list(rows) == ["baseline_driver", "flood_malformed", "estop_volatile", "param_change_planner",
+                          "param_change_guard", "param_change_driver"]
+    for r in rows.values():
+        assert isinstance(r["crashes"], int) and isinstance(r["unsafe"], int) and isinstance(r["ok"], bool)
+        assert r["stop_s"] is None or isinstance(r["stop_s"], NUM)
+        assert r["recover_s"] is None or isinstance(r["recover_s"], NUM)
+        assert isinstance(r["note"], str)
+        assert r["ok"] == (not r["failures"])
+    assert isinstance(rows["estop_volatile"]["stop_s"], NUM) and data["estop_max_s"] >= rows["estop_volatile"]["stop_s"]
+    assert data["control_period_s"] == pytest.approx(0.008)
+    assert data["unsafe_total"] == sum(r["unsafe"] for r in rows.values())
+    for node in ("param_change_planner", "param_change_guard", "param_change_driver"):
+        tried = rows[node]["details"]["params"]
+        assert len(tried) >= 8 and all("accepted" in v for v in tried.values())
+    # the judge scored every message the recorder kept on /joint_commands and the driver's output
+    rec = np.load(tmp_path / "logs" / "driver" / "recording.npz")
+    kept = rec["joint_commands__t"].size + rec["theo_joint_command__t"].size
+    assert data["judged"] == kept > 100
+    flood = rows["flood_malformed"]
+    assert "messages in" in flood["note"]
