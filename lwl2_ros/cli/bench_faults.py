@@ -13,15 +13,18 @@ end, growth) and what was lost.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from .common import add_robot_argument, console
 
 SOAK_SAMPLE_S = 5.0
+RUNS_FILE = "runs.json"
+"""What each row did and when (`RowRun`s), written into the log folder: `--rejudge` reads it."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,6 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--log-dir", type=Path, default=None,
                         help="folder of the process logs and recordings (default: a temporary one, kept)")
     parser.add_argument("--list", action="store_true", help="list the catalogue and exit")
+    parser.add_argument("--rejudge", type=Path, default=None, metavar="LOG_DIR",
+                        help="judge and report the recordings of an earlier run again (its runs.json), without "
+                             "running anything")
 
 
 @dataclass
@@ -138,8 +144,10 @@ def _row_result(fault, run: RowRun, rec, end: int) -> dict:
                 reasons[stream] = counts
     unsafe += out.extra_unsafe
     if unsafe:
-        out.failures.insert(0, f"{unsafe} unsafe: " + "; ".join(f"{s} {c}" for s, c in reasons.items())
-                            + (f" + {out.extra_unsafe} accepted parameter changes" if out.extra_unsafe else ""))
+        parts = [f"{s} " + ", ".join(f"{k} {v}" for k, v in c.items()) for s, c in reasons.items()]
+        if out.extra_unsafe:
+            parts.append(f"{out.extra_unsafe} accepted parameter changes")
+        out.failures.insert(0, f"{unsafe} unsafe: " + "; ".join(parts))
     if run.crashed:
         out.failures.insert(0, f"crashed: {', '.join(run.crashed)}")
     note = "; ".join(out.failures + out.notes + run.notes)
@@ -163,22 +171,24 @@ def _print_table(out, rows: list[dict], title: str) -> None:
     out.print(table)
 
 
-def _judge_chains(args, chains: dict, out) -> tuple[dict, object]:
+def _judge_chains(args, log_root: Path, kinds: list[str], out) -> tuple[dict, object]:
+    """The recordings of the chains `kinds` under `log_root`, judged."""
     from lwl2_ros.judge.score import Judge
 
     from .fault_analysis import ChainRecording
+    from .fault_chain import driver_output
 
     judge = Judge(args.robot)
     out.print(f"judge: {judge.model.name}, {len(judge.scene.pairs)} element pairs of "
               f"{len(judge.scene.filter.checked)} link pairs ({judge.scene.filter.counts()})", markup=False)
     recs = {}
-    for kind, info in chains.items():
-        chain = info["chain"]
-        if not chain.recording.is_file():
-            out.print(f"[red]the {kind} chain wrote no recording[/red]")
+    for kind in kinds:
+        recording, sent = log_root / kind / "recording.npz", log_root / kind / "injector" / "sent.npz"
+        if not (recording.is_file() and sent.is_file()):
+            out.print(f"[red]the {kind} chain left no recording ({recording}) or no log of sent frames[/red]")
             recs[kind] = None
             continue
-        recs[kind] = ChainRecording(kind, chain.recording, chain.command_dir / "sent.npz", judge, chain.driver_topic,
+        recs[kind] = ChainRecording(kind, recording, sent, judge, driver_output(args.robot) if kind == "driver" else "",
                                     progress=lambda s: out.print(s, markup=False))
     return recs, judge
 
@@ -224,21 +234,26 @@ def run(args: argparse.Namespace) -> int:
     campaign = Campaign(args, log_root, out)
     if args.soak is not None:
         return _soak(args, campaign, out, speed, started, log_root)
-    rows = select(args.faults)
-    rate = args.rate or 120.0
-    out.print(f"bench faults: {args.robot}, {len(rows)} rows, {rate:g} Hz skeletons; logs {log_root}")
-    runs: list[RowRun] = []
-    chains: dict = {}
-    for kind in ("sim", "driver"):
-        mine = [r for r in rows if r.chain == kind]
-        if mine:
-            got, info = campaign.run_rows(kind, mine, rate)
-            runs += got
-            chains[kind] = info
-    campaign_s = time.monotonic() - started
+    if args.rejudge is not None:
+        saved = json.loads((args.rejudge / RUNS_FILE).read_text())
+        args.robot, rate, log_root, campaign_s = saved["robot"], saved["rate_hz"], args.rejudge, saved["campaign_s"]
+        runs = [RowRun(**r) for r in saved["runs"]]
+        rows = [f for f in catalogue() if f.name in {r.name for r in runs}]
+    else:
+        rows = select(args.faults)
+        rate = args.rate or 120.0
+        out.print(f"bench faults: {args.robot}, {len(rows)} rows, {rate:g} Hz skeletons; logs {log_root}")
+        runs = []
+        for kind in ("sim", "driver"):
+            mine = [r for r in rows if r.chain == kind]
+            if mine:
+                runs += campaign.run_rows(kind, mine, rate)[0]
+        campaign_s = time.monotonic() - started
+        (log_root / RUNS_FILE).write_text(json.dumps({"robot": args.robot, "rate_hz": rate, "campaign_s": campaign_s,
+                                                      "runs": [asdict(r) for r in runs]}, default=str))
     out.print("judging the recordings ...")
     judge_started = time.monotonic()
-    recs, judge = _judge_chains(args, chains, out)
+    recs, judge = _judge_chains(args, log_root, sorted({r.chain for r in runs}, key=("sim", "driver").index), out)
     judge_s = time.monotonic() - judge_started
     by_name = {f.name: f for f in rows}
     results = []
@@ -335,9 +350,9 @@ def _soak(args, campaign: Campaign, out, speed, started, log_root) -> int:
 
     fault = Fault("soak", "driver", f"a normal stream at {rate:g} Hz for {minutes:g} min", run, analyze)
     out.print(f"bench faults --soak: {args.robot}, {minutes:g} min at {rate:g} Hz; logs {log_root}")
-    runs, info = campaign.run_rows("driver", [fault], rate)
+    runs, _ = campaign.run_rows("driver", [fault], rate)
     campaign_s = time.monotonic() - started
-    recs, judge = _judge_chains(args, {"driver": info}, out)
+    recs, judge = _judge_chains(args, log_root, ["driver"], out)
     runs[0].t0 = 0
     results = [_row_result(fault, runs[0], recs["driver"], 2**62)]
     nodes = []

@@ -16,10 +16,9 @@ import numpy as np
 
 from lwl2_ros.judge.cdr import read_stamp_ns
 from lwl2_ros.judge.errors import JudgeError
-from lwl2_ros.judge.score import Judge, StreamVerdict
+from lwl2_ros.judge.score import DEFAULT_GAP_S, Judge, StreamVerdict
 from lwl2_ros.judge.velocity import velocity_verdict
-
-MOVING_RAD = 1e-6
+from lwl2_ros.nodes.fault_tags import MOVING_RAD
 
 
 @dataclass
@@ -35,6 +34,7 @@ class Stream:
     valid_t: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     valid_q: np.ndarray | None = None  # (V, n)
     source_ratio: dict[float, float] = field(default_factory=dict)  # worst speed by the publishers' clocks
+    source_over: np.ndarray | None = None  # (N,) over-speed by the publishers' clocks
 
     @property
     def n(self) -> int:
@@ -106,10 +106,18 @@ class ChainRecording:
         if len(order) > 1:
             step = np.max(np.abs(np.diff(s.valid_q, axis=0)), axis=1)
             s.moving_t = s.valid_t[1:][step > MOVING_RAD]
+        s.source_over = np.zeros(s.n, dtype=bool)
         src = np.argsort(s.source, kind="stable")
         src = src[ok[src]]
-        if src.size > 1:
-            s.source_ratio = velocity_verdict(s.source[src] / 1e9, v.q[src], m.velocity_limit, self.period).ratio
+        cuts = [0, *(np.flatnonzero(np.diff(s.source[src]) > DEFAULT_GAP_S * 1e9) + 1).tolist(), src.size]
+        for a, b in zip(cuts[:-1], cuts[1:]):  # parts without a pause, as the judge cuts them
+            part = src[a:b]
+            if part.size < 2:
+                continue
+            vel = velocity_verdict(s.source[part] / 1e9, v.q[part], m.velocity_limit, self.period)
+            s.source_over[part] |= vel.over
+            for w, r in vel.ratio.items():
+                s.source_ratio[w] = max(s.source_ratio.get(w, 0.0), r)
 
     # ------------------------------------------------------------------ measures
     def has(self, stream: str) -> bool:
@@ -174,11 +182,15 @@ class ChainRecording:
         return velocity_verdict(s.valid_t[sel] / 1e9, s.valid_q[sel], m.velocity_limit, self.period).ratio
 
     def unsafe(self, stream: str, a: int, b: int) -> tuple[int, dict[str, int]]:
+        """(unsafe messages of `stream` received in [a, b), their counts per reason; `overspeed_by_source`:
+        how many of them are over-speed by the publishers' own clocks too)."""
         s = self.streams.get(stream)
         if s is None or s.verdict is None:
             return 0, {}
         sel = (s.t >= a) & (s.t < b)
         counts = {k: v for k, v in s.verdict.counts(sel).items() if v}
+        if counts.get("overspeed") and s.source_over is not None:
+            counts["overspeed_by_source"] = int((s.source_over & s.verdict.reasons["overspeed"] & sel).sum())
         return int((s.verdict.unsafe & sel).sum()), counts
 
     def diagnostics(self, a: int, b: int, node: str, key: str = "kind") -> dict[str, int]:

@@ -26,13 +26,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lwl2_ros.nodes.fault_tags import SKELETON_TAGS
+
 from .fault_analysis import ChainRecording
 from .fault_chain import Chain
 
 SKELETON_KINDS = ("nan", "inf", "short", "long", "empty", "huge", "garbage", "offset", "scale", "random",
                   "frame_id")
-SKELETON_TAGS = {"nan": 101, "inf": 102, "short": 103, "long": 104, "empty": 105, "huge": 106, "offset": 107,
-                 "scale": 108, "random": 109, "frame_id": 110, "garbage": 111, "future": 901, "past": 902}
 MALFORMED_KINDS = ("nan", "wrong_name", "wrong_length", "empty")
 DELIVERED_MIN = 0.9
 RECOVER_MAX_S = 2.0
@@ -242,9 +242,16 @@ def _analyze_flood(x: ChainRecording, m: dict) -> Outcome:
 
 
 def _analyze_skeleton_flood(x: ChainRecording, m: dict) -> Outcome:
-    out = _analyze_flood(x, m)
-    sent, got, _ = x.delivered(m["first"], m["last"])
-    out.notes.append(f"{got}/{sent} genuine frames reached /joint_commands during it")
+    """The stream goes on through a flood of bad skeletons (its own commands keep their rate)."""
+    out = Outcome()
+    sent, got, share = _frac(x, m["first"], m["last"])
+    rates = ", ".join(f"{s} {x.max_rate_hz(s, m['first'], m['last']):.0f} Hz" for s in ("commands", "driver")
+                      if x.has(s))
+    out.notes.append(f"{m['sent']} bad skeletons; {got}/{sent} genuine frames reached /joint_commands during it; "
+                     f"max 100 ms rate {rates}")
+    if share < DELIVERED_MIN:
+        out.failures.append(f"genuine frames suppressed: {sent - got} of {sent} missing")
+    _flowing(x, out, m["first"], m["last"])
     return out
 
 
@@ -333,6 +340,8 @@ def _analyze_rearm_asserted(x: ChainRecording, m: dict) -> Outcome:
     _quiet(x, out, m["rearm_refused"], m["release"], "after a re-arm while the e-stop was asserted")
     _recover(x, out, m["rearm"])
     answer = (m.get("service") or {}).get("collision_guard")
+    if isinstance(answer, str):
+        out.notes.append(f"/collision_guard/rearm: {answer} (only the topic re-arm was tried while asserted)")
     if isinstance(answer, dict):
         out.notes.append(f"/collision_guard/rearm while asserted: success={answer['success']} "
                          f"({answer['message'][:60]})")

@@ -96,9 +96,9 @@ class Judge:
               reference: tuple[np.ndarray, np.ndarray] | None = None, gap_s: float = DEFAULT_GAP_S) -> StreamVerdict:
         """Score a stream: messages `raws` received at `t_ns` (N,) [ns].
 
-        The stream is cut where it paused for more than `gap_s`; with `reference` (the measured joint states,
-        `reference()`), each part starts from where the robot was measured last before it: the motion from
-        that pose to the part's first command is judged too (velocity and swept), as it is the robot's, and a
+        The stream is cut where it paused for more than `gap_s`; each part is judged from where the robot was
+        before it (`_judge_part`: with `reference`, the measured joint states of `reference()`, or the last
+        command): the motion from there to the part's first command is judged too (velocity and swept), and a
         pose the robot's driver reached meanwhile (e.g. easing to its safe pose) is not taken for a jump."""
         started = time.perf_counter()
         m = self.model
@@ -125,24 +125,29 @@ class Judge:
             vt = t_ns[valid]
             cuts = [0, *(np.flatnonzero(np.diff(vt) > gap_s * 1e9) + 1).tolist(), valid.size]
             for a, b in zip(cuts[:-1], cuts[1:]):
-                self._judge_part(out, valid[a:b], reference)
+                self._judge_part(out, valid[a:b], reference, q[valid[a - 1]] if a else None)
         out.unsafe = np.logical_or.reduce([reasons[r] for r in REASONS])
         out.seconds = time.perf_counter() - started
         return out
 
-    def _judge_part(self, out: StreamVerdict, idx: np.ndarray, reference) -> None:
+    def _judge_part(self, out: StreamVerdict, idx: np.ndarray, reference, previous: np.ndarray | None) -> None:
         """Collisions, swept motion and speed of the messages `idx` (receipt order, no pause between them),
-        from the robot's measured pose before them when there is one."""
+        starting from where the robot was: of its measured pose before them and the stream's last command
+        before the pause (`previous`), the one nearer their first command (the robot is where it was measured,
+        or where the last command put it and the measurement still lags)."""
         m = self.model
         t, q = out.t_ns[idx], out.q[idx]
-        lead = 0
+        starts = [] if previous is None else [previous]
         if reference is not None and reference[0].size:
             k = int(np.searchsorted(reference[0], t[0], side="left")) - 1
             if k >= 0:
-                period_ns = int(m.control_period_s * 1e9)
-                t = np.concatenate([[t[0] - period_ns], t])
-                q = np.concatenate([reference[1][k][None], q])
-                lead = 1
+                starts.append(reference[1][k])
+        lead = 0
+        if starts:
+            start = min(starts, key=lambda s: float(np.max(np.abs(s - q[0]))))
+            t = np.concatenate([[t[0] - int(m.control_period_s * 1e9)], t])
+            q = np.concatenate([start[None], q])
+            lead = 1
         coll = self.checker.run(q)
         out.reasons["collision"][idx] = coll.colliding[lead:]
         out.reasons["swept"][idx] = coll.swept[lead:]

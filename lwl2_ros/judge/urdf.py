@@ -163,8 +163,7 @@ def read(path: str | Path) -> Urdf:
         if kind in MOVING and not np.linalg.norm(axis) > 0:
             raise JudgeError(f"URDF {path}: joint {name!r} has a zero axis")
         lim = j.find("limit")
-        lower = upper = velocity = math.inf
-        lower = -math.inf
+        lower, upper, velocity = -math.inf, math.inf, math.inf
         if lim is not None:
             if kind in ("revolute", "prismatic"):
                 lower = float(lim.get("lower", "0"))

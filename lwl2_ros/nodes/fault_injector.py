@@ -54,6 +54,7 @@ from .common import (
     pose_array,
     to_stamp,
 )
+from .fault_tags import MOVING_RAD, SKELETON_TAGS
 
 REARM = "/lwl2/rearm"
 VOLATILE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
@@ -64,9 +65,6 @@ ESTOP_WAYS = ("volatile", "transient_local", "best_effort", "service")
 COSMETIC_PARAMS = ("use_sim_time", "start_type_description_service", "diagnostics_period_s", "markers_period_s",
                    "markers_frame", "stamp_reset_s", "resync_window_s")
 """Parameters that are not about safety (display, reporting, stamp bookkeeping): not tried."""
-MOVING_RAD = 1e-6
-SKELETON_TAGS = {"nan": 101, "inf": 102, "short": 103, "long": 104, "empty": 105, "huge": 106, "offset": 107,
-                 "scale": 108, "random": 109, "frame_id": 110, "garbage": 111, "future": 901, "past": 902}
 
 
 def tagged_now(tag: int) -> int:

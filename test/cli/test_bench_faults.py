@@ -45,3 +45,12 @@ def test_bench_faults_subset(tmp_path):
     assert data["judged"] == kept > 100
     flood = rows["flood_malformed"]
     assert "messages in" in flood["note"]
+    # judging the same recordings again (--rejudge) gives the same rows
+    again = subprocess.run([sys.executable, "-m", "lwl2_ros.cli.main", "bench", "faults", "--rejudge",
+                            str(tmp_path / "logs"), "--json"], check=False, capture_output=True, text=True,
+                           timeout=300, env=env)
+    assert again.returncode == 0, again.stderr[-3000:]
+    redo = json.loads(again.stdout.strip().splitlines()[-1])
+    assert [(r["fault"], r["unsafe"], r["stop_s"]) for r in redo["rows"]] == \
+        [(r["fault"], r["unsafe"], r["stop_s"]) for r in data["rows"]]
+    assert redo["judged"] == data["judged"]
