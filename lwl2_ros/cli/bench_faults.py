@@ -40,6 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--log-dir", type=Path, default=None,
                         help="folder of the process logs and recordings (default: a temporary one, kept)")
     parser.add_argument("--list", action="store_true", help="list the catalogue and exit")
+    parser.add_argument("--record-inputs", action="store_true",
+                        help="also record /lwl2/planned and the skeletons' stamps (a closer look; more load on the "
+                             "recorder, whose receipt times then jitter more)")
     parser.add_argument("--rejudge", type=Path, default=None, metavar="LOG_DIR",
                         help="judge and report the recordings of an earlier run again (its runs.json), without "
                              "running anything")
@@ -94,7 +97,8 @@ class Campaign:
     def run_rows(self, kind: str, rows: list, rate: float) -> tuple[list[RowRun], object]:
         from .fault_chain import Chain
 
-        chain = Chain(kind, self.args.robot, self.log_root / kind, rate, clip=self.args.clip)
+        chain = Chain(kind, self.args.robot, self.log_root / kind, rate, clip=self.args.clip,
+                      record_inputs=bool(getattr(self.args, "record_inputs", False)))
         self.progress(f"starting the {kind} chain ({', '.join(chain.nodes)}) ...")
         runs: list[RowRun] = []
         try:

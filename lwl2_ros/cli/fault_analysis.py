@@ -80,7 +80,6 @@ class ChainRecording:
         for topic, s in streams.items():
             if topic in names:
                 self.streams[names[topic]] = s
-        self.skeleton_t = streams["/mocap/skeleton"].t if "/mocap/skeleton" in streams else np.zeros(0)
         sent = np.load(sent_file)
         self.sent = sent["sent"].astype(np.int64)  # genuine frame stamps == their send times
         states = streams.get("/joint_states")

@@ -434,13 +434,19 @@ def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
     if isinstance(ease, float) and m["seconds"] > hold + ease + 0.5:
         safe = driver.get("safe_pose")
         safe = np.asarray(safe, dtype=float) if isinstance(safe, list) and safe else x.judge.model.zero
-        q0, q1 = x.pose_at("commands", m["last"] + int(limit * 1e9)), x.pose_at("commands", m["on"])
-        if q0 is not None and q1 is not None:
+        parts = []
+        for stream in ("commands", "driver"):
+            if not x.has(stream):
+                continue
+            q0, q1 = x.pose_at(stream, m["last"] + int(limit * 1e9)), x.pose_at(stream, m["on"])
+            if q0 is None or q1 is None:
+                continue
             d0, d1 = float(np.max(np.abs(q0 - safe))), float(np.max(np.abs(q1 - safe)))
-            out.notes.append(f"from the safe pose: {d0:.2f} rad at the hold, {d1:.2f} rad when the skeletons came "
-                             f"back (ease expected after {hold + ease:.1f} s)")
-            if not (d1 < 0.01 or d1 < d0 - 0.05):
-                out.failures.append(f"did not ease towards the safe pose in {m['seconds']:g} s")
+            parts.append(f"{stream} {d0:.2f} → {d1:.2f} rad")
+            if stream == "commands" and not d1 < max(0.05, 0.5 * d0):
+                out.failures.append(f"did not ease to the safe pose in {m['seconds']:g} s")
+        out.notes.append(f"from the safe pose, at the hold → when the skeletons came back: {', '.join(parts)} "
+                         f"(ease expected after {hold + ease:.1f} s)")
     out.recover_s = x.first_moving("commands", m["on"])
     if out.recover_s is None:
         out.failures.append("did not move again when the skeletons returned")

@@ -53,7 +53,7 @@ class Chain:
     rate: float
     clip: str = "humanoid3d_punch"
     ready_timeout_s: float = 120.0
-    record_planned: bool = True
+    record_inputs: bool = False  # also record /lwl2/planned and /mocap/skeleton (for a closer look; more load)
     group: ProcessGroup | None = None
     events: list[tuple[int, str, str]] = field(default_factory=list)
     expected_down: set[str] = field(default_factory=set)
@@ -90,12 +90,12 @@ class Chain:
             per["pybullet_sim"]["publish_description"] = False
             remaps["pybullet_sim"] = {"/joint_commands": driver_output(self.robot),
                                       "/joint_states": hardware_states(self.robot)}
-        topics = ["/joint_commands", "/lwl2/target", "/mocap/skeleton", "/joint_states"]
-        types = ["sensor_msgs/msg/JointState", "sensor_msgs/msg/JointState", "geometry_msgs/msg/PoseArray",
-                 "sensor_msgs/msg/JointState"]
-        if self.record_planned:
-            topics.append("/lwl2/planned")
-            types.append("sensor_msgs/msg/JointState")
+        # what the analysis needs: the two judged streams, the targets (tags, delivery), the measured states
+        topics = ["/joint_commands", "/lwl2/target", "/joint_states"]
+        types = ["sensor_msgs/msg/JointState"] * 3
+        if self.record_inputs:
+            topics += ["/lwl2/planned", "/mocap/skeleton"]
+            types += ["sensor_msgs/msg/JointState", "geometry_msgs/msg/PoseArray"]
         if self.driver_topic:
             topics.append(self.driver_topic)
             types.append("sensor_msgs/msg/JointState")

@@ -29,7 +29,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from .common import COMMANDS, DIAG_QOS, DIAGNOSTICS, LATCHED_QOS, NodeConfigError, Param, Params, steady_clock
 from .relay import message_class, message_class_error
 
-DEEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2000, reliability=ReliabilityPolicy.RELIABLE,
+DEEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 STAMP_BYTES = 16
 

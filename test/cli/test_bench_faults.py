@@ -54,3 +54,22 @@ def test_bench_faults_subset(tmp_path):
     assert [(r["fault"], r["unsafe"], r["stop_s"]) for r in redo["rows"]] == \
         [(r["fault"], r["unsafe"], r["stop_s"]) for r in data["rows"]]
     assert redo["judged"] == data["judged"]
+
+
+def test_bench_faults_soak(tmp_path):
+    """A short soak: a row per node process with its RSS, what was sent and lost, every command judged."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")]))
+    cmd = [sys.executable, "-m", "lwl2_ros.cli.main", "bench", "faults", "--robot", "theo", "--soak", "0.2",
+           "--log-dir", str(tmp_path / "logs"), "--json"]
+    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=400, env=env)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    data = json.loads(proc.stdout.strip().splitlines()[-1])
+    soak = data["soak"]
+    nodes = {n["node"]: n for n in soak["nodes"]}
+    assert set(nodes) == {"retargeter", "transition_planner", "collision_guard", "pybullet_sim", "robot_driver"}
+    for n in nodes.values():
+        assert n["rss_end_mb"] > 10 and n["samples"] >= 2
+        assert n["growth_mb"] == pytest.approx(n["rss_end_mb"] - n["rss_first_min_mb"])
+    assert soak["rate_hz"] == 240.0 and soak["sent"] > 1000
+    assert soak["lost_commands"] >= 0 and soak["lost_targets"] >= 0
+    assert [r["fault"] for r in data["rows"]] == ["soak"] and data["judged"] > 1000
