@@ -300,6 +300,8 @@ def _payload(args, results, recs, judge, rate, log_root, campaign_s, judge_s, st
             "max_velocity_ratio_source": {f"{int(w * 1000)}ms": v for w, v in vel["source"].items()},
             "judge": {"pairs": judge.scene.filter.counts(), "element_pairs": len(judge.scene.pairs),
                       "seconds": judge_s},
+            "recorder_lag_ms": {f"{kind} {stream}": rec.lag_ms(stream) for kind, rec in recs.items() if rec is not None
+                                for stream in ("commands", "driver") if rec.has(stream)},
             "campaign_s": campaign_s, "wall_s": time.monotonic() - started, "speed_ref_us": min(speed),
             "speed_ref_us_both": speed, "cpus": os.cpu_count(), "load_avg_1min": os.getloadavg()[0],
             "log_dir": str(log_root)}

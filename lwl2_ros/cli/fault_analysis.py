@@ -29,6 +29,7 @@ class Stream:
     raws: list[bytes]
     stamps: np.ndarray
     source: np.ndarray  # (N,) the publishers' source timestamps
+    seq: np.ndarray  # (N,) the publishers' sequence numbers (0: not recorded)
     verdict: StreamVerdict | None = None
     moving_t: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # times of moving ones
     valid_t: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
@@ -52,7 +53,8 @@ def load_recording(path: Path) -> tuple[dict[str, Stream], dict]:
         raws = [blob[off[i]:off[i + 1]] for i in range(len(t))]
         stamps = np.array([_stamp(r) for r in raws], dtype=np.int64)
         source = data[f"{key}__source"] if f"{key}__source" in data.files else t
-        out[topic] = Stream(t.astype(np.int64), raws, stamps, source.astype(np.int64))
+        seq = data[f"{key}__seq"] if f"{key}__seq" in data.files else np.zeros(len(t), dtype=np.int64)
+        out[topic] = Stream(t.astype(np.int64), raws, stamps, source.astype(np.int64), seq.astype(np.int64))
     extras = {"diagnostics": [json.loads(x) for x in str(data["diagnostics"]).splitlines() if x],
               "graph": [json.loads(x) for x in str(data["graph"]).splitlines() if x]}
     return out, extras
@@ -88,8 +90,10 @@ class ChainRecording:
             s = self.streams.get(name)
             if s is None:
                 continue
-            progress(f"  judging {kind} {name}: {s.n} messages ...")
-            s.verdict = judge.judge(s.t, s.raws, reference=self.reference)
+            lost = self.recorder_losses(s)
+            progress(f"  judging {kind} {name}: {s.n} messages ({int(lost.sum())} after messages the recorder "
+                     "missed) ...")
+            s.verdict = judge.judge(s.t, s.raws, reference=self.reference, after_loss=lost)
             progress(f"    {s.verdict.seconds:.1f} s, {s.verdict.evaluations} pair queries; unsafe "
                      f"{int(s.verdict.unsafe.sum())} {s.verdict.counts()}")
             self._moving(s)
@@ -117,6 +121,27 @@ class ChainRecording:
             s.source_over[part] |= vel.over
             for w, r in vel.ratio.items():
                 s.source_ratio[w] = max(s.source_ratio.get(w, 0.0), r)
+
+    @staticmethod
+    def recorder_losses(s: Stream) -> np.ndarray:
+        """(N,) bool: the message comes after ones its publisher sent but the recorder never got (a jump in the
+        sequence numbers, in receipt order; a restarted publisher counts from 1 again, not a loss)."""
+        out = np.zeros(s.n, dtype=bool)
+        order = np.argsort(s.t, kind="stable")
+        seq = s.seq[order]
+        jump = np.zeros(s.n, dtype=bool)
+        jump[1:] = (seq[1:] > seq[:-1] + 1) & (seq[:-1] > 0)
+        out[order] = jump
+        return out
+
+    def lag_ms(self, stream: str) -> dict[str, float]:
+        """The recorder's receipt time minus the publisher's source time [ms]: p50, p99, max (its own delay)."""
+        s = self.streams[stream]
+        lag = (s.t - s.source) / 1e6
+        if not lag.size:
+            return {}
+        return {"p50": float(np.percentile(lag, 50)), "p99": float(np.percentile(lag, 99)), "max": float(lag.max()),
+                "missed_after": int(self.recorder_losses(s).sum())}
 
     # ------------------------------------------------------------------ measures
     def has(self, stream: str) -> bool:

@@ -93,13 +93,16 @@ class Judge:
         return np.array([r[0] for r in rows], dtype=np.int64), np.array([r[1] for r in rows])
 
     def judge(self, t_ns: np.ndarray, raws: list[bytes], names: tuple[str, ...] | None = None,
-              reference: tuple[np.ndarray, np.ndarray] | None = None, gap_s: float = DEFAULT_GAP_S) -> StreamVerdict:
+              reference: tuple[np.ndarray, np.ndarray] | None = None, gap_s: float = DEFAULT_GAP_S,
+              after_loss: np.ndarray | None = None) -> StreamVerdict:
         """Score a stream: messages `raws` received at `t_ns` (N,) [ns].
 
         The stream is cut where it paused for more than `gap_s`; each part is judged from where the robot was
         before it (`_judge_part`: with `reference`, the measured joint states of `reference()`, or the last
         command): the motion from there to the part's first command is judged too (velocity and swept), and a
-        pose the robot's driver reached meanwhile (e.g. easing to its safe pose) is not taken for a jump."""
+        pose the robot's driver reached meanwhile (e.g. easing to its safe pose) is not taken for a jump.
+        `after_loss` (N,) marks messages that follow ones the recording lacks (the recorder fell behind): the
+        stream is cut there too, and the motion across the missing ones is not judged (it is unknown)."""
         started = time.perf_counter()
         m = self.model
         t_ns = np.asarray(t_ns, dtype=np.int64)
@@ -123,9 +126,14 @@ class Judge:
         if valid.size:
             reasons["joint_limit"][valid] = ~m.within_limits(q[valid]).all(axis=1)
             vt = t_ns[valid]
-            cuts = [0, *(np.flatnonzero(np.diff(vt) > gap_s * 1e9) + 1).tolist(), valid.size]
+            lost = np.zeros(valid.size, dtype=bool) if after_loss is None else np.asarray(after_loss)[valid]
+            pauses = set((np.flatnonzero(np.diff(vt) > gap_s * 1e9) + 1).tolist())
+            cuts = sorted({0, valid.size, *pauses, *np.flatnonzero(lost).tolist()})
             for a, b in zip(cuts[:-1], cuts[1:]):
-                self._judge_part(out, valid[a:b], reference, q[valid[a - 1]] if a else None)
+                if a and lost[a]:
+                    self._judge_part(out, valid[a:b], None, None)
+                else:
+                    self._judge_part(out, valid[a:b], reference, q[valid[a - 1]] if a else None)
         out.unsafe = np.logical_or.reduce([reasons[r] for r in REASONS])
         out.seconds = time.perf_counter() - started
         return out

@@ -3,14 +3,15 @@
 A separate process that takes part in nothing: raw subscriptions (CDR bytes, no deserialisation) of
 `topics` (types in `types`), reliable with a deep reader queue so nothing is dropped on its side, each
 message stored with the middleware's receipt time (`received_timestamp` of the message info, system
-clock [ns]), the publisher's `source_timestamp` and the callback's own monotonic and system times.
+clock [ns]), the publisher's `source_timestamp` and sequence number (a gap: messages the publisher's history
+no longer held when this recorder caught up) and the callback's own monotonic and system times.
 Topics in `stamp_only` keep only their first 16 bytes (encapsulation + header stamp: the skeletons, whose
 stamps are all that is compared). `/diagnostics` is decoded and kept as JSON lines. Every
 `graph_period_s` it notes which nodes are in the ROS graph (a line whenever that set changes).
 
 On shutdown (SIGINT/SIGTERM) it writes everything to `output` (an .npz): per topic `<key>__t` (receipt
-times), `<key>__mono`, `<key>__wall`, `<key>__source`, `<key>__data` (uint8, the messages back to back)
-and `<key>__offsets` (N + 1), plus `topics` (JSON: key → topic), `diagnostics` and `graph` (JSON lines).
+times), `<key>__mono`, `<key>__wall`, `<key>__source`, `<key>__seq`, `<key>__data` (uint8, the messages
+back to back) and `<key>__offsets` (N + 1), plus `topics` (JSON: key → topic), `diagnostics` and `graph` (JSON lines).
 It uses rclpy's SingleThreadedExecutor (the EventsExecutor of these wheels passes no message info).
 """
 
@@ -86,7 +87,9 @@ class FaultRecorder(Node):
             mono, wall = time.monotonic_ns(), time.time_ns()
             recv = int(info.get("received_timestamp") or 0) if isinstance(info, dict) else 0
             source = int(info.get("source_timestamp") or 0) if isinstance(info, dict) else 0
-            rows.append((recv or wall, mono, wall, source, bytes(raw[:STAMP_BYTES]) if stamp_only else bytes(raw)))
+            seq = int(info.get("publication_sequence_number") or 0) if isinstance(info, dict) else 0
+            rows.append((recv or wall, mono, wall, source, bytes(raw[:STAMP_BYTES]) if stamp_only else bytes(raw),
+                         seq))
         return keep
 
     def _on_diagnostics(self, msg) -> None:
@@ -117,8 +120,8 @@ class FaultRecorder(Node):
 
 def save_recording(path: str, keys: dict[str, str], data: dict[str, list], diagnostics: list[str],
                    graph: list[str]) -> dict[str, int]:
-    """Write a recording: `keys` key → topic, `data` key → [(receipt, mono, wall, source [ns], bytes)],
-    diagnostics and graph as JSON lines. Returns the count per key."""
+    """Write a recording: `keys` key → topic, `data` key → [(receipt, mono, wall, source [ns], bytes, the
+    publisher's sequence number)], diagnostics and graph as JSON lines. Returns the count per key."""
     import os
 
     arrays: dict[str, np.ndarray] = {"topics": np.array(json.dumps(keys)),
@@ -128,8 +131,8 @@ def save_recording(path: str, keys: dict[str, str], data: dict[str, list], diagn
     for key, rows in data.items():
         rows = list(rows)
         counts[key] = len(rows)
-        for i, name in enumerate(("t", "mono", "wall", "source")):
-            arrays[f"{key}__{name}"] = np.array([r[i] for r in rows], dtype=np.int64)
+        for i, name in ((0, "t"), (1, "mono"), (2, "wall"), (3, "source"), (5, "seq")):
+            arrays[f"{key}__{name}"] = np.array([r[i] if len(r) > i else 0 for r in rows], dtype=np.int64)
         sizes = np.array([len(r[4]) for r in rows], dtype=np.int64)
         arrays[f"{key}__offsets"] = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
         arrays[f"{key}__data"] = np.frombuffer(b"".join(r[4] for r in rows), dtype=np.uint8)

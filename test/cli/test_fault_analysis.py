@@ -25,22 +25,27 @@ def judge() -> Judge:
 def recording(tmp_path, judge: Judge):
     """A 125 Hz stream moving joint 0 at half its limit from t = 1 s, an e-stop at 2 s (holds from 2.004 s), moving
     again from 3 s; skeleton frames every 10 ms, whose stamps the commands carry until 1.5 s only; a burst of 40
-    holds within 4 ms at 3.5 s; 5 targets carrying tag 107."""
+    holds within 4 ms at 3.5 s; 5 targets carrying tag 107; 30 messages missing from the recording at 1.2 s."""
     m = judge.model
     codec = JointStateCodec(m.joint_names)
     period = int(m.control_period_s * S)
     sent = np.arange(1 * S, 4 * S, 10_000_000, dtype=np.int64)
     rows, q = [], m.zero.copy()
     speed = 0.5 * m.velocity_limit[0] * m.control_period_s
-    t = 1 * S
+    t, seq = 1 * S, 0
     while t < 4 * S:
+        seq += 1
         if not (2 * S + 4_000_000 <= t < 3 * S):
             q = q.copy()
             q[0] += speed if q[0] + speed < m.upper[0] else -speed
+        if t == 1 * S + 25 * period:  # 30 messages the recorder never got (their motion included)
+            q = q.copy()
+            q[1] += 30 * 0.5 * m.velocity_limit[1] * m.control_period_s
+            seq += 30
         stamp = int(sent[np.searchsorted(sent, t, side="right") - 1]) if t < 1.5 * S else 0
-        rows.append((t, t, t, t - 100_000, codec.encode(q, sec=stamp // S, nanosec=stamp % S)))
+        rows.append((t, t, t, t - 100_000, codec.encode(q, sec=stamp // S, nanosec=stamp % S), seq))
         t += period
-    burst = [(int(3.5 * S) + k * 100_000,) * 3 + (int(3.5 * S),) + (codec.encode(q),) for k in range(40)]
+    burst = [(int(3.5 * S) + k * 100_000,) * 3 + (int(3.5 * S), codec.encode(q), 0) for k in range(40)]
     rows = sorted(rows + burst, key=lambda r: r[0])
     targets = [(int(1.5 * S) + k * S // 10, 0, 0, 0, codec.encode(m.zero, sec=1, nanosec=k * 1000 + 107))
                for k in range(5)]
@@ -65,6 +70,7 @@ def test_measures(tmp_path, judge):
     assert x.max_rate_hz("commands", 1 * S, 2 * S) <= 1.0 / period + 10.0 + 1e-9
     unsafe, _ = x.unsafe("commands", 0, 4 * S)
     assert unsafe == 0  # half the velocity limit, within the limits, free of collisions; the burst holds still
+    assert x.lag_ms("commands")["missed_after"] == 1  # the motion across the missed messages is not judged
 
 
 def test_catalogue_selection():
