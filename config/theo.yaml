@@ -57,7 +57,7 @@ transition_planner:
     model_dir: ""
     pose_graph: ""                  # "" = <model_dir>/pose_graph.npz when present, "none" = straight lines only
     start_tolerance_rad: 0.02
-    stamp_ahead_s: 0.5              # a target stamp this far ahead of the clock is counted (never refused)
+    future_stamp_s: 0.5             # a target stamp this far ahead of the clock is counted (never refused)
     resync_window_s: 0.05           # repeats of a held command within this time after re-planning: in flight
     merge_window_s: 0.0015          # leave a periodic command out when the next target is due within this [s]
     dropout_s: 0.1                  # no target this long: hold (brake, then zero-velocity commands) [s]

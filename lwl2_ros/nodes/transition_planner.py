@@ -18,7 +18,7 @@ before it). Every command carries the header stamp of the latest target.
 Refused input (NaN or missing joints, wrong array lengths, unknown joint names, infeasible targets) is logged
 and reported on `/diagnostics`; the planner keeps going towards the last accepted target. Targets are taken in
 the order they arrive: a header stamp only travels on with the commands (for latency), it never decides
-whether a target is planned; a stamp not after the last one, or more than `stamp_ahead_s` ahead of the
+whether a target is planned; a stamp not after the last one, or more than `future_stamp_s` ahead of the
 node's clock, is counted (`stamp` on /diagnostics).
 
 Dropout: when no target was accepted for `dropout_s`, the planner holds: it brakes along its motion within the
@@ -130,7 +130,7 @@ class TransitionPlanner(Node):
                   "straight lines only)", read_only=True),
             Param("start_tolerance_rad", 0.02, "/joint_states this far outside the joint limits are clipped into "
                   "them for the start (further out: refused)", low=0.0, high=0.5, read_only=True),
-            Param("stamp_ahead_s", 0.5, "a target stamp this far ahead of the node's clock is counted as odd "
+            Param("future_stamp_s", 0.5, "a target stamp this far ahead of the node's clock is counted as odd "
                   "(`stamp` on /diagnostics; targets are planned by arrival whatever their stamps) [s] (0 = never)",
                   low=0.0, high=3600.0, read_only=True),
             Param("follow_guard", True, "re-plan from the collision guard's command when it holds one (listens "
@@ -303,7 +303,7 @@ class TransitionPlanner(Node):
     def _note_stamp(self, ns: int) -> None:
         """Count an odd stamp (never refused: targets are planned in the order they arrive): one not after the
         last, or one far ahead of this node's clock (not taken as the reference for the next ones)."""
-        ahead = self.params["stamp_ahead_s"]
+        ahead = self.params["future_stamp_s"]
         if ahead > 0:
             now_ns = time.time_ns() if self._wall_clock else self.get_clock().now().nanoseconds
             if now_ns > 0 and ns - now_ns > ahead * 1e9:

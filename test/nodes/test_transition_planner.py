@@ -627,7 +627,7 @@ def test_safety_parameters_are_read_only(ros):
     assert ros.spin_until(client.services_are_ready, timeout=5.0)
     writable = {"diagnostics_period_s"}
     safety = {"robot", "control_period_s", "velocity_scale", "acceleration", "lookahead_steps", "model_dir",
-              "pose_graph", "start_tolerance_rad", "stamp_ahead_s", "follow_guard", "resync_window_s",
+              "pose_graph", "start_tolerance_rad", "future_stamp_s", "follow_guard", "resync_window_s",
               "states_window_s", "merge_window_s", "dropout_s", "ease_after_s", "ease_velocity_scale", "safe_pose"}
     for name, spec in sorted(planner.params.specs.items(), key=lambda item: item[0] not in safety | writable):
         before = planner.params[name]
