@@ -112,8 +112,12 @@ class CommandLimiter:
             brake = ad * (math.sqrt(0.25 + 2.0 * reach / (ad * dt)) - 0.5)
             speed = min(1.0, reach / dt, brake)
             v_des = (speed / reach) * error
+        # the velocity changes towards v_des by at most amax·dt on every joint, all joints scaled alike: from rest
+        # (and whenever v is along the line) the command stays on the straight line the planner checked
         dv = self.amax * dt
-        v = self.v + np.minimum(np.maximum(v_des - self.v, -dv), dv)
+        change = v_des - self.v
+        largest = float(np.abs(change).max())
+        v = self.v + (change * (dv / largest) if largest > dv else change)
         over = float((np.abs(v) / self.vmax).max())
         if over > 1.0:
             v = v / over

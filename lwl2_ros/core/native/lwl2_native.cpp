@@ -330,7 +330,10 @@ class Limiter {
       v_des = (speed / reach) * error;
     }
     double dv = amax_ * dt;
-    VectorXd v_new = v + (v_des - v).cwiseMax(-dv).cwiseMin(dv);
+    // all joints' velocity changes scaled alike (at most dv each): the command stays on the checked line
+    VectorXd change = v_des - v;
+    double largest = change.cwiseAbs().maxCoeff();
+    VectorXd v_new = largest > dv ? VectorXd(v + change * (dv / largest)) : VectorXd(v + change);
     double over = (v_new.cwiseAbs().array() / vmax_.array()).maxCoeff();
     if (over > 1.0) v_new /= over;
     VectorXd step = v_new * dt;
