@@ -31,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", type=Path, default=None,
                         help="LWL² model folder (default models/<robot>/lwl2; IK when there is none)")
     parser.add_argument("--offline", action="store_true",
-                        help="no ROS: IK targets streamed through the limiter in this process (the old demo)")
+                        help="no ROS: IK targets through the transition planning and the limiter, in this process")
     parser.add_argument("--in-process", action="store_true", help="run the nodes in one `suite` process")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: random)")
     parser.add_argument("--gif-fps", type=float, default=12.0, help="frame rate of the animated GIF")
@@ -97,10 +97,13 @@ def run(args: argparse.Namespace) -> int:
 
 # ------------------------------------------------------------------------------------------ offline
 def _offline(args, kin, caps, exact, checker, skel) -> Scored:
-    """IK targets per frame, streamed at the control rate through the limiter (zero-order hold)."""
-    from lwl2_ros.core.command_stream import CommandLimiter
+    """IK targets per frame, streamed at the control rate as the transition planner does: each new target's
+    straight line checked (else a path through the model folder's pose graph, when there is one), then the
+    limiter (zero-order hold of the targets)."""
     from lwl2_ros.core.features import skeleton_hip_line
     from lwl2_ros.core.ik import IkRetargeter
+    from lwl2_ros.core.pose_graph import PoseGraph
+    from lwl2_ros.core.streaming import StreamingRetargeter
     from lwl2_ros.core.targets import TargetBuilder
     from lwl2_ros.io.bags import write_joint_state_bag
 
@@ -113,11 +116,18 @@ def _offline(args, kin, caps, exact, checker, skel) -> Scored:
     duration = len(keypoints) / skel.fps
     ticks = np.arange(int(duration / period)) * period  # (F,)
     frame_of_tick = np.minimum((ticks * skel.fps).astype(int), len(keypoints) - 1)
-    limiter = CommandLimiter(checker, kin.neutral(), period)
+    graph_path = (args.model or kin.spec.folder / "lwl2") / "pose_graph.npz"
+    graph = PoseGraph.load(graph_path, checker) if graph_path.is_file() else None
+    stream = StreamingRetargeter(checker, None, None, graph=graph, q0=kin.neutral(), period_s=period)  # type: ignore[arg-type]
     commands, velocities = np.empty((len(ticks), kin.n)), np.empty((len(ticks), kin.n))
     held = np.zeros(len(ticks), dtype=bool)
+    last = -1
     for k, f in enumerate(frame_of_tick):
-        cmd = limiter.step(ik.q[f])
+        if f != last:  # a new frame: plan the transition to its IK answer (all of them are feasible)
+            last, clearance = f, checker.feasible_clearance(ik.q[f])
+            if clearance is not None:
+                stream.set_target(ik.q[f], clearance - caps.margin)
+        cmd = stream.tick()
         commands[k], velocities[k], held[k] = cmd.q, cmd.v, cmd.held
     bag_dir = args.out / "joint_commands"
     _remove_own_bag(bag_dir)
@@ -125,9 +135,10 @@ def _offline(args, kin, caps, exact, checker, skel) -> Scored:
     return Scored(ticks, commands, keypoints[frame_of_tick],
                   None if hip_line is None else hip_line[frame_of_tick], targets[frame_of_tick], int(held.sum()),
                   "ik", f"offline: IK retargeter ({ik.seconds_per_frame * 1e6:.0f} µs/frame, "
-                  f"{int(ik.resolved.sum())} frames resolved out of collision) → limiter at {1 / period:.0f} Hz, "
-                  "no ROS", extra_json={"bag": str(bag_dir.resolve())}, velocities=velocities,
-                  acceleration_limit=limiter.amax)
+                  f"{int(ik.resolved.sum())} frames resolved out of collision) → transitions ("
+                  + (f"pose graph of {graph.n_nodes} nodes" if graph is not None else "straight lines only")
+                  + f") → limiter at {1 / period:.0f} Hz, no ROS", extra_json={"bag": str(bag_dir.resolve())},
+                  velocities=velocities, acceleration_limit=stream.limiter.amax)
 
 
 def _remove_own_bag(path: Path) -> None:
@@ -205,6 +216,17 @@ def command_accelerations(commands: np.ndarray, velocities: np.ndarray, period: 
     return np.r_[0.0, np.abs(np.diff(velocities, axis=0)).max(axis=1) / dt]
 
 
+def stops_at_once(commands: np.ndarray, velocities: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """(F,) True where a command stops at once by design: a hold (every velocity zero) or the joint whose velocity
+    changes most stopping at a joint limit. commands, velocities: (F, n); lower, upper: (n,)."""
+    held = ~np.abs(velocities).any(axis=1)
+    change = np.abs(np.diff(velocities, axis=0, prepend=velocities[:1]))  # (F, n)
+    joint = change.argmax(axis=1)  # (F,)
+    q = commands[np.arange(len(commands)), joint]
+    at_limit = (q <= lower[joint] + 1e-9) | (q >= upper[joint] - 1e-9)
+    return held | at_limit
+
+
 def _from_recording(bag_dir: Path, kin, method: str, names: list[str], args) -> Scored:
     """Commands, states and skeleton frames of the recording, each command paired with the last frame."""
     from lwl2_ros.core.errors import ConfigError
@@ -278,6 +300,7 @@ def _report(args, kin, caps, exact, skel, s: Scored, started: float, out) -> int
         speed_ratio = np.maximum(speed_ratio, np.max(np.abs(s.velocities) / kin.velocity_limit, axis=1))
     speed_hits = speed_ratio > 1 + 1e-6
     accel = None if s.velocities is None else command_accelerations(commands, s.velocities, period)  # (F,)
+    over = None if accel is None or s.acceleration_limit is None else accel > s.acceleration_limit * (1 + 1e-6)
     with PyBulletRobot(kin.spec) as sim:
         contacts = []
         for q in commands:
@@ -353,8 +376,9 @@ def _report(args, kin, caps, exact, skel, s: Scored, started: float, out) -> int
                     "max_speed_ratio": float(speed_ratio.max()),
                     "min_clearance_mm": float(clearance.min() * 1e3), "held": s.held, "method": s.method,
                     "max_acceleration": None if accel is None else float(accel.max()),
-                    "acceleration_over_limit": None if accel is None or s.acceleration_limit is None else
-                    int(np.sum(accel > s.acceleration_limit * (1 + 1e-6))),
+                    "acceleration_over_limit": None if over is None else int(over.sum()),
+                    "acceleration_over_limit_moving": None if over is None else
+                    int(np.sum(over & ~stops_at_once(commands, s.velocities, kin.lower, kin.upper))),
                     "robot": kin.spec.name, "clip": skel.source, "offline": bool(args.offline),
                     "state_lag_deg": None if state_lag is None else float(np.degrees(state_lag.max())),
                     **s.extra_json})

@@ -50,8 +50,10 @@ def test_demo_offline(tmp_path, capsys):
     assert data["method"] == "ik" and data["offline"]
     assert 0 < data["tracking_mm"] < 200
     assert "flagged by any check: **0**" in (out / "report.md").read_text()
-    # the IK stream through the limiter: no hold, so no command changes velocity faster than the limit
-    assert data["acceleration_over_limit"] == 0 and 0 < data["max_acceleration"] <= 40.0 * (1 + 1e-6)
+    # the IK stream through the transition planning and the limiter: no command changes velocity faster than the
+    # limit, except where the stream stops at once by design (a hold, a joint reaching its limit)
+    assert data["acceleration_over_limit_moving"] == 0 and data["max_acceleration"] > 0
+    assert data["acceleration_over_limit"] <= max(1, data["frames"] // 50)
     names, times, positions, _ = read_joint_state_bag(out / "joint_commands")
     assert len(times) == data["frames"] and len(names) == 13
 
