@@ -103,7 +103,8 @@ def test_matches_pinocchio_geometry_model(judge):
     """The judge's placement of the URDF geometry agrees with Pinocchio's own geometry model of the same file
     (built by Pinocchio's URDF parser), pair by pair, on random poses."""
     m = judge.model
-    geom = pin.buildGeomFromUrdf(m.pin_model, str(m.urdf.path), pin.GeometryType.COLLISION)
+    geom = pin.buildGeomFromUrdf(m.pin_model, str(m.urdf.path), pin.GeometryType.COLLISION,
+                                 package_dirs=[str(Path(m.urdf.path).parent)])  # (relative mesh paths)
     links = {g.name: m.pin_model.frames[g.parentFrame].name for g in geom.geometryObjects}
     checked = set(judge.scene.filter.checked)
     for i, gi in enumerate(geom.geometryObjects):
@@ -139,26 +140,34 @@ def test_reach_bound_holds(judge):
 
 def test_swept_check_finds_collisions_between_free_poses(judge):
     """A straight segment whose two ends are free but whose middle collides (found by dense sampling) is
-    swept-colliding; segments that stay clear by a margin are not."""
+    swept-colliding; short moves that stay clear by 5 mm are not."""
     m = judge.model
     rng = np.random.default_rng(6)
-    found_bad = found_good = 0
-    for _ in range(400):
-        if found_bad >= 3 and found_good >= 3:
-            break
+
+    def verdict(a: np.ndarray, b: np.ndarray) -> bool:
+        v = judge.judge(np.array([0, 8_000_000], dtype=np.int64), [encode(m.joint_names, a), encode(m.joint_names, b)])
+        return bool(v.reasons["swept"][1])
+
+    found_bad = 0
+    for _ in range(400):  # long random moves between free poses, until three pass through a collision
         a, b = rng.uniform(m.lower, m.upper, size=(2, m.n))
         if any(brute_force(judge, a)) or any(brute_force(judge, b)):
             continue
-        samples = [a + s * (b - a) for s in np.linspace(0.0, 1.0, 200)]
-        middle = any(any(brute_force(judge, q)) for q in samples[1:-1])
-        clear = min(min_distance(judge, q) for q in samples) > 0.02
-        v = judge.judge(np.array([0, 8_000_000], dtype=np.int64), [encode(m.joint_names, a), encode(m.joint_names, b)])
-        if middle:
-            assert v.reasons["swept"][1]
+        if any(any(brute_force(judge, a + s * (b - a))) for s in np.linspace(0.0, 1.0, 200)[1:-1]):
+            assert verdict(a, b)
             found_bad += 1
-        elif clear:
-            assert not v.reasons["swept"][1]
+            if found_bad == 3:
+                break
+    found_good = 0
+    for _ in range(40):  # short moves near the zero pose (arms out), until three stay clear by 5 mm
+        a = np.clip(m.zero + rng.normal(0.0, 0.05, m.n), m.lower, m.upper)
+        b = np.clip(a + rng.normal(0.0, 0.05, m.n), m.lower, m.upper)
+        # (exact mesh distances cost ~0.1 s a pose: 25 samples; a move this short travels a few mm between them)
+        if min(min_distance(judge, a + s * (b - a)) for s in np.linspace(0.0, 1.0, 25)) > 0.005:
+            assert not verdict(a, b)
             found_good += 1
+            if found_good == 3:
+                break
     assert found_bad >= 1 and found_good >= 1
 
 
