@@ -268,6 +268,7 @@ class CollisionGuard(Node):
         if self._states_sub is not None and not self.params["keep_states"]:
             self.destroy_subscription(self._states_sub)  # from now on every command is checked against the last
             self._states_sub = None
+        return True
 
     def _refuse(self, reasons: list[str], stamp: Time | None) -> None:
         self.unsafe += 1

@@ -10,9 +10,9 @@ at the measured pose: a first command within the velocity limits of it is relaye
 its turn), a farther one is ramped to from the measured pose. While running, a measured pose farther than
 `tracking_tolerance_rad` from the last output (any joint) for longer than `tracking_timeout_s`, or no
 measured state for that long, is a stall (the robot does not follow: blocked, a collision with the world, a
-dead controller): the driver holds the last output, refuses commands and reports `stall` (ERROR) until the
-measured pose is back within `tracking_tolerance_rad` of the held one (the robot follows again; the next
-command is relayed or ramped to as after any hold) or `clear_stall()` is called (re-arm).
+dead controller): the driver latches the e-stop (`nodes/estop.py`: the whole chain holds, the driver its last
+output) and reports `stall` (ERROR); only an explicit re-arm takes commands again, from the held pose (a robot
+still not following stalls again after `tracking_timeout_s`).
 
 Open loop only with `open_loop: true` and an explicit `start_pose` (and no `state_topic`): the robot is
 assumed to stand at `start_pose`; the driver publishes it, then its own output, as `/joint_states`. Logged as
@@ -84,8 +84,7 @@ HOLD_SPACING = 0.5
 went out less than this many periods before (the next tick sends it)."""
 STATUS = {"no_state": "waiting for the measured joint states", "waiting": "waiting for the first command",
           "relay": "relaying", "catch_up": "ramping to the commands", "hold": "holding",
-          "ease": "watchdog: easing to the safe pose", "safe": "at the safe pose", "estop": "e-stop: holding",
-          "stall": "stall: the robot does not follow; holding"}
+          "ease": "watchdog: easing to the safe pose", "safe": "at the safe pose", "estop": "e-stop: holding"}
 
 
 class RobotDriver(Node):
@@ -111,10 +110,10 @@ class RobotDriver(Node):
             Param("start_pose", [], "open loop only (required there): the pose the robot is assumed to stand in "
                   "at start-up", kind="double_array", read_only=True),
             Param("tracking_tolerance_rad", 0.3, "a measured pose farther than this from the last output (any "
-                  "joint) for longer than tracking_timeout_s is a stall: hold and report", low=0.001, high=3.2,
+                  "joint) for longer than tracking_timeout_s is a stall: the e-stop latches", low=0.001, high=3.2,
                   read_only=True),
             Param("tracking_timeout_s", 0.5, "how long the measured pose may stay beyond tracking_tolerance_rad "
-                  "(or the measured states stay away) before the driver holds and reports a stall [s]", low=0.01,
+                  "(or the measured states stay away) before the driver latches the e-stop as a stall [s]", low=0.01,
                   high=60.0, read_only=True),
             Param("watchdog_s", 0.1, "hold the last output when no valid command came for this long [s]",
                   low=0.001, high=60.0, read_only=True),
@@ -255,9 +254,6 @@ class RobotDriver(Node):
             self._stale = q  # (the guard's hold of the e-stop)
             self.report.problem("estop", "e-stop is active: command ignored", level=OK)
             return
-        if self.state == "stall":
-            self.report.problem("stall", "the robot does not follow: command ignored (holding)", level=ERROR)
-            return
         now = time.monotonic()
         if self._stale is not None:  # after a re-arm: holds of the e-stop still on their way are not followed
             if np.array_equal(q, self._stale) and self.last_out is not None and not np.array_equal(q, self.last_out):
@@ -315,7 +311,7 @@ class RobotDriver(Node):
         """A waiting command's turn: relay the waiting commands in order as the velocity gate passes them; one
         that would wait longer than `pace_max_s` is ramped to (with the ones after it)."""
         self.wake_late_max = max(self.wake_late_max, time.monotonic() - self._wake_at)
-        while len(self.pacer) and self.state not in ("estop", "stall"):
+        while len(self.pacer) and self.state != "estop":
             newest = self.pacer.newest
             verdict, q, reasons, _ = self.pacer.next(time.monotonic())
             if verdict == WAIT:
@@ -374,30 +370,19 @@ class RobotDriver(Node):
         error = float(np.max(np.abs(q - self.last_out)))
         if not error > self.params["tracking_tolerance_rad"]:
             self._far_since = None
-            if self.state == "stall":
-                self.state = "hold"
-                self.get_logger().info(f"the robot follows again ({error:.3f} rad from the held pose)")
-                self.report.status(OK, "the robot follows again: taking commands", {"tracking_error_rad": error})
             return
         if self._far_since is None:
             self._far_since = now
-        elif now - self._far_since > self.params["tracking_timeout_s"] and self.state != "stall":
+        elif now - self._far_since > self.params["tracking_timeout_s"] and not self.estop:
             self._stall(f"the measured pose is {error:.3f} rad from the commanded one (at most "
                         f"{self.params['tracking_tolerance_rad']:g}) for {now - self._far_since:.2f} s")
 
     def _stall(self, reason: str) -> None:
-        self.state, self.goal, self.limiter = "stall", None, None
-        self.pacer.clear()
-        self.report.problem("stall", f"{reason}: holding the last output; commands are refused until the robot is "
-                            "back within tracking_tolerance_rad of it (or a re-arm)", level=ERROR)
-        self._hold()
-
-    def clear_stall(self) -> None:
-        """Leave a stall (the re-arm): the driver takes commands again from the held pose."""
-        if self.state == "stall":
-            self.state, self._far_since = "hold", None
-            self.last_cmd_t = time.monotonic()
-            self.get_logger().info("stall cleared")
+        """The robot does not follow: latch the e-stop (this node holds; `/lwl2/estop_state` stops the others)."""
+        self._far_since = None
+        self.report.problem("stall", f"{reason}: e-stop latched, holding the last output until a re-arm",
+                            level=ERROR)
+        self.latch.latch(f"stall: {reason}")
 
     # ------------------------------------------------------------------ output
     def _start_pose(self) -> np.ndarray:
@@ -429,7 +414,7 @@ class RobotDriver(Node):
             if self.measured is None:
                 return  # nothing is sent before the measured states
             stale = now - self.measured_t
-            if self.last_out is not None and stale > p["tracking_timeout_s"] and self.state != "stall":
+            if self.last_out is not None and stale > p["tracking_timeout_s"] and not self.estop:
                 self._stall(f"no measured joint state on {p['state_topic']} for {stale:.2f} s")
         if self.last_out is None:
             if self.assumed is not None and self.state_pub is not None and self.state != "catch_up":
@@ -438,7 +423,7 @@ class RobotDriver(Node):
             if self.state != "catch_up":
                 return
         silence = now - self.last_cmd_t
-        if self.state in ("estop", "stall"):
+        if self.state == "estop":
             self._hold()
             return
         ref = self.last_out if self.last_out is not None else self._start_pose()
@@ -524,7 +509,7 @@ class RobotDriver(Node):
         if self.measured is not None and self.last_out is not None:
             values["tracking_error_rad"] = float(np.max(np.abs(self.measured - self.last_out)))
         values.update({f"rejected_{k}": n for k, n in self.report.counts.items()})
-        if self.state == "stall" or self.open_loop:
+        if self.open_loop or (self.estop and self.latch.why.startswith("stall")):
             level = ERROR
         else:
             level = OK if self.state in ("relay", "catch_up", "waiting") else WARN

@@ -85,7 +85,7 @@ def _wider_theo(tmp_path, margin_m: float):
 
 
 def test_model_verify_signs_refuses_and_drops(tiny_model, tmp_path, capsys):
-    """`lwl2 model verify`: a folder for the current safety model passes (and stays signed); for a robot with a 40 mm
+    """`lwl2 model verify`: a folder for the current safety model passes (and stays signed); for a robot with a 20 mm
     margin the bank's closer poses fail: exit 1 with the counts and nothing changed, the folder still refused there;
     `--drop-infeasible` removes them and signs, after which the folder loads for that robot and not for the old one."""
     from lwl2_ros.core.kinematics import RobotKinematics
@@ -100,7 +100,7 @@ def test_model_verify_signs_refuses_and_drops(tiny_model, tmp_path, capsys):
     ok = last_json(capsys)
     assert ok["ok"] and ok["signed"] and ok["was_current"] and ok["graph_nodes"] == 60 and ok["bank_poses"] > 300
 
-    robot = _wider_theo(tmp_path, 0.04)
+    robot = _wider_theo(tmp_path, 0.02)
     with pytest.raises(ModelArtifactError, match="another safety model .*collision section.*lwl2 model verify"):
         load_model_folder(folder, RobotKinematics(str(robot)))
     before = (folder / "manifest.json").read_text()

@@ -54,10 +54,10 @@ def test_digest_is_stable_and_each_part_changes_it(robot_copy):
     (robot_copy / "lwl2").mkdir()
     (robot_copy / "lwl2" / "manifest.json").write_text("{}")
     assert safety_model(RobotKinematics(str(robot_copy)))["digest"] == slower["digest"]
-    (robot_copy / "meshes").mkdir()
-    (robot_copy / "meshes" / "hand.stl").write_bytes(b"solid hand")  # any other file of the folder does
+    (robot_copy / "extra").mkdir()
+    (robot_copy / "extra" / "hand.stl").write_bytes(b"solid hand")  # any other file of the folder does
     with_mesh = safety_model(RobotKinematics(str(robot_copy)))
-    assert changed_parts(slower, with_mesh) == ["other files of the robot folder (meshes/hand.stl)"]
+    assert changed_parts(slower, with_mesh) == ["other files of the robot folder (extra/hand.stl)"]
 
 
 def test_every_mesh_the_urdf_names_is_found_and_hashed(tmp_path):

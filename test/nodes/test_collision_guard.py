@@ -137,9 +137,9 @@ def _record_forwards(guard) -> list[float]:
     times: list[float] = []
     forward = guard._forward
 
-    def recording(raw, q, now):
+    def recording(raw, q, now, *rest):
         times.append(now)
-        forward(raw, q, now)
+        return forward(raw, q, now, *rest)
 
     guard._forward = recording
     return times
@@ -596,3 +596,34 @@ def test_safety_parameters_are_read_only(ros):
     refused = assert_safety_parameters_read_only(ros, guard, WRITABLE)
     assert {"robot", "control_period_s", "velocity_scale", "jitter_s", "max_step_periods", "pace_max_s",
             "require_joint_states", "start_tolerance_rad", "republish_on_reject", "keep_states"} <= set(refused)
+
+
+def _crossing_step(guard, limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """Feasible q0, q1 at most `limit` rad apart per joint whose straight motion passes through a capsule collision
+    (the numpy segment reference at t = 1/4, 1/2, 3/4), seeded."""
+    kin, caps, checker = guard.models.kin, guard.models.caps, guard.models.checker
+    rng = np.random.default_rng(11)
+    for q0 in kin.random_poses(20000, rng):
+        if not checker.is_feasible(q0):
+            continue
+        q1 = kin.clip(q0 + rng.uniform(-limit, limit, kin.n))
+        if checker.is_feasible(q1) and any(caps.reference_distances(q0 + t * (q1 - q0)).min() < 0.0
+                                           for t in (0.25, 0.5, 0.75)):
+            return q0, q1
+    raise AssertionError("no crossing step found")
+
+
+def test_a_command_whose_motion_passes_through_a_collision_is_refused(ros):
+    """Two feasible commands one (long, 0.1 s) control period apart, within the velocity limits, whose straight
+    motion between them crosses a collision: the second is refused (`swept`) and the guard holds the first."""
+    rig = Rig(ros, np.zeros(13), control_period_s=0.1, start_tolerance_rad=1.0)
+    q0, q1 = _crossing_step(rig.guard, float(rig.step.min()))
+    rig.states.publish(rig.guard.joints.msg(q0))
+    assert ros.spin_until(lambda: np.allclose(rig.guard.measured, q0))
+    rig.send(q0)
+    assert len(rig.out) == 1 and np.allclose(rig.out[0].position, q0)
+    ros.spin_for(0.15)
+    rig.send(q1, wait_out=False)
+    assert all(not np.allclose(m.position, q1) for m in rig.out)
+    assert rig.guard.report.counts["swept"] >= 1 and "swept: capsules" in diagnostics_text(rig.diags)
+    assert all(np.allclose(m.position, q0) for m in rig.out)  # (holds of the first)

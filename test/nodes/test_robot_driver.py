@@ -303,7 +303,7 @@ def test_nothing_is_sent_before_measured_states_then_the_first_output_starts_the
     step = kin.velocity_limit * driver.period
     assert np.all(np.abs(q[0] - standing) <= step + 1e-9)  # the first output: within a step of the robot
     assert np.all(np.abs(np.diff(q, axis=0)) <= step + 1e-9)  # and a ramp from there
-    assert driver.state != "stall"
+    assert not driver.estop  # (no stall)
 
 
 def test_the_first_output_starts_at_a_simulated_robots_pose(ros):
@@ -330,13 +330,13 @@ def test_the_first_output_starts_at_a_simulated_robots_pose(ros):
     first = np.array(out[0].position)
     assert np.all(np.abs(first - measured) <= step + 1e-6)
     assert ros.spin_until(lambda: np.max(np.abs(sim.positions()[:13] - target)) < 0.02, timeout=5.0)
-    assert driver.state != "stall"
+    assert not driver.estop  # (no stall)
 
 
 def test_a_robot_that_stops_following_is_a_stall(ros):
-    """The commands move on while the measured pose stays behind: after tracking_timeout_s the driver holds the
-    last output, refuses commands and reports `stall` (ERROR); when the robot reaches the held pose it takes
-    commands again. A robot that falls silent is a stall too."""
+    """The commands move on while the measured pose stays behind: after tracking_timeout_s the driver latches the
+    e-stop, holds the last output, refuses commands and reports `stall` (ERROR); a robot back at the held pose
+    changes nothing until a re-arm, then it takes commands again. A robot that falls silent is a stall too."""
     kin_q = np.zeros(13)
     driver, robot, out, diags = closed_loop(ros, kin_q, tracking_tolerance_rad=0.05, tracking_timeout_s=0.2,
                                             watchdog_s=2.0)
@@ -350,9 +350,9 @@ def test_a_robot_that_stops_following_is_a_stall(ros):
         q[4] += 0.5 * step[4]
         cmd.publish(driver.joints.msg(q))
         ros.spin_for(driver.period)
-        if driver.state == "stall":
+        if driver.estop:
             break
-    assert ros.spin_until(lambda: driver.state == "stall", timeout=2.0)
+    assert ros.spin_until(lambda: driver.estop and driver.latch.why.startswith("stall"), timeout=2.0)
     assert ros.spin_until(lambda: errors(diags, "stall"))
     held = driver.last_out.copy()
     ros.spin_for(0.05)
@@ -366,13 +366,17 @@ def test_a_robot_that_stops_following_is_a_stall(ros):
     later = out[n:]
     assert len(later) >= 5 and all(np.array_equal(m.position, held) and not any(m.velocity) for _, m in later)
     assert max(t for t, _ in later) - min(t for t, _ in later) > 0.05  # holds every period, fresh
-    robot.q = held.copy()  # the robot reaches the held pose: it follows again
-    assert ros.spin_until(lambda: driver.state != "stall")
+    robot.q = held.copy()  # the robot reaches the held pose: still latched, nothing moves before a re-arm
+    ros.spin_for(0.3)
     cmd.publish(driver.joints.msg(held + 0.2 * step))
-    assert ros.spin_until(lambda: np.allclose(out[-1][1].position, held + 0.2 * step))
+    ros.spin_for(0.1)
+    assert driver.estop and np.array_equal(out[-1][1].position, held)
+    assert driver.latch.rearm("test")[0] and not driver.estop
+    cmd.publish(driver.joints.msg(held + 0.3 * step))  # (not the command of the e-stop: that one is not followed)
+    assert ros.spin_until(lambda: np.allclose(out[-1][1].position, held + 0.3 * step))
 
     robot.follow, robot.alive = True, False  # falls silent
-    assert ros.spin_until(lambda: driver.state == "stall", timeout=2.0)
+    assert ros.spin_until(lambda: driver.estop, timeout=2.0)
     assert ros.spin_until(lambda: any("no measured joint state" in m for m in errors(diags, "stall")))
 
 
@@ -497,3 +501,25 @@ def test_safety_parameters_are_read_only(ros):
             "tracking_tolerance_rad", "tracking_timeout_s", "velocity_scale", "catch_up_velocity_scale",
             "ease_velocity_scale", "acceleration", "jitter_s", "pace_max_s", "max_step_periods", "safe_pose",
             "control_period_s", "trajectory_time_s"} <= set(refused)
+
+
+def test_an_output_whose_motion_passes_through_a_collision_is_refused(ros):
+    """A robot at q0 and a command q1 one (long, 0.1 s) period of motion away, feasible, within the velocity
+    limits, whose straight motion from q0 crosses a collision: never sent (`swept`), the driver holds q0."""
+    from test_collision_guard import _crossing_step
+
+    driver, robot, out, diags = closed_loop(ros, np.zeros(13), control_period_s=0.1, watchdog_s=5.0)
+    kin = driver.models.kin
+    q0, q1 = _crossing_step(driver, float((kin.velocity_limit * driver.period).min()))
+    robot.q = q0.copy()
+    cmd = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(cmd) and ros.spin_until(lambda: driver.measured is not None and
+                                                    np.allclose(driver.measured, q0))
+    cmd.publish(driver.joints.msg(q0))
+    assert ros.spin_until(lambda: out and np.allclose(out[-1][1].position, q0))
+    ros.spin_for(0.15)
+    cmd.publish(driver.joints.msg(q1))
+    assert ros.spin_until(lambda: driver.report.counts["swept"] >= 1)
+    ros.spin_for(0.3)
+    assert all(not np.allclose(m.position, q1) for _, m in out)
+    assert np.allclose(out[-1][1].position, q0) and "swept: capsules" in diagnostics_text(diags)
