@@ -159,7 +159,7 @@ class CollisionGuard(Node):
         self.received = self.forwarded = self.rejected = self.holds = 0
         self.paced = 0  # commands that waited for their turn
         self._waited: list[float] = []  # how long they waited [s], since the last status
-        self._last_hold = -math.inf  # steady time of the last hold
+        self._last_out = -math.inf  # steady time of the last message out, forwarded command or hold
         self._hold_due = False  # a hold waits for the control period to pass since the last one
         self._hold_always = False  # ... and goes out whatever `republish_on_reject` says (e-stop)
         self._hold_stamp: Time | None = None  # the refused command's stamp, for the notice
@@ -261,7 +261,8 @@ class CollisionGuard(Node):
                 self._refuse([self.swept.why(start, q, d0, clearance)], stamp)
                 return False
         self.pub.publish(raw)  # the planner's message as it is: same names, stamp, position, velocity
-        self.gate.accept(q, max(now, time.monotonic()))
+        self._last_out = time.monotonic()
+        self.gate.accept(q, max(now, self._last_out))
         self._hold_due = False  # a newer command supersedes a hold still due
         self._clearance = clearance
         self.forwarded += 1
@@ -295,7 +296,7 @@ class CollisionGuard(Node):
                 continue
             self._refuse([f"waited {waited * 1e3:.0f} ms for its turn", *reasons], stamp)
             break
-        if self._hold_due and now - self._last_hold >= self.period:
+        if self._hold_due and now - self._last_out >= self.period:
             self._send_hold(now)
         self._wake_up()
 
@@ -305,7 +306,7 @@ class CollisionGuard(Node):
             self.destroy_timer(self._wake)
             self._wake = None
         now = time.monotonic()
-        due = [t for t in (self.pacer.due(now), self._last_hold + self.period if self._hold_due else None)
+        due = [t for t in (self.pacer.due(now), self._last_out + self.period if self._hold_due else None)
                if t is not None]
         if due:
             self._wake_at = max(min(due), now)
@@ -348,11 +349,12 @@ class CollisionGuard(Node):
 
     # ------------------------------------------------------------------ holds
     def _request_hold(self, now: float, stamp: Time | None, always: bool = False) -> None:
-        """A hold now, or when one control period has passed since the last one (`always`: whatever
+        """A hold now, or when one control period has passed since the last message out (a forwarded command or a
+        hold; one forwarded meanwhile supersedes it), so refusals never add to the control rate (`always`: whatever
         `republish_on_reject` says)."""
         self._hold_stamp = stamp
         self._hold_always = self._hold_always or always
-        if now - self._last_hold >= self.period:
+        if now - self._last_out >= self.period:
             self._send_hold(now)
         elif not self._hold_due:
             self._hold_due = True
@@ -361,14 +363,14 @@ class CollisionGuard(Node):
     def _send_hold(self, now: float) -> None:
         """The hold: a fresh JointState of the held pose (zero velocity, stamped now) on /joint_commands, part of
         the stream the velocity gate judges; and the notice for the planner."""
-        self._hold_due, self._last_hold = False, now
+        self._hold_due, self._last_out = False, now
         always, self._hold_always = self._hold_always, False
         q = self.gate.q
         if q is not None and (always or self.params["republish_on_reject"]):
             hold = self.joints.cdr(q, self._zeros, stamp=self.get_clock().now().to_msg())
             self.pub.publish(hold)
-            self._last_hold = time.monotonic()  # (once it went out: the next one a full period after it)
-            self.gate.accept(q, self._last_hold)
+            self._last_out = time.monotonic()  # (once it went out: the next one a full period after it)
+            self.gate.accept(q, self._last_out)
             self.holds += 1
         # the hold notice: where the robot was told to stay (nothing when nothing was forwarded yet)
         stamp = self._hold_stamp

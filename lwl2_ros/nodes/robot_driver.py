@@ -82,6 +82,9 @@ DISAGREEMENT = "the verdicts disagree: the fast one refuses the pose, the full r
 HOLD_SPACING = 0.5
 """Holds come from the control-period timer, one per tick; an immediate one (e-stop, stall) is left out when one
 went out less than this many periods before (the next tick sends it)."""
+RELAY_SPACING = 0.9
+"""A hold is left out when a relayed command went out less than this many periods before: refusals between the
+commands of a stream add no output (the stream's own rate stays the output's)."""
 STATUS = {"no_state": "waiting for the measured joint states", "waiting": "waiting for the first command",
           "relay": "relaying", "catch_up": "ramping to the commands", "hold": "holding",
           "ease": "watchdog: easing to the safe pose", "safe": "at the safe pose", "estop": "e-stop: holding"}
@@ -186,6 +189,7 @@ class RobotDriver(Node):
         self._far_since: float | None = None  # since when the measured pose is beyond the tracking tolerance
         self._hold_due = False  # a refused command: hold in the next period
         self._last_hold = -1e9  # when the last hold went out (steady clock)
+        self._last_relayed = -1e9  # when the last relayed command went out (steady clock)
         self.assumed: np.ndarray | None = None  # open loop: where the robot is assumed to stand
         if self.open_loop:
             self.assumed = np.asarray(p["start_pose"], dtype=float)
@@ -452,8 +456,11 @@ class RobotDriver(Node):
     def _hold(self) -> None:
         """A fresh output of the held pose (zero velocity, stamped now), at most one per control period;
         nothing before the first output."""
-        if time.monotonic() - self._last_hold < HOLD_SPACING * self.period:
+        now = time.monotonic()
+        if now - self._last_hold < HOLD_SPACING * self.period:
             return  # one went out just now: the robot holds already (the next tick sends the next)
+        if now - self._last_relayed < RELAY_SPACING * self.period:
+            return  # a relayed command went out within this period: the robot has its command (no extra output)
         self._hold_due = False
         if self.last_out is not None and self._output(self.last_out, hold=True):
             self._last_hold = time.monotonic()
@@ -496,6 +503,7 @@ class RobotDriver(Node):
         self.last_out = np.array(q, dtype=float)
         if relayed:
             self.relayed += 1
+            self._last_relayed = time.monotonic()
             self._hold_due = False
         elif not hold:
             self.generated += 1
