@@ -218,6 +218,8 @@ class TransitionPlanner(Node):
             return
         self.measured = q
         if self.estop:
+            if self.stream is None:
+                self._start(q)  # started (a node restarted during an e-stop), held where the robot stands
             self._hold_at_robot(q)
             return
         # before the first command, and when the guard had nothing to hold: start from the robot's pose, so
