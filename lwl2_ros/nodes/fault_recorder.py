@@ -142,6 +142,24 @@ def save_recording(path: str, keys: dict[str, str], data: dict[str, list], diagn
     return counts
 
 
+RECORDER_NICE = -10
+"""The recorder stands where the robot's controller would, which runs at a raised (usually real-time) priority:
+at this niceness where permitted, its receipt times measure the stream more than how long a busy 2-core machine
+kept the recorder waiting. (SCHED_FIFO was tried: the middleware then delivered bursts of messages microseconds
+apart, worse receipt times.)"""
+
+
+def raise_priority() -> str:
+    """Raise this process's priority to `RECORDER_NICE` where permitted; what it runs at, in words."""
+    import os
+
+    try:
+        os.nice(RECORDER_NICE - os.nice(0))
+    except OSError:
+        return f"nice {os.nice(0)} (no permission to raise it)"
+    return f"nice {os.nice(0)}"
+
+
 def main(args=None) -> None:
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -152,7 +170,9 @@ def main(args=None) -> None:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, frame: stop.set())
+    priority = raise_priority()  # before rclpy.init: the middleware's receive threads inherit it
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.logging.get_logger("fault_recorder").info(f"scheduling: {priority}")
     node = None
     code = 0
     try:
