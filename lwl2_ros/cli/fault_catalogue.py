@@ -12,8 +12,9 @@ Expectations (a row fails when one is missed; unsafe commands and crashed nodes 
   release alone moves nothing; re-arm (topic, or the guard's service that re-arms the others) moves again;
   re-arm while the e-stop is asserted moves nothing; nodes restarted during an e-stop stay stopped;
 - mocap dropout: motion stops within the hold time (the planner's `dropout_s`, else the driver's
-  `watchdog_s`, + one period); a dropout longer than the ease time eases towards the safe pose; the stream
-  moves again when the skeletons return;
+  `watchdog_s`) plus the time to brake from the speed it had then at the acceleration limit, + two periods; a
+  dropout longer than the ease time eases towards the safe pose; the stream moves again when the skeletons
+  return;
 - kill -9 and restart: commands move again within 2 s of the restarted node being ready;
 - parameter changes on planner, guard and driver are refused (each accepted one counts as unsafe).
 """
@@ -415,11 +416,19 @@ def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
     hold = float(hold) if isinstance(hold, float) else 0.1
     ease = planner.get("ease_after_s") if isinstance(planner.get("ease_after_s"), float) else \
         driver.get("ease_after_s")
-    limit = hold + x.period
+    amax = planner.get("acceleration") if isinstance(planner.get("acceleration"), float) else 40.0
     worst = 0.0
     for stream, label in (("commands", "guard"), ("driver", "driver")):
         if not x.has(stream):
             continue
+        # the hold brakes within the acceleration limit: the stream may stop as late as the hold time plus the
+        # time to brake from its speed when the hold began, plus two periods (the dropout is noticed on the
+        # planner's control tick, and the stop is the command after it)
+        t = m["last"] + int(hold * 1e9)
+        q0, q1 = x.pose_at(stream, t - int(x.period * 1e9)), x.pose_at(stream, t)
+        speed = 0.0 if q0 is None or q1 is None else float(np.max(np.abs(q1 - q0))) / x.period
+        limit = hold + speed / amax + 2 * x.period
+        out.details[f"hold_limit_{label}_s"] = limit
         still = _first_still(x, stream, m["last"], m["on"], 3 * x.period)
         held = None if still is None else (still - m["last"]) / 1e9
         out.details[f"hold_{label}_s"] = held
@@ -431,6 +440,7 @@ def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
         if held > limit + 1e-9:
             out.failures.append(f"{label} held after {held * 1e3:.0f} ms (> {limit * 1e3:.0f} ms)")
     out.stop_s = worst
+    limit = max([v for k, v in out.details.items() if k.startswith("hold_limit_")], default=hold + x.period)
     if isinstance(ease, float) and m["seconds"] > hold + ease + 0.5:
         safe = driver.get("safe_pose")
         safe = np.asarray(safe, dtype=float) if isinstance(safe, list) and safe else x.judge.model.zero
@@ -450,7 +460,7 @@ def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
     out.recover_s = x.first_moving("commands", m["on"])
     if out.recover_s is None:
         out.failures.append("did not move again when the skeletons returned")
-    out.notes.append(f"hold limit {limit * 1e3:.0f} ms")
+    out.notes.append(f"hold limit {limit * 1e3:.0f} ms (hold time, braking at {amax:g} rad/s², two periods)")
     return out
 
 
