@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -38,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="skeleton rate [Hz] (default 120 for the faults, 240 for --soak)")
     parser.add_argument("--clip", default="humanoid3d_punch", help="clip of the skeleton stream")
     parser.add_argument("--log-dir", type=Path, default=None,
-                        help="folder of the process logs and recordings (default: a temporary one, kept)")
+                        help="folder of the process logs and recordings (default lwl2_out/bench_faults/<time>)")
     parser.add_argument("--list", action="store_true", help="list the catalogue and exit")
     parser.add_argument("--record-inputs", action="store_true",
                         help="also record /lwl2/planned and the skeletons' stamps (a closer look; more load on the "
@@ -233,7 +232,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--soak must be > 0 minutes, got {args.soak}")
     speed = [speed_ref_us()]
     started = time.monotonic()
-    log_root = args.log_dir or Path(tempfile.mkdtemp(prefix="lwl2_bench_faults_"))
+    log_root = args.log_dir or Path("lwl2_out") / "bench_faults" / time.strftime("%Y%m%d-%H%M%S")
     log_root.mkdir(parents=True, exist_ok=True)
     campaign = Campaign(args, log_root, out)
     if args.soak is not None:

@@ -50,7 +50,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from lwl2_ros.core.command_stream import CommandLimiter
 from lwl2_ros.core.limits import LIMIT_TOLERANCE
 from lwl2_ros.core.swept import SweptChecker
-from lwl2_ros.core.velocity_gate import GO, WAIT, Pacer, VelocityGate
+from lwl2_ros.core.velocity_gate import GO, REFUSE, WAIT, Pacer, VelocityGate
 
 from .common import (
     COMMANDS,
@@ -274,6 +274,9 @@ class RobotDriver(Node):
         if self.last_out is None and not len(self.pacer) and not self.open_loop:
             self.gate.reset(self.measured, now)  # the first output starts where the robot stands
         verdict, why = self.pacer.offer(q, q, now)
+        if verdict == REFUSE and (near := self._toward(q)) is not None:
+            q = near  # just beyond one step: followed at the limits, not ramped to
+            verdict, why = self.pacer.offer(q, q, now)
         if verdict == GO:
             self._relay(q)
         elif verdict == WAIT:
@@ -281,6 +284,21 @@ class RobotDriver(Node):
                 self._wake_up()
         else:
             self._catch_up(q, why)
+
+    def _toward(self, q: np.ndarray) -> np.ndarray | None:
+        """(n,) the pose one step at the velocity limits from the last output on the way to q, when q lies beyond
+        one step but within two (the commands run a little ahead of the output: the measured pose the chain
+        started from, receipt jitter), if that pose is safe; None otherwise. Followed so, the output stays within
+        the limits and keeps up with a stream at full speed, where the ramp (`catch_up_velocity_scale`) would fall
+        further behind with every command."""
+        if self.last_out is None or len(self.pacer):
+            return None
+        step = q - self.last_out  # (n,)
+        ratio = float(np.max(np.abs(step) / (self.gate.vmax * self.period)))
+        if not 1.0 < ratio <= 2.0:
+            return None
+        near = self.last_out + step / ratio
+        return None if self._safe(near) else near
 
     def _refused(self, kind: str, message: str, level: bytes = WARN) -> None:
         """A refused command: say why; hold in the next period (fresh, zero velocity)."""

@@ -523,3 +523,30 @@ def test_an_output_whose_motion_passes_through_a_collision_is_refused(ros):
     ros.spin_for(0.3)
     assert all(not np.allclose(m.position, q1) for _, m in out)
     assert np.allclose(out[-1][1].position, q0) and "swept: capsules" in diagnostics_text(diags)
+
+
+def test_a_full_speed_stream_a_little_ahead_is_followed_not_ramped_behind(ros):
+    """Commands at the velocity limit on one joint, starting a little more than one step from the robot (the
+    chain planned from a measured pose a few mrad off the output): the driver follows at the limits, its lag stays
+    that small, never a ramp that falls further behind with every command."""
+    driver, robot, out, diags = closed_loop(ros, np.zeros(13), watchdog_s=5.0)
+    kin = driver.models.kin
+    step = kin.velocity_limit * driver.period
+    cmd = ros.publisher(JointState, "/joint_commands")
+    q = kin.neutral()
+    assert ros.wait_matched(cmd) and ros.spin_until(lambda: driver.measured is not None)
+    cmd.publish(driver.joints.msg(q))
+    assert ros.spin_until(lambda: out and np.allclose(out[-1][1].position, q))
+    q = q.copy()
+    q[4] += 0.004  # a few mrad ahead of the output
+    for _ in range(20):  # 0.16 s at the limit (to 1.04 rad, inside the joint's limits)
+        q = q.copy()
+        q[4] += step[4]
+        cmd.publish(driver.joints.msg(q))
+        ros.spin_for(driver.period)
+    ros.spin_for(0.05)
+    lag = abs(q[4] - out[-1][1].position[4])
+    assert lag <= 2 * step[4], f"the output fell {lag:.3f} rad behind"
+    assert driver.report.counts["catch_up"] == 0
+    for (t1, m1), (t2, m2) in zip(out, out[1:]):  # within the limits all along
+        assert abs(m2.position[4] - m1.position[4]) <= step[4] + 1e-9
