@@ -548,5 +548,5 @@ def test_a_full_speed_stream_a_little_ahead_is_followed_not_ramped_behind(ros):
     lag = abs(q[4] - out[-1][1].position[4])
     assert lag <= 2 * step[4], f"the output fell {lag:.3f} rad behind"
     assert driver.report.counts["catch_up"] == 0
-    for (t1, m1), (t2, m2) in zip(out, out[1:]):  # within the limits all along
+    for (_t1, m1), (_t2, m2) in zip(out, out[1:]):  # within the limits all along
         assert abs(m2.position[4] - m1.position[4]) <= step[4] + 1e-9
