@@ -193,20 +193,15 @@ class CollisionGuard(Node):
             self.report.problem("bad_state", f"{STATES}: {err}: ignored")
 
     def _on_estop(self, latched: bool) -> None:
-        """The e-stop latch closed (nothing that waits goes out; a fresh hold every period; listen to
-        /joint_states) or was re-armed: the robot may stand elsewhere than the last forwarded command (commands the
-        driver dropped under the e-stop, a robot moved by hand), so the next command is checked against
-        /joint_states, as a first one."""
+        """The e-stop latch closed (nothing that waits goes out; a fresh hold every period) or was re-armed. The
+        velocity gate keeps its last output: after the re-arm the stream goes on from the pose the guard held, so
+        what it forwards never jumps (the planner re-plans from the guard's held command, its hold notices)."""
         self.estop = latched
         if latched:
             self._flush()
             self._request_hold(time.monotonic(), None, always=True)
-            self.measured = None  # only states that come during the e-stop
-            if self._states_sub is None:
-                self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
         else:
             self._hold_due = self._hold_always = False
-            self.gate.reset()
 
     def _on_planned(self, raw: bytes) -> None:
         t0 = time.perf_counter()

@@ -358,7 +358,7 @@ class RobotDriver(Node):
     def _on_estop(self, latched: bool) -> None:
         """The e-stop latch closed (hold the last output at once, fresh) or was re-armed (hold until a command; the
         last command of the e-stop, the guard's hold, may still be on its way after the re-arm: it is not
-        followed, the guard starts again from where the robot is)."""
+        followed; the guard and the planner go on from the guard's held command)."""
         self.estop = latched
         if latched:
             self._stale = None

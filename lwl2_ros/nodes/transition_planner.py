@@ -359,11 +359,13 @@ class TransitionPlanner(Node):
             self.last_sent = clipped.copy()
 
     def _rearm_pose(self) -> tuple[np.ndarray, str]:
-        """Where the robot stands after an e-stop: (pose, what it is)."""
-        if self._estop_state is not None:
-            return self._estop_state.copy(), STATES
+        """Where the stream goes on from after an e-stop: (pose, what it is). The collision guard's held command
+        first (the guard's output continues from it, never jumping), else the /joint_states of the e-stop, else
+        the last command."""
         if self._estop_hold is not None:
             return self._estop_hold.copy(), "the command the collision guard held"
+        if self._estop_state is not None:
+            return self._estop_state.copy(), STATES
         return self.stream.q.copy(), "the last command"
 
     def _on_guard_hold(self, msg: JointState) -> None:

@@ -193,20 +193,20 @@ def test_estop_by_every_way_stops_the_chain_until_a_rearm(ros, way):
     assert ros.spin_until(chain.released, timeout=3.0)
     n_guard, n_driver = len(chain.guard_log.log), len(chain.driver_log.log)
     ros.spin_for(0.5)
-    # nothing moves: the driver keeps its output; the guard's commands are the robot's pose (the driver's held
-    # output, where the planner and the guard start again), or its own held one before that (it differs by the
-    # commands the driver dropped under the e-stop, at most a step)
+    # nothing moves: the driver keeps its output; the guard's commands are its own held one (where the planner
+    # and the guard go on from) or the robot's pose (the driver's held output: they differ by the commands the
+    # driver dropped under the e-stop, at most a step)
     assert len(chain.guard_log.log) > n_guard + 20 and len(chain.driver_log.log) > n_driver + 20  # holds go on
     assert not moving(chain.driver_log.log[n_driver - 1:])
     after = [np.array(e[1].position) for e in chain.guard_log.log[n_guard:]]
     assert all(np.array_equal(q, held_driver) or np.array_equal(q, held_guard) for q in after)
-    assert np.array_equal(after[-1], held_driver) and np.max(np.abs(held_guard - held_driver)) <= \
+    assert np.array_equal(after[-1], held_guard) and np.max(np.abs(held_guard - held_driver)) <= \
         np.max(kin.velocity_limit * period) + 1e-9
 
     chain.t0 -= 0.5  # the swing goes on from elsewhere: a new target away from the held pose
     n_guard, n_driver = len(chain.guard_log.log), len(chain.driver_log.log)
     chain.run_until_moving()
-    assert_ramped(chain.guard_log.log[n_guard:], kin, period, held_driver)
+    assert_ramped(chain.guard_log.log[n_guard:], kin, period, held_guard)
     assert_ramped(chain.driver_log.log[n_driver:], kin, period, held_driver)
     checker = chain.guard.models.checker
     assert all(checker.is_feasible(np.array(e[1].position)) for e in chain.guard_log.log)

@@ -152,8 +152,8 @@ def test_estop_holds_within_one_period_and_only_a_rearm_restarts(ros, judge):
 
 @pytest.mark.parametrize("where", ["guard_hold", "joint_states"])
 def test_after_a_rearm_it_stands_where_the_robot_is(ros, judge, where):
-    """After the re-arm the planner stands at the /joint_states that came during the e-stop, else at the
-    command the collision guard held during the e-stop (its notices); it moves again only with a new target,
+    """After the re-arm the planner stands at the command the collision guard held during the e-stop (its
+    notices), else at the /joint_states that came during the e-stop; it moves again only with a new target,
     ramping from there."""
     kin = judge.kin
     planner = start(ros, kin.neutral(), states_window_s=0.2)
