@@ -381,7 +381,8 @@ def _run_dropout(seconds: float):
     def run(c: Chain) -> dict:
         c.sleep(1.0)
         params = {}
-        for node, names in (("transition_planner", ["dropout_s", "ease_after_s"]),
+        planner = ["dropout_s", "ease_after_s", "acceleration", "ease_velocity_scale"]
+        for node, names in (("transition_planner", planner),
                             ("robot_driver", ["watchdog_s", "ease_after_s", "safe_pose"])):
             if node in c.nodes:
                 try:
@@ -408,6 +409,14 @@ def _first_still(x: ChainRecording, stream: str, a: int, b: int, gap_s: float) -
     return int(edges[gaps[0]]) if gaps.size else None
 
 
+def _eased(q0: np.ndarray, safe: np.ndarray, x: ChainRecording, seconds: float, scale: float) -> float:
+    """The distance to the safe pose (max over joints, rad) left after easing for `seconds` from q0 along the
+    straight line at `scale` x the velocity limits (all joints at the pace of the slowest, no ramp)."""
+    d = np.abs(q0 - safe)  # (n,)
+    duration = float(np.max(d / (scale * x.judge.model.velocity_limit)))
+    return float(np.max(d)) * max(0.0, 1.0 - seconds / duration) if duration > 0 else 0.0
+
+
 def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
     out = Outcome()
     planner = m["params"].get("transition_planner", {})
@@ -418,19 +427,27 @@ def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
         driver.get("ease_after_s")
     amax = planner.get("acceleration") if isinstance(planner.get("acceleration"), float) else 40.0
     worst = 0.0
+    # the planner's dropout clock starts at the last target it received: the receipt of the last /lwl2/target
+    # after the last skeleton (the retargeter's latency is not part of the hold), else the last skeleton's send
+    last = m["last"]
+    if x.has("target"):
+        t_target = x.streams["target"].t
+        after = t_target[(t_target >= m["last"]) & (t_target < m["on"])]
+        last = int(after.max()) if after.size else last
+    out.details["last_target_after_skeleton_s"] = (last - m["last"]) / 1e9
     for stream, label in (("commands", "guard"), ("driver", "driver")):
         if not x.has(stream):
             continue
         # the hold brakes within the acceleration limit: the stream may stop as late as the hold time plus the
         # time to brake from its speed when the hold began, plus two periods (the dropout is noticed on the
         # planner's control tick, and the stop is the command after it)
-        t = m["last"] + int(hold * 1e9)
+        t = last + int(hold * 1e9)
         q0, q1 = x.pose_at(stream, t - int(x.period * 1e9)), x.pose_at(stream, t)
         speed = 0.0 if q0 is None or q1 is None else float(np.max(np.abs(q1 - q0))) / x.period
         limit = hold + speed / amax + 2 * x.period
         out.details[f"hold_limit_{label}_s"] = limit
-        still = _first_still(x, stream, m["last"], m["on"], 3 * x.period)
-        held = None if still is None else (still - m["last"]) / 1e9
+        still = _first_still(x, stream, last, m["on"], 3 * x.period)
+        held = None if still is None else (still - last) / 1e9
         out.details[f"hold_{label}_s"] = held
         if held is None:
             out.failures.append(f"{label} never held still during the dropout")
@@ -442,25 +459,30 @@ def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
     out.stop_s = worst
     limit = max([v for k, v in out.details.items() if k.startswith("hold_limit_")], default=hold + x.period)
     if isinstance(ease, float) and m["seconds"] > hold + ease + 0.5:
+        t_ease = (m["on"] - last) / 1e9 - hold - ease  # [s] of easing before the skeletons came back
+        scale = planner.get("ease_velocity_scale")
+        scale = float(scale) if isinstance(scale, float) else 0.2
         safe = driver.get("safe_pose")
         safe = np.asarray(safe, dtype=float) if isinstance(safe, list) and safe else x.judge.model.zero
         parts = []
         for stream in ("commands", "driver"):
             if not x.has(stream):
                 continue
-            q0, q1 = x.pose_at(stream, m["last"] + int(limit * 1e9)), x.pose_at(stream, m["on"])
+            q0, q1 = x.pose_at(stream, last + int(limit * 1e9)), x.pose_at(stream, m["on"])
             if q0 is None or q1 is None:
                 continue
             d0, d1 = float(np.max(np.abs(q0 - safe))), float(np.max(np.abs(q1 - safe)))
             parts.append(f"{stream} {d0:.2f} → {d1:.2f} rad")
-            if stream == "commands" and not d1 < max(0.05, 0.5 * d0):
-                out.failures.append(f"did not ease to the safe pose in {m['seconds']:g} s")
+            if stream == "commands" and not d1 <= max(0.05, d0 - 0.5 * (d0 - _eased(q0, safe, x, t_ease, scale))):
+                out.failures.append(f"did not ease towards the safe pose in {t_ease:.1f} s of easing (at "
+                                    f"{scale:g} x the velocity limits: half the way expected at least)")
         out.notes.append(f"from the safe pose, at the hold → when the skeletons came back: {', '.join(parts)} "
                          f"(ease expected after {hold + ease:.1f} s)")
     out.recover_s = x.first_moving("commands", m["on"])
     if out.recover_s is None:
         out.failures.append("did not move again when the skeletons returned")
-    out.notes.append(f"hold limit {limit * 1e3:.0f} ms (hold time, braking at {amax:g} rad/s², two periods)")
+    out.notes.append(f"hold limit {limit * 1e3:.0f} ms after the last target (hold time, braking at {amax:g} "
+                     "rad/s², two periods)")
     return out
 
 

@@ -82,3 +82,24 @@ def test_catalogue_selection():
     assert {f.name for f in select("skeleton_nan")} == {"baseline_sim", "skeleton_nan"}
     with pytest.raises(ConfigError):
         select("no_such_fault")
+
+
+def test_the_ease_expected_of_a_dropout_row(judge):
+    """The ease the dropout row expects: along the straight line at ease_velocity_scale x the limits, all joints at
+    the pace of the slowest; from 1 rad away on one joint, at 0.2 x its limit, after half the time half the way."""
+    from types import SimpleNamespace
+
+    from lwl2_ros.cli.fault_catalogue import _eased
+
+    m = judge.model
+    x = SimpleNamespace(judge=judge)
+    safe = m.zero.copy()
+    q0 = safe.copy()
+    q0[0] += 1.0
+    duration = 1.0 / (0.2 * m.velocity_limit[0])
+    assert _eased(q0, safe, x, 0.0, 0.2) == pytest.approx(1.0)
+    assert _eased(q0, safe, x, duration / 2, 0.2) == pytest.approx(0.5)
+    assert _eased(q0, safe, x, 2 * duration, 0.2) == 0.0
+    q0[1] += 0.5 * m.velocity_limit[1] / m.velocity_limit[0]  # needs half as long
+    assert _eased(q0, safe, x, duration / 2, 0.2) == pytest.approx(0.5 * max(1.0, abs(q0[1] - safe[1])))
+    assert _eased(safe, safe, x, 1.0, 0.2) == 0.0
