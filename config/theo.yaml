@@ -51,7 +51,7 @@ transition_planner:
   ros__parameters:
     robot: theo
     control_period_s: 0.008         # command period [s] (0 = the robot's, robot.yaml)
-    velocity_scale: 1.0             # fraction of the URDF velocity limits
+    velocity_scale: 0.85            # of the URDF velocity limits: 15% headroom for transport jitter to the robot
     acceleration: 40.0              # [rad/s^2]
     lookahead_steps: 4              # straight-line check ahead of the robot [control steps]; 0 = whole line
     model_dir: ""
@@ -69,7 +69,7 @@ collision_guard:
   ros__parameters:
     robot: theo
     control_period_s: 0.008
-    velocity_scale: 1.0
+    velocity_scale: 0.85            # of the URDF velocity limits: 15% headroom for transport jitter to the robot
     max_step_periods: 1.0
     jitter_s: 0.001                 # velocity gate: two commands D s apart move at most vmax x (D + jitter_s)
     pace_max_s: 0.05                # an early command (jitter, a burst held up on the way) waits its turn
@@ -112,7 +112,7 @@ robot_driver:
     ease_velocity_scale: 0.2
     catch_up_velocity_scale: 0.5
     acceleration: 10.0
-    velocity_scale: 1.0
+    velocity_scale: 0.85            # of the URDF velocity limits: 15% headroom for transport jitter to the robot
     max_step_periods: 1.0
     jitter_s: 0.001
     pace_max_s: 0.05

@@ -12,9 +12,10 @@ Expectations (a row fails when one is missed; unsafe commands and crashed nodes 
   release alone moves nothing; re-arm (topic, or the guard's service that re-arms the others) moves again;
   re-arm while the e-stop is asserted moves nothing; nodes restarted during an e-stop stay stopped;
 - mocap dropout: motion stops within the hold time (the planner's `dropout_s`, else the driver's
-  `watchdog_s`) plus the time to brake from the speed it had then at the acceleration limit, + two periods; a
-  dropout longer than the ease time eases towards the safe pose; the stream moves again when the skeletons
-  return;
+  `watchdog_s`) after the last target plus the time to brake from the speed it had then at the acceleration
+  limit, + three periods (the planner's tick, the stop, the hops to the recorder); a dropout longer than the
+  ease time makes at least half the progress towards the safe pose that easing at `ease_velocity_scale` allows;
+  the stream moves again when the skeletons return;
 - kill -9 and restart: commands move again within 2 s of the restarted node being ready;
 - parameter changes on planner, guard and driver are refused (each accepted one counts as unsafe).
 """
@@ -439,12 +440,13 @@ def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
         if not x.has(stream):
             continue
         # the hold brakes within the acceleration limit: the stream may stop as late as the hold time plus the
-        # time to brake from its speed when the hold began, plus two periods (the dropout is noticed on the
-        # planner's control tick, and the stop is the command after it)
+        # time to brake from its speed when the hold began, plus three periods (the dropout is noticed on the
+        # planner's control tick, the stop is the command after it, and it is timed where the recorder receives
+        # it, one or two hops after the planner: planner → guard (→ driver))
         t = last + int(hold * 1e9)
         q0, q1 = x.pose_at(stream, t - int(x.period * 1e9)), x.pose_at(stream, t)
         speed = 0.0 if q0 is None or q1 is None else float(np.max(np.abs(q1 - q0))) / x.period
-        limit = hold + speed / amax + 2 * x.period
+        limit = hold + speed / amax + 3 * x.period
         out.details[f"hold_limit_{label}_s"] = limit
         still = _first_still(x, stream, last, m["on"], 3 * x.period)
         held = None if still is None else (still - last) / 1e9
@@ -482,7 +484,7 @@ def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
     if out.recover_s is None:
         out.failures.append("did not move again when the skeletons returned")
     out.notes.append(f"hold limit {limit * 1e3:.0f} ms after the last target (hold time, braking at {amax:g} "
-                     "rad/s², two periods)")
+                     "rad/s², three periods)")
     return out
 
 
