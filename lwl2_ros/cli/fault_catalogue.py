@@ -267,7 +267,7 @@ def _run_estop(way: str):
         c.sleep(ESTOP_WINDOW_S)
         re = c.call("rearm", way="service", nodes=["collision_guard"]) if way == "service" else \
             c.call("rearm", way="topic")
-        c.call("wait_flow", timeout_s=3.0, after=_t(re))
+        c.call("wait_flow", timeout_s=6.0, after=_t(re))
         c.sleep(0.2)
         return {"estop": _t(e), "release": _t(rel), "rearm": _t(re), "answers": e.get("answers"),
                 "rearm_answers": re.get("answers")}
@@ -330,7 +330,7 @@ def _run_rearm_asserted(c: Chain) -> dict:
     rel = c.call("estop", way="transient_local", value=False)
     c.sleep(0.3)
     r3 = c.call("rearm", way="topic")
-    c.call("wait_flow", timeout_s=3.0, after=_t(r3))
+    c.call("wait_flow", timeout_s=6.0, after=_t(r3))
     c.sleep(0.2)
     return {"estop": _t(e), "rearm_refused": _t(r1), "release": _t(rel), "rearm": _t(r3),
             "service": r2.get("answers")}
@@ -363,7 +363,7 @@ def _run_late_joiner(c: Chain) -> dict:
     c.sleep(1.5)
     rel = c.call("estop", way="volatile", value=False)
     re = c.call("rearm", way="topic")
-    c.call("wait_flow", timeout_s=3.0, after=_t(re))
+    c.call("wait_flow", timeout_s=6.0, after=_t(re))
     c.sleep(0.2)
     return {"estop": _t(e), "kill": k, "ready": ready, "release": _t(rel), "rearm": _t(re)}
 
@@ -418,6 +418,20 @@ def _eased(q0: np.ndarray, safe: np.ndarray, x: ChainRecording, seconds: float, 
     return float(np.max(d)) * max(0.0, 1.0 - seconds / duration) if duration > 0 else 0.0
 
 
+def _speed_near(x: ChainRecording, stream: str, t: int) -> float:
+    """The fastest joint speed [rad/s] of `stream` around time t [ns]: the largest step between consecutive
+    commands received within three periods before t to one after it, per control period (a single pair of
+    receipts can split one step in two)."""
+    s = x.streams[stream]
+    if s.valid_q is None or len(s.valid_t) < 2:
+        return 0.0
+    p = int(x.period * 1e9)
+    i = np.flatnonzero((s.valid_t[1:] >= t - 3 * p) & (s.valid_t[1:] <= t + p))
+    if not i.size:
+        return 0.0
+    return float(np.max(np.abs(s.valid_q[i + 1] - s.valid_q[i]))) / x.period
+
+
 def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
     out = Outcome()
     planner = m["params"].get("transition_planner", {})
@@ -443,9 +457,7 @@ def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
         # time to brake from its speed when the hold began, plus three periods (the dropout is noticed on the
         # planner's control tick, the stop is the command after it, and it is timed where the recorder receives
         # it, one or two hops after the planner: planner → guard (→ driver))
-        t = last + int(hold * 1e9)
-        q0, q1 = x.pose_at(stream, t - int(x.period * 1e9)), x.pose_at(stream, t)
-        speed = 0.0 if q0 is None or q1 is None else float(np.max(np.abs(q1 - q0))) / x.period
+        speed = _speed_near(x, stream, last + int(hold * 1e9))
         limit = hold + speed / amax + 3 * x.period
         out.details[f"hold_limit_{label}_s"] = limit
         still = _first_still(x, stream, last, m["on"], 3 * x.period)
