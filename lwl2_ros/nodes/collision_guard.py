@@ -80,6 +80,7 @@ from .common import (
     velocity_scale_param,
 )
 from .estop import EstopLatch
+from .one_shot_timer import OneShotTimer
 
 MARKER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
@@ -177,7 +178,7 @@ class CollisionGuard(Node):
             self.create_timer(p["markers_period_s"], self._publish_markers, clock=steady_clock())
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
         self._steady = steady_clock()
-        self._wake = None  # a one-shot timer: the next waiting command's turn, or a hold's period
+        self._wake = OneShotTimer(self, self._on_pace, self._steady)  # next: a command's turn, a hold
         self._wake_at = 0.0  # when it is due (steady clock)
         self.wake_late_max = 0.0  # how late it fired at most [s] (a CPU too busy to keep the pace)
         self.latch = EstopLatch(self, self.report, self._on_estop)  # nodes/estop.py: any QoS, services, re-arm
@@ -297,15 +298,14 @@ class CollisionGuard(Node):
 
     def _wake_up(self) -> None:
         """(Re)arm the one-shot wake-up at the next thing due, if any."""
-        if self._wake is not None:
-            self.destroy_timer(self._wake)
-            self._wake = None
         now = time.monotonic()
         due = [t for t in (self.pacer.due(now), self._last_out + self.period if self._hold_due else None)
                if t is not None]
         if due:
             self._wake_at = max(min(due), now)
-            self._wake = self.create_timer(max(self._wake_at - now, 1e-5), self._on_pace, clock=self._steady)
+            self._wake.arm(self._wake_at - now)
+        else:
+            self._wake.cancel()
 
     def _flush(self) -> None:
         """Nothing that waits goes out."""

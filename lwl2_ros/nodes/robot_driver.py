@@ -75,6 +75,7 @@ from .common import (
     velocity_scale_param,
 )
 from .estop import EstopLatch
+from .one_shot_timer import OneShotTimer
 
 OUTPUT_TYPES = {"joint_state": JointState, "float64_multi_array": Float64MultiArray,
                 "joint_trajectory": JointTrajectory}
@@ -208,7 +209,7 @@ class RobotDriver(Node):
         self._stale: np.ndarray | None = None  # (n,) the last command under the e-stop, ignored after the re-arm
         self.latch = EstopLatch(self, self.report, self._on_estop)  # nodes/estop.py: any QoS, services, re-arm
         self._steady = steady_clock()
-        self._wake = None  # a one-shot timer: the next waiting command's turn
+        self._wake = OneShotTimer(self, self._on_pace, self._steady)  # the next waiting command's turn
         self._wake_at = 0.0  # when it is due (steady clock)
         self.wake_late_max = 0.0  # how late it fired at most [s] (a CPU too busy to keep the pace)
         self.create_timer(self.period, self._tick, clock=self._steady)
@@ -346,14 +347,13 @@ class RobotDriver(Node):
         self._wake_up()
 
     def _wake_up(self) -> None:
-        if self._wake is not None:
-            self.destroy_timer(self._wake)
-            self._wake = None
         now = time.monotonic()
         due = self.pacer.due(now)
         if due is not None:
             self._wake_at = max(due, now)
-            self._wake = self.create_timer(max(self._wake_at - now, 1e-5), self._on_pace, clock=self._steady)
+            self._wake.arm(self._wake_at - now)
+        else:
+            self._wake.cancel()
 
     def _on_estop(self, latched: bool) -> None:
         """The e-stop latch closed (hold the last output at once, fresh) or was re-armed (hold until a command; the

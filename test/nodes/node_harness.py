@@ -227,3 +227,16 @@ class PublishLog:
 
     def __getattr__(self, name: str):
         return getattr(self.pub, name)
+
+
+def count_timers_made(node) -> list:
+    """A list that gets an entry each time `node` makes a timer from now on (its own `create_timer`, wrapped)."""
+    made: list = []
+    create = node.create_timer
+
+    def counted(*args, **kwargs):
+        made.append(args[0] if args else kwargs.get("timer_period_sec"))
+        return create(*args, **kwargs)
+
+    node.create_timer = counted
+    return made

@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from node_harness import ARMS_CROSSED, crossing, diagnostics_text, last_values, window_ratios
+from node_harness import ARMS_CROSSED, count_timers_made, crossing, diagnostics_text, last_values, window_ratios
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty
 from visualization_msgs.msg import MarkerArray
@@ -160,6 +160,7 @@ def test_a_burst_waits_for_its_turn_or_is_refused(ros, pace):
     rig.send(q0)
     n0 = len(rig.out)
     times = _record_forwards(rig.guard)
+    made = count_timers_made(rig.guard)
     step = np.zeros(13)
     step[4] = rig.step[4]  # one period at full speed, one joint
     burst = [q0 + (k + 1) * step for k in range(6)]
@@ -176,6 +177,7 @@ def test_a_burst_waits_for_its_turn_or_is_refused(ros, pace):
         for (t1, k1), (t2, k2) in zip(zip(times, index), zip(times[1:], index[1:])):
             assert t2 - t1 >= (k2 - k1) * rig.guard.period - rig.guard.gate.allowance - 1e-9
         assert ros.spin_until(lambda: "paced_wait_max_ms=" in diagnostics_text(rig.diags))
+        assert not made  # its wake-ups re-arm one timer (nodes/one_shot_timer.py), none made per wake-up
     else:
         assert rig.guard.paced == 0 and rig.guard.rejected >= 1 and rig.holds
         assert "from the command of" in diagnostics_text(rig.diags) and "would wait" in diagnostics_text(rig.diags)

@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from node_harness import ARMS_CROSSED, diagnostics_text, window_ratios
+from node_harness import ARMS_CROSSED, count_timers_made, diagnostics_text, window_ratios
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty, Float64MultiArray
 from test_collision_guard import _play, assert_safety_parameters_read_only, late_by, record_arrivals
@@ -426,6 +426,7 @@ def test_the_output_keeps_the_velocity_limits_over_every_window(ros):
     joint, vmax = 5, kin.velocity_limit
     cmd.publish(driver.joints.msg(kin.neutral()))
     assert ros.spin_until(lambda: len(out) == 1)
+    made = count_timers_made(driver)
     plays = []
     for factor, rate in ((0.95, 125), (0.95, 240), (1.1, 125), (1.5, 240), (2.0, 1000), (1.2, 500), ("burst", 0)):
         ros.spin_for(0.3)
@@ -468,6 +469,7 @@ def test_the_output_keeps_the_velocity_limits_over_every_window(ros):
         assert ratio <= (1.25 if w < 0.05 else 1.05), (w, ratio)
     for w, ratio in by_send.items():
         assert ratio <= 1 + (driver.gate.allowance + 2e-4) / w + 1e-6, (w, ratio)
+    assert not made  # its wake-ups re-arm one timer (nodes/one_shot_timer.py), none made per wake-up
 
 
 class LyingChecker(FeasibilityChecker):
