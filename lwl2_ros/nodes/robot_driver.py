@@ -369,6 +369,7 @@ class RobotDriver(Node):
             self.state = ("hold" if self.last_out is not None else
                           "waiting" if self.open_loop or self.measured is not None else "no_state")
             self.last_cmd_t = time.monotonic()  # the watchdog counts from the re-arm
+            self._far_since = None  # and the stall check: a robot stopped elsewhere under the e-stop follows again
 
     def _on_hw_state(self, msg: JointState) -> None:
         try:

@@ -45,6 +45,7 @@ Python message is built on the 240 Hz path.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -469,7 +470,10 @@ class TransitionPlanner(Node):
         # a command sent before a full period is up (on a new target) moves only as far as the time allows,
         # so the robot never goes faster than the limits however often targets come
         dt = self.period if self._emitted_at is None else min(self.period, max(1e-6, now - self._emitted_at))
-        if self.estop:
+        at_guard_hold = self.estop and self._estop_hold is not None
+        if at_guard_hold:  # stand where the guard holds: a guard re-armed before this planner forwards no motion
+            cmd = Command(self._estop_hold.copy(), np.zeros(self.joints.n), True, "")
+        elif self.estop:
             cmd = Command(stream.q.copy(), np.zeros(self.joints.n), True, "")
         else:
             cmd = stream.tick(dt)  # a deferred line check waits until this command is out
@@ -478,7 +482,7 @@ class TransitionPlanner(Node):
             if cmd.reason:
                 self.report.problem("held", f"unsafe step refused, holding: {cmd.reason}")
         q, v = cmd.q, cmd.v
-        if not self._sane(q, dt):  # never
+        if not self._sane(q, math.inf if at_guard_hold else dt):  # never (the guard's hold: a pose it forwarded)
             self.report.problem("unsafe_command", "the limiter produced an unsafe command: holding", level=ERROR)
             q, v = self.last_sent, np.zeros(self.joints.n)
         self.pub.publish(self.joints.cdr(q, v, stamp=self.stamp))

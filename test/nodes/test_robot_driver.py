@@ -552,3 +552,36 @@ def test_a_full_speed_stream_a_little_ahead_is_followed_not_ramped_behind(ros):
     assert driver.report.counts["catch_up"] == 0
     for (_t1, m1), (_t2, m2) in zip(out, out[1:]):  # within the limits all along
         assert abs(m2.position[4] - m1.position[4]) <= step[4] + 1e-9
+
+
+def test_a_robot_stopped_elsewhere_under_the_estop_is_no_stall_at_the_rearm(ros):
+    """Under an e-stop the robot stands away from the held output for longer than tracking_timeout_s (it braked
+    where it was): no stall then, and none at the re-arm either; it gets tracking_timeout_s from the re-arm to
+    follow again (it does: nothing latches), and one that does not follow is a stall again after that."""
+    driver, robot, out, diags = closed_loop(ros, np.zeros(13), tracking_tolerance_rad=0.05, tracking_timeout_s=0.3,
+                                            watchdog_s=5.0)
+    kin = driver.models.kin
+    cmd = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(cmd) and ros.spin_until(lambda: driver.measured is not None)
+    robot.follow = True
+    q = kin.neutral()
+    cmd.publish(driver.joints.msg(q))
+    assert ros.spin_until(lambda: out and np.allclose(out[-1][1].position, q))
+    ros.spin_for(0.05)
+    assert driver.latch.latch("test: a fault injected by hand")
+    robot.follow = False
+    robot.q = q.copy()
+    robot.q[4] += 0.1  # 0.1 rad from the held output, beyond the tolerance, for 0.6 s
+    ros.spin_for(0.6)
+    assert driver.latch.why.startswith("test") and not errors(diags, "stall")
+    done, _ = driver.latch.rearm("test")
+    assert done
+    ros.spin_for(0.1)  # still away for a while (a robot moving back), within tracking_timeout_s of the re-arm
+    assert not driver.estop
+    robot.follow = True
+    robot.q = np.array(out[-1][1].position)
+    ros.spin_for(0.3)
+    assert not driver.estop and not errors(diags, "stall")
+    robot.follow = False
+    robot.q[4] += 0.1  # and one that stops following is a stall again
+    assert ros.spin_until(lambda: driver.estop and driver.latch.why.startswith("stall"), timeout=2.0)
