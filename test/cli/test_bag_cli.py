@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 
 import numpy as np
@@ -11,8 +10,6 @@ import pytest
 from lwl2_ros.cli.main import main
 from lwl2_ros.core.skeleton import KEYPOINTS, Skeleton
 from lwl2_ros.io.bags import read_skeleton_bag, write_joint_state_bag, write_skeleton_bag
-
-HAS_MOCAP = importlib.util.find_spec("lwl2_ros.io.mocap") is not None
 
 # A tiny MotionBuilder-named BVH (cm): hips, spine, both arms and legs; 3 rotation channels per joint.
 BVH_JOINTS = [  # (name, parent, offset)
@@ -111,7 +108,6 @@ def test_from_mocap_bag_to_bag(tmp_path, capsys):
     assert "not a rosbag2 folder" in capsys.readouterr().err
 
 
-@pytest.mark.skipif(not HAS_MOCAP, reason="lwl2_ros.io.mocap (load_clip) is not in this tree yet")
 def test_from_mocap_bvh(tmp_path, capsys):
     from lwl2_ros.io.mocap import load_clip
 

@@ -7,13 +7,12 @@ import numpy as np
 import pytest
 from known_poses import ARMS_CROSSED
 
-from lwl2_ros.core import native
 from lwl2_ros.core.command_stream import CommandLimiter
 from lwl2_ros.core.errors import ConfigError
 from lwl2_ros.core.feasibility import FeasibilityChecker, FeasibilityReport
 from lwl2_ros.core.swept import SweptChecker
 
-PATHS = [False, pytest.param(True, marks=pytest.mark.skipif(not native.available(), reason="no native extension"))]
+PATHS = [False, True]  # the Python and the native step (the native extension is required: test_verdict_path)
 
 
 @pytest.fixture

@@ -14,8 +14,6 @@ from lwl2_ros.core.joi_refine import FrameRefinement, JoiRefiner
 from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank, PoseBankError
 from lwl2_ros.core.segment_check import LineChecker
 
-pytestmark = pytest.mark.skipif(not native.available(), reason="native extension not built")
-
 
 @pytest.fixture(scope="module")
 def checkers(models, robot_name):

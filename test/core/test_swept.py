@@ -11,7 +11,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lwl2_ros.core import native
 from lwl2_ros.core.errors import ConfigError
 from lwl2_ros.core.feasibility import FeasibilityChecker
 from lwl2_ros.core.segment_distance import closest_points_batch
@@ -165,7 +164,6 @@ def test_certificates_hold_for_any_seed(models, seed, scale, margin):
         assert oracle(caps, q0, q1)[0] >= margin - 1e-9
 
 
-@pytest.mark.skipif(not native.available(), reason="native extension not built")
 def test_native_and_python_verdicts_are_the_same(setup):
     kin, caps, checker, segs = setup
     slow_checker = FeasibilityChecker(kin, caps, checker.exact, native=False)

@@ -9,8 +9,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 from lwl2_ros.core import native
 
 REPO = Path(__file__).resolve().parents[2]
@@ -52,8 +50,9 @@ def _probe(**env: str) -> dict:
 
 def test_the_native_extension_is_built_unless_the_python_path_is_selected():
     """CI builds the extension: this fails where it is missing and LWL2_NATIVE is not 0."""
-    if native.python_selected():
-        pytest.skip("LWL2_NATIVE=0 selects the Python verdicts for this run")
+    if native.python_selected():  # LWL2_NATIVE=0: the Python verdicts, and said so
+        assert native.verdict_path() == "python"
+        return
     assert native.built(), native._IMPORT_ERROR + "; " + native.BUILD_HINT
     assert native.verdict_path() == "native"
 
