@@ -6,8 +6,8 @@ built from the recorded commands: every one scored again by capsules, exact geom
 PyBullet contacts, joint and velocity limits; tracking against the DESIGN §4 targets of the skeleton frame
 last received before each command; plots and an animated GIF of the robot next to the human skeleton.
 
-Without a trained model folder the retargeter uses its IK method (and the report says so). `--offline` keeps
-the old path: IK targets streamed through the limiter in this process, no ROS.
+Without a trained model folder the retargeter uses its IK method (and the report says so). `--offline` runs
+without ROS, in this process: IK targets streamed through the streaming retargeter's limiter and pose graph.
 """
 
 from __future__ import annotations

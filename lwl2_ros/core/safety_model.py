@@ -3,7 +3,7 @@
 A pose bank and a pose graph are feasible only for the safety model they were built and checked for. Their model
 folder's manifest records that model's digest (`safety_model`), and loading refuses a folder whose digest is not
 the robot's current one (`check_recorded`), so a refitted capsule file, another margin, other limits or meshes can
-never silently run with poses checked against the old ones. `lwl2 model verify` checks every pose against the
+never silently run with poses checked against another model. `lwl2 model verify` checks every pose against the
 current model and records its digest again.
 
 The digest covers, each by its sha256 or its values:

@@ -97,8 +97,8 @@ class ModelArtifacts:
         return sess.run(None, {name: np.ascontiguousarray(x)})[0]
 
     def _run_one(self, key: str, sess, x: np.ndarray) -> np.ndarray:
-        """(1, d) → (1, m) through an onnxruntime IO binding to buffers made on first use (15–50 µs less per
-        call than `run`, measured 2026-12-17 (b)); the answer is a copy."""
+        """(1, d) → (1, m) through an onnxruntime IO binding to buffers made on first use (cheaper per call
+        than `run`: no allocation of inputs and outputs; docs/measurements.md); the answer is a copy."""
         with self._lock:  # (one set of buffers per session)
             single = self._single.get(key)
             if single is None:
