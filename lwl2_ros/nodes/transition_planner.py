@@ -471,10 +471,8 @@ class TransitionPlanner(Node):
         # so the robot never goes faster than the limits however often targets come
         dt = self.period if self._emitted_at is None else min(self.period, max(1e-6, now - self._emitted_at))
         at_guard_hold = self.estop and self._estop_hold is not None
-        if at_guard_hold:  # stand where the guard holds: a guard re-armed before this planner forwards no motion
-            cmd = Command(self._estop_hold.copy(), np.zeros(self.joints.n), True, "")
-        elif self.estop:
-            cmd = Command(stream.q.copy(), np.zeros(self.joints.n), True, "")
+        if self.estop:  # stand where the guard holds, once known: a guard re-armed before this planner sees no motion
+            cmd = Command((self._estop_hold if at_guard_hold else stream.q).copy(), np.zeros(self.joints.n), True, "")
         else:
             cmd = stream.tick(dt)  # a deferred line check waits until this command is out
         if cmd.held:
