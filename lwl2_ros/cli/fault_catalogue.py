@@ -410,6 +410,12 @@ def _first_still(x: ChainRecording, stream: str, a: int, b: int, gap_s: float) -
     return int(edges[gaps[0]]) if gaps.size else None
 
 
+def _first_float(*values):
+    """The first of `values` that is a float (a parameter the node reported), else the last one (the fallback
+    when the node could not be asked)."""
+    return next((v for v in values if isinstance(v, float)), values[-1])
+
+
 def _eased(q0: np.ndarray, safe: np.ndarray, x: ChainRecording, seconds: float, scale: float) -> float:
     """The distance to the safe pose (max over joints, rad) left after easing for `seconds` from q0 along the
     straight line at `scale` x the velocity limits (all joints at the pace of the slowest, no ramp)."""
@@ -436,11 +442,9 @@ def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
     out = Outcome()
     planner = m["params"].get("transition_planner", {})
     driver = m["params"].get("robot_driver", {})
-    hold = planner.get("dropout_s") if isinstance(planner.get("dropout_s"), float) else driver.get("watchdog_s")
-    hold = float(hold) if isinstance(hold, float) else 0.1
-    ease = planner.get("ease_after_s") if isinstance(planner.get("ease_after_s"), float) else \
-        driver.get("ease_after_s")
-    amax = planner.get("acceleration") if isinstance(planner.get("acceleration"), float) else 40.0
+    hold = _first_float(planner.get("dropout_s"), driver.get("watchdog_s"), 0.1)
+    ease = _first_float(planner.get("ease_after_s"), driver.get("ease_after_s"), None)
+    amax = _first_float(planner.get("acceleration"), 40.0)
     worst = 0.0
     # the planner's dropout clock starts at the last target it received: the receipt of the last /lwl2/target
     # after the last skeleton (the retargeter's latency is not part of the hold), else the last skeleton's send
@@ -474,8 +478,7 @@ def _analyze_dropout(x: ChainRecording, m: dict) -> Outcome:
     limit = max([v for k, v in out.details.items() if k.startswith("hold_limit_")], default=hold + x.period)
     if isinstance(ease, float) and m["seconds"] > hold + ease + 0.5:
         t_ease = (m["on"] - last) / 1e9 - hold - ease  # [s] of easing before the skeletons came back
-        scale = planner.get("ease_velocity_scale")
-        scale = float(scale) if isinstance(scale, float) else 0.2
+        scale = _first_float(planner.get("ease_velocity_scale"), 0.2)
         safe = driver.get("safe_pose")
         safe = np.asarray(safe, dtype=float) if isinstance(safe, list) and safe else x.judge.model.zero
         parts = []
