@@ -44,7 +44,7 @@ retargeter:
     stamp_reset_s: 1.0              # stamps never order or drop frames; odd ones are counted (`stamp`)
     future_stamp_s: 0.5
     # allowed_frame_ids and plausibility.* (bone lengths, body scale, distance from the origin): the defaults
-    # of lwl2_ros/core/plausibility.py; set them here for another capture setup (read-only: restart to change)
+    # of lwl2_ros/core/robot/plausibility.py; set them here for another capture setup (read-only: restart to change)
     diagnostics_period_s: 1.0
 
 transition_planner:

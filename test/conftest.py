@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lwl2_ros.core.capsules import CapsuleModel
-from lwl2_ros.core.exact_collision import CoalExactChecker
-from lwl2_ros.core.kinematics import RobotKinematics
+from lwl2_ros.core.collision.capsules import CapsuleModel
+from lwl2_ros.core.collision.exact_collision import CoalExactChecker
+from lwl2_ros.core.robot.kinematics import RobotKinematics
 
 ROBOTS = ("theo", "coman")
 

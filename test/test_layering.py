@@ -49,7 +49,7 @@ def test_no_torch_outside_learning_and_training_commands():
 
 
 def lwl2_imports(path: Path) -> set[str]:
-    """The lwl2_ros modules a file imports, relative imports resolved (`lwl2_ros.core.robot_spec`, ...)."""
+    """The lwl2_ros modules a file imports, relative imports resolved (`lwl2_ros.core.robot.robot_spec`, ...)."""
     tree = ast.parse(path.read_text())
     package = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts[:-1])
     names = set()
@@ -67,7 +67,7 @@ def lwl2_imports(path: Path) -> set[str]:
     return names
 
 
-JUDGE_MAY_IMPORT = ("lwl2_ros.judge", "lwl2_ros.core.robot_spec", "lwl2_ros.core.errors")
+JUDGE_MAY_IMPORT = ("lwl2_ros.judge", "lwl2_ros.core.robot.robot_spec", "lwl2_ros.core.errors")
 
 
 def test_judge_is_independent():

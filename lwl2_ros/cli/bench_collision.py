@@ -32,11 +32,11 @@ def _per_pose_us(fn, poses: np.ndarray, repeats: int = 3) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lwl2_ros.core.capsules import CapsuleModel
+    from lwl2_ros.core.collision.capsules import CapsuleModel
+    from lwl2_ros.core.collision.fcl_capsules import FclCapsuleChecker
     from lwl2_ros.core.errors import ConfigError
-    from lwl2_ros.core.fcl_capsules import FclCapsuleChecker
-    from lwl2_ros.core.feasibility import FeasibilityChecker
-    from lwl2_ros.core.kinematics import RobotKinematics
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
+    from lwl2_ros.core.safety.feasibility import FeasibilityChecker
     from lwl2_ros.sim.capsule_scene import PyBulletCapsuleChecker
 
     from .main import print_json

@@ -46,7 +46,7 @@ def _robot_digest(kin) -> str:
 
 def feasible_poses_cached(kin, n: int, seed: int, use_cache: bool = True) -> tuple[np.ndarray, float, bool]:
     """(n, n_joints) feasible poses, seconds spent generating them (0 when read), whether they came from the cache."""
-    from lwl2_ros.core.pose_features import feasible_random_poses
+    from lwl2_ros.core.retarget.pose_features import feasible_random_poses
 
     path = cache_dir() / f"feasible_{kin.spec.name}_n{n}_seed{seed}_{_robot_digest(kin)}.npy"
     if use_cache and path.is_file():
@@ -86,9 +86,7 @@ def _peak_mb(fn: Callable[[], np.ndarray]) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lwl2_ros.core.errors import ConfigError
-    from lwl2_ros.core.kinematics import RobotKinematics
-    from lwl2_ros.core.ladpp import (
+    from lwl2_ros.core.data.ladpp import (
         greedy_select_full,
         ladpp_log_objective,
         ladpp_select,
@@ -96,7 +94,9 @@ def run(args: argparse.Namespace) -> int:
         paper_block_select,
         zscore,
     )
-    from lwl2_ros.core.pose_features import hand_pose_features
+    from lwl2_ros.core.errors import ConfigError
+    from lwl2_ros.core.retarget.pose_features import hand_pose_features
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
 
     from .main import print_json
 

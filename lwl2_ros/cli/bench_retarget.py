@@ -24,10 +24,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lwl2_ros.core.features import skeleton_hip_line
-    from lwl2_ros.core.ik import IkRetargeter
-    from lwl2_ros.core.streaming import StreamingRetargeter
-    from lwl2_ros.core.targets import TargetBuilder
+    from lwl2_ros.core.retarget.features import skeleton_hip_line
+    from lwl2_ros.core.retarget.streaming import StreamingRetargeter
+    from lwl2_ros.core.robot.ik import IkRetargeter
+    from lwl2_ros.core.robot.targets import TargetBuilder
     from lwl2_ros.io.mocap import load_clip
 
     from .main import print_json

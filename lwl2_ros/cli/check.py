@@ -16,9 +16,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
 
-    from lwl2_ros.core.feasibility import FeasibilityChecker
-    from lwl2_ros.core.kinematics import RobotKinematics
-    from lwl2_ros.core.resolve import resolve
+    from lwl2_ros.core.collision.resolve import resolve
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
+    from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 
     from .main import print_json
 

@@ -14,8 +14,8 @@ def add_lookup_arguments(parser: argparse.ArgumentParser) -> None:
     """`--k-max`, `--knn-eps`, `--fit`, `--k-fit` and `--ridge` of the LWL² look-up and `--refine`,
     `--refine-posture`, `--refine-box` of the refinement after it (the retargeter node's parameters of the
     same names, with `refine_` for `refine`)."""
-    from lwl2_ros.core.joi_refine import DEFAULT_REFINE_BOX, DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
-    from lwl2_ros.core.lwl2_lookup import (
+    from lwl2_ros.core.retarget.joi_refine import DEFAULT_REFINE_BOX, DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
+    from lwl2_ros.core.retarget.lwl2_lookup import (
         DEFAULT_FIT,
         DEFAULT_K_FIT,
         DEFAULT_K_MAX,

@@ -65,10 +65,10 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--loops must be >= 1, got {args.loops}")
     started = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
-    from lwl2_ros.core.capsules import CapsuleModel
-    from lwl2_ros.core.exact_collision import CoalExactChecker
-    from lwl2_ros.core.feasibility import FeasibilityChecker
-    from lwl2_ros.core.kinematics import RobotKinematics
+    from lwl2_ros.core.collision.capsules import CapsuleModel
+    from lwl2_ros.core.collision.exact_collision import CoalExactChecker
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
+    from lwl2_ros.core.safety.feasibility import FeasibilityChecker
     from lwl2_ros.io.mocap import load_clip
 
     kin = RobotKinematics(args.robot)
@@ -100,11 +100,11 @@ def _offline(args, kin, caps, exact, checker, skel) -> Scored:
     """IK targets per frame, streamed at the control rate as the transition planner does: each new target's
     straight line checked (else a path through the model folder's pose graph, when there is one), then the
     limiter (zero-order hold of the targets)."""
-    from lwl2_ros.core.features import skeleton_hip_line
-    from lwl2_ros.core.ik import IkRetargeter
-    from lwl2_ros.core.pose_graph import PoseGraph
-    from lwl2_ros.core.streaming import StreamingRetargeter
-    from lwl2_ros.core.targets import TargetBuilder
+    from lwl2_ros.core.retarget.features import skeleton_hip_line
+    from lwl2_ros.core.retarget.pose_graph import PoseGraph
+    from lwl2_ros.core.retarget.streaming import StreamingRetargeter
+    from lwl2_ros.core.robot.ik import IkRetargeter
+    from lwl2_ros.core.robot.targets import TargetBuilder
     from lwl2_ros.io.bags import write_joint_state_bag
 
     keypoints = np.concatenate([skel.keypoint_positions()] * args.loops)  # (T, 7, 3)
@@ -152,8 +152,8 @@ def _remove_own_bag(path: Path) -> None:
 # ------------------------------------------------------------------------------------------ node suite
 def _nodes(args, kin, skel, out) -> Scored:
     """Run the node suite as processes with a recorder; score what was recorded."""
-    from lwl2_ros.core.command_stream import DEFAULT_ACCELERATION
     from lwl2_ros.core.errors import ConfigError
+    from lwl2_ros.core.safety.command_stream import DEFAULT_ACCELERATION
 
     from .processes import ProcessGroup
     from .puppeteer import SIM_CHAIN, chain_parameters, start_chain
@@ -230,8 +230,8 @@ def stops_at_once(commands: np.ndarray, velocities: np.ndarray, lower: np.ndarra
 def _from_recording(bag_dir: Path, kin, method: str, names: list[str], args) -> Scored:
     """Commands, states and skeleton frames of the recording, each command paired with the last frame."""
     from lwl2_ros.core.errors import ConfigError
-    from lwl2_ros.core.features import skeleton_hip_line
-    from lwl2_ros.core.targets import TargetBuilder
+    from lwl2_ros.core.retarget.features import skeleton_hip_line
+    from lwl2_ros.core.robot.targets import TargetBuilder
     from lwl2_ros.io.bags import iter_raw, read_joint_state_bag, read_skeleton_bag
 
     def receive_times(topic: str) -> np.ndarray:
@@ -278,7 +278,7 @@ def _from_recording(bag_dir: Path, kin, method: str, names: list[str], args) -> 
 
 # ------------------------------------------------------------------------------------------ report
 def _report(args, kin, caps, exact, skel, s: Scored, started: float, out) -> int:
-    from lwl2_ros.core.exact_collision import FclExactChecker
+    from lwl2_ros.core.collision.exact_collision import FclExactChecker
     from lwl2_ros.sim.pybullet_robot import PyBulletRobot
     from lwl2_ros.sim.render import plot_timeseries, render_animation, render_strip
 

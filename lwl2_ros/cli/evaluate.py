@@ -38,10 +38,10 @@ DEFAULT_CLIPS = ("walk", "run", "jump", "punch", "kick", "dance_a", "dance_b", "
 
 
 def run(args: argparse.Namespace) -> int:
+    from lwl2_ros.core.data.metrics import bone_direction_error, collision_flags, tracking_error
     from lwl2_ros.core.errors import ConfigError
-    from lwl2_ros.core.features import skeleton_hip_line
-    from lwl2_ros.core.metrics import bone_direction_error, collision_flags, tracking_error
-    from lwl2_ros.core.targets import TargetBuilder
+    from lwl2_ros.core.retarget.features import skeleton_hip_line
+    from lwl2_ros.core.robot.targets import TargetBuilder
     from lwl2_ros.io.mocap import load_clip
 
     from .main import print_json

@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from lwl2_ros.core.errors import ConfigError
-    from lwl2_ros.core.kinematics import RobotKinematics
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
     from lwl2_ros.io.dataset_store import DatasetError, DatasetStore, default_store
     from lwl2_ros.learning.data import TrainData
     from lwl2_ros.learning.workers import run_tasks

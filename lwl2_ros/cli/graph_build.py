@@ -27,10 +27,10 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from lwl2_ros.core.data.ladpp import ladpp_select
     from lwl2_ros.core.errors import ConfigError
-    from lwl2_ros.core.ladpp import ladpp_select
-    from lwl2_ros.core.pose_features import hand_pose_features
-    from lwl2_ros.core.pose_graph import bridge_components, build_pose_graph
+    from lwl2_ros.core.retarget.pose_features import hand_pose_features
+    from lwl2_ros.core.retarget.pose_graph import bridge_components, build_pose_graph
     from lwl2_ros.io.model_artifacts import load_model_folder
     from lwl2_ros.io.model_verify import sign_graph
 

@@ -21,11 +21,11 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     from rich.table import Table
 
-    from lwl2_ros.core.capsules import CapsuleModel
-    from lwl2_ros.core.exact_collision import CoalExactChecker
-    from lwl2_ros.core.ik import IkRetargeter
-    from lwl2_ros.core.kinematics import RobotKinematics
-    from lwl2_ros.core.targets import TargetBuilder
+    from lwl2_ros.core.collision.capsules import CapsuleModel
+    from lwl2_ros.core.collision.exact_collision import CoalExactChecker
+    from lwl2_ros.core.robot.ik import IkRetargeter
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
+    from lwl2_ros.core.robot.targets import TargetBuilder
     from lwl2_ros.io.deepmimic import deepmimic_clips
     from lwl2_ros.io.mocap import load_clip
 

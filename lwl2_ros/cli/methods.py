@@ -19,23 +19,23 @@ from pathlib import Path
 
 import numpy as np
 
-from lwl2_ros.core.capsules import CapsuleModel
-from lwl2_ros.core.command_stream import CommandLimiter
+from lwl2_ros.core.collision.capsules import CapsuleModel
+from lwl2_ros.core.collision.exact_collision import CoalExactChecker
 from lwl2_ros.core.errors import ConfigError
-from lwl2_ros.core.exact_collision import CoalExactChecker
-from lwl2_ros.core.feasibility import FeasibilityChecker
-from lwl2_ros.core.features import pose_features
-from lwl2_ros.core.ik import IkRetargeter
-from lwl2_ros.core.joi_refine import (
+from lwl2_ros.core.retarget.features import pose_features
+from lwl2_ros.core.retarget.joi_refine import (
     DEFAULT_REFINE_BOX,
     DEFAULT_REFINE_ITERATIONS,
     DEFAULT_REFINE_POSTURE,
     JoiRefiner,
 )
-from lwl2_ros.core.kinematics import RobotKinematics
-from lwl2_ros.core.lwl2_lookup import DEFAULT_K_MAX, DEFAULT_KNN_EPS, Lwl2Lookup, PoseBank
-from lwl2_ros.core.pose_graph import PoseGraph
-from lwl2_ros.core.streaming import StreamingRetargeter
+from lwl2_ros.core.retarget.lwl2_lookup import DEFAULT_K_MAX, DEFAULT_KNN_EPS, Lwl2Lookup, PoseBank
+from lwl2_ros.core.retarget.pose_graph import PoseGraph
+from lwl2_ros.core.retarget.streaming import StreamingRetargeter
+from lwl2_ros.core.robot.ik import IkRetargeter
+from lwl2_ros.core.robot.kinematics import RobotKinematics
+from lwl2_ros.core.safety.command_stream import CommandLimiter
+from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 
 METHODS = ("lwl2", "ale", "decoder", "ik")
 
@@ -72,7 +72,7 @@ def model_folder(robot: str, method: str, models: Path | None) -> Path:
     """Where a method's trained model lives: `<models>/<method>` or the shipped `models/<robot>/<method>`."""
     if models is not None:
         return Path(models) / method
-    from lwl2_ros.core.robot_spec import load_robot
+    from lwl2_ros.core.robot.robot_spec import load_robot
 
     return load_robot(robot).folder / method
 

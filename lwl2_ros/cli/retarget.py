@@ -4,7 +4,7 @@ rosbag2 of sensor_msgs/JointState commands at the robot's control rate, plus the
 The command stream is the streaming retargeter's (LWL² lookup with the largest feasible k, refined towards
 the joint-of-interest targets when feasible, straight-line or pose-graph transitions, velocity/acceleration
 limits), so every command was checked for limits and self-collision by capsules and the exact URDF geometry
-before it was written. Frames with NaN joints and frames that are implausible for a human (`core/plausibility.py`,
+before it was written. Frames with NaN joints and frames that are implausible for a human (`core/robot/plausibility.py`,
 the retargeter node's default bounds) are held through: they keep the last good frame's pose (`held_frames`,
 `implausible_frames` in the JSON).
 """
@@ -37,11 +37,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import shutil
 
+    from lwl2_ros.core.data.metrics import collision_flags, tracking_error
     from lwl2_ros.core.errors import ConfigError
-    from lwl2_ros.core.features import skeleton_hip_line
-    from lwl2_ros.core.metrics import collision_flags, tracking_error
-    from lwl2_ros.core.plausibility import implausible_frames
-    from lwl2_ros.core.targets import TargetBuilder
+    from lwl2_ros.core.retarget.features import skeleton_hip_line
+    from lwl2_ros.core.robot.plausibility import implausible_frames
+    from lwl2_ros.core.robot.targets import TargetBuilder
     from lwl2_ros.io.bags import write_joint_state_bag
     from lwl2_ros.io.mocap import is_bag, load_clip
 

@@ -13,10 +13,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from lwl2_ros.core.capsules import CapsuleModel
-    from lwl2_ros.core.exact_collision import CoalExactChecker
-    from lwl2_ros.core.kinematics import RobotKinematics
-    from lwl2_ros.core.robot_spec import available_robots
+    from lwl2_ros.core.collision.capsules import CapsuleModel
+    from lwl2_ros.core.collision.exact_collision import CoalExactChecker
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
+    from lwl2_ros.core.robot.robot_spec import available_robots
 
     from .common import console
     from .main import print_json

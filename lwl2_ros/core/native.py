@@ -24,11 +24,11 @@ import os
 import numpy as np
 import pinocchio  # noqa: F401 - loads the Pinocchio and coal libraries the extension links
 
-from .errors import Lwl2Error
-from .limits import LIMIT_TOLERANCE, STEP_TOLERANCE
+from lwl2_ros.core.errors import Lwl2Error
+from lwl2_ros.core.safety.limits import LIMIT_TOLERANCE, STEP_TOLERANCE
 
 try:
-    from . import _native
+    from lwl2_ros.core import _native
 except ImportError as err:  # not built (e.g. a source tree without `pip install -e .`)
     _native, _IMPORT_ERROR = None, str(err)
 else:

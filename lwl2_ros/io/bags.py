@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from lwl2_ros.core.errors import Lwl2Error
-from lwl2_ros.core.skeleton import KEYPOINTS, Skeleton, SkeletonError
+from lwl2_ros.core.robot.skeleton import KEYPOINTS, Skeleton, SkeletonError
 
 SKELETON_TOPIC = "/mocap/skeleton"
 JOINT_COMMANDS_TOPIC = "/joint_commands"

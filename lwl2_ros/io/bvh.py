@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lwl2_ros.core.skeleton import KEYPOINTS, Skeleton, SkeletonError
+from lwl2_ros.core.robot.skeleton import KEYPOINTS, Skeleton, SkeletonError
 
 HIP_KEYPOINTS = ("r_hip", "l_hip")
 """Optional extra keypoints (the hip joints), used for the facing direction; stored in `meta["hip_keypoints"]`."""

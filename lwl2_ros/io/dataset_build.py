@@ -9,15 +9,15 @@ from pathlib import Path
 
 import numpy as np
 
-from lwl2_ros.core.augment import augment_poses
-from lwl2_ros.core.capsules import CapsuleModel
-from lwl2_ros.core.exact_collision import CoalExactChecker
-from lwl2_ros.core.feasibility import FeasibilityChecker
-from lwl2_ros.core.features import FeatureStats, pose_features, robot_features, skeleton_hip_line
-from lwl2_ros.core.human_arm_model import HumanArmModel
-from lwl2_ros.core.ik import IkRetargeter
-from lwl2_ros.core.kinematics import RobotKinematics
-from lwl2_ros.core.targets import TargetBuilder
+from lwl2_ros.core.collision.capsules import CapsuleModel
+from lwl2_ros.core.collision.exact_collision import CoalExactChecker
+from lwl2_ros.core.data.augment import augment_poses
+from lwl2_ros.core.data.human_arm_model import HumanArmModel
+from lwl2_ros.core.retarget.features import FeatureStats, pose_features, robot_features, skeleton_hip_line
+from lwl2_ros.core.robot.ik import IkRetargeter
+from lwl2_ros.core.robot.kinematics import RobotKinematics
+from lwl2_ros.core.robot.targets import TargetBuilder
+from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 
 from .dataset_store import DatasetError, DatasetStore, settings_key
 from .deepmimic import deepmimic_clips

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lwl2_ros.core.skeleton import Skeleton, SkeletonError
+from lwl2_ros.core.robot.skeleton import Skeleton, SkeletonError
 
 LICENSE = "zlib (pybullet_data) / DeepMimic clips"
 FRAME_SIZE = 44

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from lwl2_ros.core.skeleton import Skeleton, SkeletonError
+from lwl2_ros.core.robot.skeleton import Skeleton, SkeletonError
 
 from .bvh import read_bvh
 from .deepmimic import deepmimic_clips, read_deepmimic

@@ -2,10 +2,11 @@
 for the mocap encoder, the robot encoder and the robot decoder, and the pose bank (feasible robot poses with
 their latent codes) for the LWL² look-up.
 
-Integrity, fail loud: every model file is checked against its sha256 in manifest.json (`core/model_manifest.py`; the
-pose graph too when the folder has one, and a model file the manifest does not list is refused); the robot and joint
-names must match the robot the caller runs, and the manifest must record that robot's current safety model
-(`core/safety_model.py`: the bank's poses were checked against exactly these capsules, meshes, margin and limits).
+Integrity, fail loud: every model file is checked against its sha256 in manifest.json (`core/data/model_manifest.py`;
+the pose graph too when the folder has one, and a model file the manifest does not list is refused); the robot and joint
+names must match the robot the caller runs, and the manifest must record that robot's current safety
+model (`core/safety/safety_model.py`: the bank's poses were checked against exactly these capsules, meshes, margin
+and limits).
 Problems raise `ModelArtifactError` naming the file and what to do; only a folder that does not exist at all is the
 separate `ModelFolderMissingError`.
 """
@@ -20,8 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lwl2_ros.core.features import FeatureError, FeatureStats
-from lwl2_ros.core.model_manifest import (
+from lwl2_ros.core.data.model_manifest import (
     MODEL_FILES,
     REQUIRED_FILES,
     ModelFileError,
@@ -30,6 +30,7 @@ from lwl2_ros.core.model_manifest import (
     listed,
     read_manifest,
 )
+from lwl2_ros.core.retarget.features import FeatureError, FeatureStats
 
 MODEL_SCHEMA_VERSION = 1
 _REQUIRED_KEYS = ("schema_version", "method", "robot", "joint_names", "latent_dim", "statistics", "files")
@@ -135,7 +136,7 @@ def load_model_folder(path: str | Path, robot=None, *, check_safety: bool = True
     poses are clipped into its joint limits (float32 rounding puts a pose that lies on a limit up to ~1e-7 rad
     outside it). `with_graph=False` leaves the pose graph file out of the checks (for the commands that rebuild or
     verify it themselves)."""
-    from lwl2_ros.core.safety_model import SafetyModelError, check_recorded
+    from lwl2_ros.core.safety.safety_model import SafetyModelError, check_recorded
 
     ort = onnxruntime()
     folder = Path(path)
@@ -207,7 +208,7 @@ def _check_robot(manifest: dict, robot, where: Path):
     if manifest["robot"] != name:
         raise ModelArtifactError(f"{where}: model is for robot {manifest['robot']!r}, not {name!r}")
     if isinstance(robot, str):
-        from lwl2_ros.core.kinematics import RobotKinematics
+        from lwl2_ros.core.robot.kinematics import RobotKinematics
 
         robot = RobotKinematics(name)
     if list(manifest["joint_names"]) != list(robot.joint_names):

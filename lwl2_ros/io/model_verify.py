@@ -2,7 +2,7 @@
 `lwl2 graph build`).
 
 `verify_folder` checks the files' checksums first (a changed or corrupt file is never re-signed: export it again),
-then every bank pose, graph node and graph edge (`core/model_check.py`). When all pass it records the robot's
+then every bank pose, graph node and graph edge (`core/safety/model_check.py`). When all pass it records the robot's
 current safety model in the manifest (`safety_model`, with the counts, the margin, the verdict path and the time);
 when some fail it changes nothing, unless `drop_infeasible`: then the infeasible bank poses, graph nodes and
 edges are removed, the files rewritten and signed, and the folder re-signed. A pose graph the manifest does not
@@ -20,9 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lwl2_ros.core.feasibility import FeasibilityChecker
-from lwl2_ros.core.model_check import PoseCheck, check_poses, without_infeasible
-from lwl2_ros.core.model_manifest import (
+from lwl2_ros.core.data.model_manifest import (
     MANIFEST,
     MODEL_FILES,
     checked_file,
@@ -31,8 +29,10 @@ from lwl2_ros.core.model_manifest import (
     sign_files,
     write_manifest,
 )
-from lwl2_ros.core.pose_graph import PoseGraph
-from lwl2_ros.core.safety_model import SafetyModelError, check_recorded, signed
+from lwl2_ros.core.retarget.pose_graph import PoseGraph
+from lwl2_ros.core.safety.feasibility import FeasibilityChecker
+from lwl2_ros.core.safety.model_check import PoseCheck, check_poses, without_infeasible
+from lwl2_ros.core.safety.safety_model import SafetyModelError, check_recorded, signed
 
 from .model_artifacts import ModelArtifactError, load_model_folder, read_pose_bank
 

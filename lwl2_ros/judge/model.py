@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from lwl2_ros.core.robot_spec import load_robot
+from lwl2_ros.core.robot.robot_spec import load_robot
 
 from .errors import JudgeError
 from .geometry import Shape, build_shape

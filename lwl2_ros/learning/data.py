@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lwl2_ros.core.data.ladpp import LadppBatchSampler
 from lwl2_ros.core.errors import ConfigError
-from lwl2_ros.core.features import FeatureStats
-from lwl2_ros.core.ladpp import LadppBatchSampler
+from lwl2_ros.core.retarget.features import FeatureStats
 from lwl2_ros.io.dataset_store import DatasetError, DatasetStore
 
 from .config import TrainConfig
@@ -185,8 +185,8 @@ def robot_ladpp_features(data: TrainData, rows: np.ndarray, kind: str) -> np.nda
     if kind == "q":
         return data.robot_q[rows]
     if kind == "hands":
-        from lwl2_ros.core.kinematics import RobotKinematics
-        from lwl2_ros.core.pose_features import hand_pose_features
+        from lwl2_ros.core.retarget.pose_features import hand_pose_features
+        from lwl2_ros.core.robot.kinematics import RobotKinematics
 
         return hand_pose_features(RobotKinematics(data.robot), data.robot_q[rows])
     raise ConfigError(f"LA-DPP robot features must be 'hands' or 'q', got {kind!r}")

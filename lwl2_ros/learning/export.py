@@ -5,7 +5,7 @@
   decoder_robot.onnx   z (B, z)                → q (B, n) [rad] the robot decoder P_r (not clipped to limits)
   pose_bank.npz        q (M, n) float32 feasible robot-domain poses, z (M, z) float32 their codes Q_r(q)
   manifest.json        schema, robot, joints, latent_dim, statistics, files with sha256, the safety model the bank
-                       was checked for (`safety_model`, `core/safety_model.py`), configs, metrics, data
+                       was checked for (`safety_model`, `core/safety/safety_model.py`), configs, metrics, data
 
 Every bank pose is stored as float32 values within the joint limits (rounded inwards where float32 rounding would
 put a pose on a limit outside it) and checked feasible (limits, capsules with the robot's margin, exact geometry)
@@ -31,10 +31,10 @@ import numpy as np
 import torch
 from torch import nn
 
+from lwl2_ros.core.data.model_manifest import MODEL_FILES, REQUIRED_FILES, sign_files, write_manifest
+from lwl2_ros.core.data.model_manifest import sha256_file as sha256_file  # (re-exported: the export tests use it)
 from lwl2_ros.core.errors import Lwl2Error
-from lwl2_ros.core.features import FeatureStats
-from lwl2_ros.core.model_manifest import MODEL_FILES, REQUIRED_FILES, sign_files, write_manifest
-from lwl2_ros.core.model_manifest import sha256_file as sha256_file  # (re-exported: the export tests use it)
+from lwl2_ros.core.retarget.features import FeatureStats
 
 from .checkpoint import Checkpoint
 from .data import TrainData
@@ -142,13 +142,13 @@ def export_model_folder(model: nn.Module, checkpoint: Checkpoint, data: TrainDat
     import onnx
 
     import lwl2_ros
-    from lwl2_ros.core.safety_model import signed
+    from lwl2_ros.core.safety.safety_model import signed
     from lwl2_ros.io.model_artifacts import onnxruntime
 
     ort = onnxruntime()
     if checker is None:
-        from lwl2_ros.core.feasibility import FeasibilityChecker
-        from lwl2_ros.core.kinematics import RobotKinematics
+        from lwl2_ros.core.robot.kinematics import RobotKinematics
+        from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 
         checker = FeasibilityChecker(RobotKinematics(checkpoint.robot))
     kin = checker.kin

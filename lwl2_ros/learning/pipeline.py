@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from lwl2_ros.core.kinematics import RobotKinematics
+from lwl2_ros.core.robot.kinematics import RobotKinematics
 from lwl2_ros.io.dataset_store import DatasetError, DatasetStore
 
 from .checkpoint import save_checkpoint
@@ -43,7 +43,7 @@ def train_and_export(store: DatasetStore, model_config: WaeConfig, train_config:
         "train_seconds": result.seconds, "ladpp": train_config.ladpp}
     result.checkpoint.metrics.update(metrics)
     save_checkpoint(result.checkpoint, out_dir / CHECKPOINT_NAME)
-    from lwl2_ros.core.feasibility import FeasibilityChecker
+    from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 
     manifest = export_model_folder(result.model, result.checkpoint, data, out_dir, metrics,
                                    checker=FeasibilityChecker(kin))

@@ -31,8 +31,8 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
+from lwl2_ros.core.data.ladpp import LadppBatchSampler
 from lwl2_ros.core.errors import ConfigError
-from lwl2_ros.core.ladpp import LadppBatchSampler
 
 from .config import WaeConfig, _float, _int
 from .losses import Batch, discriminator_bce, encoder_adversarial, generator_loss, l1_reconstruction

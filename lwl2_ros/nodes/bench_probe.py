@@ -31,7 +31,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from lwl2_ros.core.errors import Lwl2Error
-from lwl2_ros.core.skeleton import KEYPOINTS
+from lwl2_ros.core.robot.skeleton import KEYPOINTS
 
 from .cdr import little_endian, read_stamp_ns, write_stamp_ns
 from .common import (
@@ -134,7 +134,7 @@ class BenchProbe(Node):
         self._last_cmd: bytearray | None = None  # the last reply (a serialized JointState command)
         self._states_type = message_class(p["input_type"]) is JointState
         if p["robot"]:
-            from lwl2_ros.core.kinematics import RobotKinematics
+            from lwl2_ros.core.robot.kinematics import RobotKinematics
 
             kin = RobotKinematics(p["robot"])
             self._names, self._neutral = list(kin.joint_names), [float(x) for x in kin.neutral()]

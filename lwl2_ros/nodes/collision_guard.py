@@ -7,7 +7,7 @@ limits in real time (`core.velocity_gate`): any two forwarded commands D seconds
 steady clock) differ by at most the velocity limits × (D + `jitter_s`), and a step from the last one covers
 at most `max_step_periods` periods at the limits. The first command must start within one step
 (+ `start_tolerance_rad`) of `/joint_states` (listened to until then; with `keep_states` always). Every
-limit test uses the tolerances of `core/limits.py`. When the fast verdict refuses a command and the full
+limit test uses the tolerances of `core/safety/limits.py`. When the fast verdict refuses a command and the full
 report finds no reason, the command is refused all the same and an ERROR `disagreement` goes on
 `/diagnostics` (fail closed).
 
@@ -49,11 +49,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from lwl2_ros.core.capsules import _z_to
-from lwl2_ros.core.limits import STEP_TOLERANCE
-from lwl2_ros.core.stream_feasibility import StreamFeasibility
-from lwl2_ros.core.swept import SweptChecker
-from lwl2_ros.core.velocity_gate import GO, WAIT, Pacer, VelocityGate
+from lwl2_ros.core.collision.capsules import _z_to
+from lwl2_ros.core.safety.limits import STEP_TOLERANCE
+from lwl2_ros.core.safety.stream_feasibility import StreamFeasibility
+from lwl2_ros.core.safety.swept import SweptChecker
+from lwl2_ros.core.safety.velocity_gate import GO, WAIT, Pacer, VelocityGate
 
 from .common import (
     CAPSULES,

@@ -1,6 +1,6 @@
 """What every lwl2_ros node shares: topic names, QoS profiles, typed and validated parameters, the
 `/diagnostics` reporter, JointState/PoseArray ↔ numpy with name mapping, stamps and the robot models. (The
-real-time velocity gate of the guard and the driver is `core/velocity_gate.py`.)
+real-time velocity gate of the guard and the driver is `core/safety/velocity_gate.py`.)
 
 Only `lwl2_ros/nodes/` imports rclpy and message packages (DESIGN §2); this module keeps the nodes thin.
 """
@@ -28,7 +28,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import JointState
 
 from lwl2_ros.core.errors import Lwl2Error
-from lwl2_ros.core.skeleton import KEYPOINTS
+from lwl2_ros.core.robot.skeleton import KEYPOINTS
 
 from .cdr import JointStateCodec, JointStateFrame
 from .errors import NodeConfigError, NodeInputError
@@ -224,7 +224,7 @@ def _plain(value: Any) -> Any:
 
 
 def robot_param(default: str = "theo") -> Param:
-    from lwl2_ros.core.robot_spec import load_robot
+    from lwl2_ros.core.robot.robot_spec import load_robot
 
     def known(name: str) -> str | None:
         try:
@@ -487,10 +487,10 @@ class RobotModels:
 
     @classmethod
     def load(cls, robot: str, second_opinion: bool = False) -> RobotModels:
-        from lwl2_ros.core.capsules import CapsuleModel
-        from lwl2_ros.core.exact_collision import CoalExactChecker
-        from lwl2_ros.core.feasibility import FeasibilityChecker
-        from lwl2_ros.core.kinematics import RobotKinematics
+        from lwl2_ros.core.collision.capsules import CapsuleModel
+        from lwl2_ros.core.collision.exact_collision import CoalExactChecker
+        from lwl2_ros.core.robot.kinematics import RobotKinematics
+        from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 
         kin = RobotKinematics(robot)
         caps = CapsuleModel(kin)

@@ -31,7 +31,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty, String
 
-from lwl2_ros.core.skeleton import KEYPOINTS
+from lwl2_ros.core.robot.skeleton import KEYPOINTS
 
 from .cdr import write_stamp_ns
 from .common import (

@@ -32,7 +32,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from lwl2_ros.core.errors import Lwl2Error
-from lwl2_ros.core.skeleton import KEYPOINTS, Skeleton
+from lwl2_ros.core.robot.skeleton import KEYPOINTS, Skeleton
 
 from .cdr import read_stamp_ns, restamped
 from .common import (

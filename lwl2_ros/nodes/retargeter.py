@@ -21,8 +21,8 @@ jumps ahead by more than `stamp_reset_s`, or lies more than `future_stamp_s` ahe
 (`stamp` on /diagnostics, `odd_stamps` in the status) and the frame is used all the same. The interval that bounds
 the refinement is the stamp interval when it is positive and at most `stamp_reset_s`, else the arrival interval.
 
-Plausibility (`core/plausibility.py`, read-only parameters `plausibility.*` and `allowed_frame_ids`): a frame whose
-frame_id is not allowed, or whose bones, body scale, left/right symmetry or distance from the frame origin are
+Plausibility (`core/robot/plausibility.py`, read-only parameters `plausibility.*` and `allowed_frame_ids`): a frame
+whose frame_id is not allowed, or whose bones, body scale, left/right symmetry or distance from the frame origin are
 implausible for a human, is refused (`implausible` on /diagnostics, with the reason).
 
 Joint names: parameter `skeleton.joints` when set, else the latched `/mocap/skeleton_info` JSON;
@@ -44,16 +44,23 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from lwl2_ros.core.errors import Lwl2Error
-from lwl2_ros.core.joi_refine import DEFAULT_REFINE_BOX, DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
-from lwl2_ros.core.lwl2_lookup import DEFAULT_FIT, DEFAULT_K_FIT, DEFAULT_K_MAX, DEFAULT_KNN_EPS, DEFAULT_RIDGE, FITS
-from lwl2_ros.core.plausibility import (
+from lwl2_ros.core.retarget.joi_refine import DEFAULT_REFINE_BOX, DEFAULT_REFINE_ITERATIONS, DEFAULT_REFINE_POSTURE
+from lwl2_ros.core.retarget.lwl2_lookup import (
+    DEFAULT_FIT,
+    DEFAULT_K_FIT,
+    DEFAULT_K_MAX,
+    DEFAULT_KNN_EPS,
+    DEFAULT_RIDGE,
+    FITS,
+)
+from lwl2_ros.core.robot.plausibility import (
     DEFAULT_BOUNDS,
     DEFAULT_FRAME_IDS,
     PlausibilityBounds,
     frame_id_problem,
     why_implausible,
 )
-from lwl2_ros.core.skeleton import KEYPOINTS
+from lwl2_ros.core.robot.skeleton import KEYPOINTS
 
 from .cdr import read_pose_array
 from .common import (
@@ -92,8 +99,8 @@ class IkMethod:
     name = "ik"
 
     def __init__(self, models: RobotModels):
-        from lwl2_ros.core.ik import IkRetargeter
-        from lwl2_ros.core.targets import TargetBuilder
+        from lwl2_ros.core.robot.ik import IkRetargeter
+        from lwl2_ros.core.robot.targets import TargetBuilder
 
         self.models = models
         self.builder = TargetBuilder(models.kin)
@@ -104,7 +111,7 @@ class IkMethod:
                  dt: float | None) -> tuple[np.ndarray, int, float, bool]:
         """(q (n,), k (0: not a look-up), capsule clearance [m], refined (never: the IK is the method)) of
         (7, 3) keypoints and (2, 3) hips (`dt` unused: the IK is warm-started from the last solution)."""
-        from lwl2_ros.core.resolve import resolve
+        from lwl2_ros.core.collision.resolve import resolve
 
         m = self.models
         targets = self.builder.targets(kp[None], None if hips is None else hips[None])[0]  # (6, 3)
@@ -128,9 +135,9 @@ class Lwl2Method:
     def __init__(self, models: RobotModels, folder: Path, k_max: int, kernel: str, knn_eps: float,
                  fit: str, k_fit: int, ridge: float, refine_iterations: int, refine_posture: float,
                  refine_box: float):
-        from lwl2_ros.core.frame_retarget import FrameRetargeter
-        from lwl2_ros.core.joi_refine import JoiRefiner
-        from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
+        from lwl2_ros.core.retarget.frame_retarget import FrameRetargeter
+        from lwl2_ros.core.retarget.joi_refine import JoiRefiner
+        from lwl2_ros.core.retarget.lwl2_lookup import Lwl2Lookup, PoseBank
         from lwl2_ros.io.model_artifacts import load_model_folder
 
         self.art = load_model_folder(folder, robot=models.kin)
@@ -157,7 +164,7 @@ def model_folder(value: str, robot_folder: Path) -> Path:
     p = Path(value)
     if p.is_absolute() or p.exists():
         return p
-    from lwl2_ros.core.robot_spec import models_dirs
+    from lwl2_ros.core.robot.robot_spec import models_dirs
 
     for d in models_dirs():
         if (d / p).exists():

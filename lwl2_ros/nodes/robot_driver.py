@@ -47,10 +47,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from lwl2_ros.core.command_stream import CommandLimiter
-from lwl2_ros.core.limits import LIMIT_TOLERANCE
-from lwl2_ros.core.swept import SweptChecker
-from lwl2_ros.core.velocity_gate import GO, REFUSE, WAIT, Pacer, VelocityGate
+from lwl2_ros.core.safety.command_stream import CommandLimiter
+from lwl2_ros.core.safety.limits import LIMIT_TOLERANCE
+from lwl2_ros.core.safety.swept import SweptChecker
+from lwl2_ros.core.safety.velocity_gate import GO, REFUSE, WAIT, Pacer, VelocityGate
 
 from .common import (
     COMMANDS,

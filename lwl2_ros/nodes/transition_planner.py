@@ -54,11 +54,11 @@ import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from lwl2_ros.core.command_stream import DEFAULT_ACCELERATION, Command
 from lwl2_ros.core.errors import Lwl2Error
-from lwl2_ros.core.limits import LIMIT_TOLERANCE, STEP_TOLERANCE
-from lwl2_ros.core.pose_graph import PoseGraph
-from lwl2_ros.core.streaming import DEFAULT_LOOKAHEAD_STEPS, StreamingRetargeter
+from lwl2_ros.core.retarget.pose_graph import PoseGraph
+from lwl2_ros.core.retarget.streaming import DEFAULT_LOOKAHEAD_STEPS, StreamingRetargeter
+from lwl2_ros.core.safety.command_stream import DEFAULT_ACCELERATION, Command
+from lwl2_ros.core.safety.limits import LIMIT_TOLERANCE, STEP_TOLERANCE
 
 from .common import (
     ERROR,
@@ -455,7 +455,7 @@ class TransitionPlanner(Node):
     def _sane(self, q: np.ndarray, dt: float) -> bool:
         """The last line before a command goes out: n finite values within the limits and
         within the velocity limits' step for dt from the last command sent, with the tolerances of every
-        verdict (`core/limits.py`; plain floats: a dozen numpy calls per command would cost more)."""
+        verdict (`core/safety/limits.py`; plain floats: a dozen numpy calls per command would cost more)."""
         if q.shape != (self.joints.n,):
             return False
         scale = dt / self.period

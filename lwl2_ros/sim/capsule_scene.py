@@ -12,7 +12,7 @@ import numpy as np
 import pybullet as pb
 from scipy.spatial.transform import Rotation
 
-from lwl2_ros.core.capsules import CapsuleModel, _z_to
+from lwl2_ros.core.collision.capsules import CapsuleModel, _z_to
 
 from .pybullet_robot import PyBulletRobot
 

@@ -8,7 +8,7 @@ import numpy as np
 import pybullet as pb
 
 from lwl2_ros.core.errors import RobotModelError
-from lwl2_ros.core.robot_spec import RobotSpec
+from lwl2_ros.core.robot.robot_spec import RobotSpec
 
 
 class PyBulletRobot:

@@ -12,8 +12,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 
-from lwl2_ros.core.capsules import CapsuleModel  # noqa: E402
-from lwl2_ros.core.features import heading_frames  # noqa: E402
+from lwl2_ros.core.collision.capsules import CapsuleModel  # noqa: E402
+from lwl2_ros.core.retarget.features import heading_frames  # noqa: E402
 
 
 def _span(keypoints: np.ndarray) -> float:

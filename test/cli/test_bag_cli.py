@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lwl2_ros.cli.main import main
-from lwl2_ros.core.skeleton import KEYPOINTS, Skeleton
+from lwl2_ros.core.robot.skeleton import KEYPOINTS, Skeleton
 from lwl2_ros.io.bags import read_skeleton_bag, write_joint_state_bag, write_skeleton_bag
 
 # A tiny MotionBuilder-named BVH (cm): hips, spine, both arms and legs; 3 rotation channels per joint.

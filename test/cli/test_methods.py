@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from lwl2_ros.cli.methods import MethodRunner, Robot
-from lwl2_ros.core.features import skeleton_hip_line
-from lwl2_ros.core.streaming import StreamingRetargeter
-from lwl2_ros.core.targets import TargetBuilder
+from lwl2_ros.core.retarget.features import skeleton_hip_line
+from lwl2_ros.core.retarget.streaming import StreamingRetargeter
+from lwl2_ros.core.robot.targets import TargetBuilder
 from lwl2_ros.io.mocap import load_clip
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from lwl2_ros.cli.main import main
-from lwl2_ros.core.pose_graph import PoseGraph
+from lwl2_ros.core.retarget.pose_graph import PoseGraph
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +74,7 @@ def _wider_theo(tmp_path, margin_m: float):
     """A copy of Theo's robot folder with another clearance margin (a changed safety model)."""
     import yaml
 
-    from lwl2_ros.core.robot_spec import load_robot
+    from lwl2_ros.core.robot.robot_spec import load_robot
 
     robot = tmp_path / "theo_margin"
     shutil.copytree(load_robot("theo").folder, robot, ignore=shutil.ignore_patterns("lwl2", "ale"))
@@ -88,7 +88,7 @@ def test_model_verify_signs_refuses_and_drops(tiny_model, tmp_path, capsys):
     """`lwl2 model verify`: a folder for the current safety model passes (and stays signed); for a robot with a 20 mm
     margin the bank's closer poses fail: exit 1 with the counts and nothing changed, the folder still refused there;
     `--drop-infeasible` removes them and signs, after which the folder loads for that robot and not for the old one."""
-    from lwl2_ros.core.kinematics import RobotKinematics
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
     from lwl2_ros.io.model_artifacts import ModelArtifactError, load_model_folder
 
     folder = tmp_path / "lwl2"
@@ -123,8 +123,8 @@ def test_model_verify_signs_refuses_and_drops(tiny_model, tmp_path, capsys):
 
 
 def _checker(robot):
-    from lwl2_ros.core.feasibility import FeasibilityChecker
-    from lwl2_ros.core.kinematics import RobotKinematics
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
+    from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 
     return FeasibilityChecker(RobotKinematics(str(robot)))
 

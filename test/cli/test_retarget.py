@@ -7,10 +7,10 @@ import json
 import numpy as np
 
 from lwl2_ros.cli.main import main
-from lwl2_ros.core.capsules import CapsuleModel
-from lwl2_ros.core.exact_collision import CoalExactChecker
-from lwl2_ros.core.feasibility import FeasibilityChecker
-from lwl2_ros.core.kinematics import RobotKinematics
+from lwl2_ros.core.collision.capsules import CapsuleModel
+from lwl2_ros.core.collision.exact_collision import CoalExactChecker
+from lwl2_ros.core.robot.kinematics import RobotKinematics
+from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 from lwl2_ros.io.bags import read_joint_state_bag
 
 

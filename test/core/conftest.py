@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lwl2_ros.core.feasibility import FeasibilityChecker
-from lwl2_ros.core.features import robot_features
-from lwl2_ros.core.lwl2_lookup import PoseBank
+from lwl2_ros.core.retarget.features import robot_features
+from lwl2_ros.core.retarget.lwl2_lookup import PoseBank
+from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 
 
 @pytest.fixture(scope="session")

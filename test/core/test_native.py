@@ -9,10 +9,10 @@ import pytest
 
 from lwl2_ros.core import native
 from lwl2_ros.core.errors import ConfigError
-from lwl2_ros.core.feasibility import FeasibilityChecker
-from lwl2_ros.core.joi_refine import FrameRefinement, JoiRefiner
-from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank, PoseBankError
-from lwl2_ros.core.segment_check import LineChecker
+from lwl2_ros.core.retarget.joi_refine import FrameRefinement, JoiRefiner
+from lwl2_ros.core.retarget.lwl2_lookup import Lwl2Lookup, PoseBank, PoseBankError
+from lwl2_ros.core.safety.feasibility import FeasibilityChecker
+from lwl2_ros.core.safety.segment_check import LineChecker
 
 
 @pytest.fixture(scope="module")
@@ -155,7 +155,7 @@ def test_bad_latent_codes_and_switches(banks, monkeypatch):
 
 
 def test_limiter_steps_match_python(checkers, rng):
-    from lwl2_ros.core.command_stream import CommandLimiter
+    from lwl2_ros.core.safety.command_stream import CommandLimiter
 
     kin, fast, slow = checkers
     q0 = kin.neutral()
@@ -198,9 +198,9 @@ def test_native_calls_refuse_wrong_sizes(banks):
 
 
 def test_frame_features_and_targets_match_python(robot_name):
-    from lwl2_ros.core.features import frame_features, skeleton_hip_line
-    from lwl2_ros.core.kinematics import RobotKinematics
-    from lwl2_ros.core.targets import TargetBuilder
+    from lwl2_ros.core.retarget.features import frame_features, skeleton_hip_line
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
+    from lwl2_ros.core.robot.targets import TargetBuilder
     from lwl2_ros.io.mocap import load_clip
 
     builder = TargetBuilder(RobotKinematics(robot_name))

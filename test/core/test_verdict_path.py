@@ -28,8 +28,8 @@ PROBE = HIDE_NATIVE + '''
 import json
 from lwl2_ros.core import native
 from lwl2_ros.core.errors import Lwl2Error
-from lwl2_ros.core.feasibility import FeasibilityChecker
-from lwl2_ros.core.kinematics import RobotKinematics
+from lwl2_ros.core.safety.feasibility import FeasibilityChecker
+from lwl2_ros.core.robot.kinematics import RobotKinematics
 out = {"built": native.built()}
 try:
     checker = FeasibilityChecker(RobotKinematics("theo"))

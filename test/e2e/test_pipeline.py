@@ -27,10 +27,10 @@ NODES = ["mocap_player", "retargeter", "transition_planner", "collision_guard", 
 
 @pytest.fixture(scope="module")
 def models_theo():
-    from lwl2_ros.core.capsules import CapsuleModel
-    from lwl2_ros.core.exact_collision import CoalExactChecker
-    from lwl2_ros.core.feasibility import FeasibilityChecker
-    from lwl2_ros.core.kinematics import RobotKinematics
+    from lwl2_ros.core.collision.capsules import CapsuleModel
+    from lwl2_ros.core.collision.exact_collision import CoalExactChecker
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
+    from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 
     kin = RobotKinematics("theo")
     caps = CapsuleModel(kin)

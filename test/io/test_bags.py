@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lwl2_ros.core.errors import Lwl2Error
-from lwl2_ros.core.skeleton import KEYPOINTS, Skeleton
+from lwl2_ros.core.robot.skeleton import KEYPOINTS, Skeleton
 from lwl2_ros.io.bags import (
     INFO_SUFFIX,
     JOINT_STATE,

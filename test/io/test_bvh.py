@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from lwl2_ros.core.skeleton import KEYPOINTS, SkeletonError
+from lwl2_ros.core.robot.skeleton import KEYPOINTS, SkeletonError
 from lwl2_ros.io.bvh import FAMILIES, UNITS, BvhError, detect_family, parse_bvh, read_bvh
 from lwl2_ros.io.mocap import load_clip
 

@@ -10,7 +10,7 @@ import pybullet as pb
 import pybullet_data
 import pytest
 
-from lwl2_ros.core.skeleton import KEYPOINTS
+from lwl2_ros.core.robot.skeleton import KEYPOINTS
 from lwl2_ros.io.deepmimic import (
     JOINTS,
     LICENSE,

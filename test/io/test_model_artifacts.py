@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lwl2_ros.core.kinematics import RobotKinematics
+from lwl2_ros.core.robot.kinematics import RobotKinematics
 from lwl2_ros.io.dataset_build import BuildSettings, build_dataset
 from lwl2_ros.io.dataset_store import DatasetStore
 from lwl2_ros.io.model_artifacts import ModelArtifactError, ModelFolderMissingError, load_model_folder
@@ -167,7 +167,7 @@ def _flip_byte(path: Path, at: float = 0.5) -> None:
 def test_a_damaged_bank_or_graph_is_a_clear_error_naming_the_file(copy, damage):
     """A truncated or bit-flipped pose bank or pose graph fails its checksum; with the checksum forged to match, the
     file itself is refused as corrupt: a ModelArtifactError (PoseGraphError for the graph) naming it, no traceback."""
-    from lwl2_ros.core.pose_graph import PoseGraph, PoseGraphError
+    from lwl2_ros.core.retarget.pose_graph import PoseGraph, PoseGraphError
     from lwl2_ros.io.model_verify import sign_graph
     from lwl2_ros.nodes.common import RobotModels
 

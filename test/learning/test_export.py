@@ -9,7 +9,7 @@ import onnxruntime as ort
 import pytest
 import torch
 
-from lwl2_ros.core.features import FeatureStats
+from lwl2_ros.core.retarget.features import FeatureStats
 from lwl2_ros.io.dataset_build import BuildSettings, build_dataset
 from lwl2_ros.io.dataset_store import DatasetStore
 from lwl2_ros.io.model_artifacts import load_model_folder

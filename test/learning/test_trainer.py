@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from lwl2_ros.core.ladpp import min_pairwise_distance, zscore
+from lwl2_ros.core.data.ladpp import min_pairwise_distance, zscore
 from lwl2_ros.io.dataset_build import BuildSettings, build_dataset
 from lwl2_ros.io.dataset_store import DatasetStore
 from lwl2_ros.learning.checkpoint import load_checkpoint

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from known_poses import ARMS_CROSSED
 
-from lwl2_ros.core.exact_collision import FclExactChecker
-from lwl2_ros.core.robot_spec import available_robots, load_robot
+from lwl2_ros.core.collision.exact_collision import FclExactChecker
+from lwl2_ros.core.robot.robot_spec import available_robots, load_robot
 from lwl2_ros.sim.pybullet_robot import PyBulletRobot
 
 

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lwl2_ros.core.enclosure import check_enclosure, point_excess
-from lwl2_ros.core.segment_distance import closest_points_batch
+from lwl2_ros.core.collision.enclosure import check_enclosure, point_excess
+from lwl2_ros.core.collision.segment_distance import closest_points_batch
 
 TOLERANCE_M = 1e-6
 ROBOTIS = Path(__file__).resolve().parents[3] / "shared" / "robots" / "thormang3_description"

@@ -9,13 +9,13 @@ import json
 import numpy as np
 import pytest
 
-from lwl2_ros.core.feasibility import FeasibilityChecker
-from lwl2_ros.core.features import pose_features, skeleton_hip_line
-from lwl2_ros.core.lwl2_lookup import Lwl2Lookup, PoseBank
-from lwl2_ros.core.model_manifest import MODEL_FILES, REQUIRED_FILES
-from lwl2_ros.core.pose_graph import PoseGraph
-from lwl2_ros.core.robot_spec import load_robot
-from lwl2_ros.core.safety_model import check_recorded
+from lwl2_ros.core.data.model_manifest import MODEL_FILES, REQUIRED_FILES
+from lwl2_ros.core.retarget.features import pose_features, skeleton_hip_line
+from lwl2_ros.core.retarget.lwl2_lookup import Lwl2Lookup, PoseBank
+from lwl2_ros.core.retarget.pose_graph import PoseGraph
+from lwl2_ros.core.robot.robot_spec import load_robot
+from lwl2_ros.core.safety.feasibility import FeasibilityChecker
+from lwl2_ros.core.safety.safety_model import check_recorded
 from lwl2_ros.io.mocap import load_clip
 from lwl2_ros.io.model_artifacts import ModelArtifactError, load_model_folder
 

@@ -15,8 +15,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty
 from visualization_msgs.msg import MarkerArray
 
-from lwl2_ros.core.exact_collision import FclExactChecker
-from lwl2_ros.core.stream_feasibility import StreamFeasibility
+from lwl2_ros.core.collision.exact_collision import FclExactChecker
+from lwl2_ros.core.safety.stream_feasibility import StreamFeasibility
 from lwl2_ros.nodes.collision_guard import CollisionGuard
 from lwl2_ros.nodes.common import DIAG_QOS, ERROR, LATCHED_QOS, PLANNED_QOS, to_stamp
 from lwl2_ros.nodes.qos_depths import PIPELINE_DEPTH, PLANNED_DEPTH

@@ -1,5 +1,5 @@
 """nodes/common.py helpers: freezing start-up objects, and the parameters' cross-check over start-up overrides.
-(The velocity gate is tested in test/core/test_velocity_gate.py.)"""
+(The velocity gate is tested in test/core/safety/test_velocity_gate.py.)"""
 
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ import pytest
 from geometry_msgs.msg import PoseArray
 from std_msgs.msg import String
 
-from lwl2_ros.core.skeleton import KEYPOINTS
+from lwl2_ros.core.robot.skeleton import KEYPOINTS
 from lwl2_ros.nodes.common import LATCHED_QOS, RECORDER_STATUS, NodeConfigError, stamp_ns
 from lwl2_ros.nodes.mocap_player import MocapPlayer, clip_skeleton
 from lwl2_ros.nodes.recorder import Recorder

@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from lwl2_ros.core import native
-from lwl2_ros.core.skeleton import KEYPOINTS
+from lwl2_ros.core.robot.skeleton import KEYPOINTS
 from lwl2_ros.io.bags import skeleton_info
 from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS, PIPELINE_QOS, pose_array, to_stamp
 from lwl2_ros.nodes.mocap_player import clip_skeleton
@@ -131,8 +131,8 @@ def test_lwl2_method_reports_k(ros, walk, tiny_model):
 def test_lwl2_refinement_moves_targets_onto_the_joints_of_interest(ros, walk, tiny_model):
     """refine_iterations / refine_posture reach the method; the published targets are feasible, each within
     reach of the last, and closer to the frames' joint-of-interest targets than the look-up's own poses."""
-    from lwl2_ros.core.features import pose_features
-    from lwl2_ros.core.targets import TargetBuilder
+    from lwl2_ros.core.retarget.features import pose_features
+    from lwl2_ros.core.robot.targets import TargetBuilder
 
     node = ros.make(Retargeter, robot="theo", method="lwl2", model_dir=str(tiny_model("theo")),
                     fallback_to_ik=False, skeleton__joints=list(walk.names), refine_iterations=3,

@@ -17,7 +17,7 @@ from std_msgs.msg import Bool, Empty, Float64MultiArray
 from test_collision_guard import _play, assert_safety_parameters_read_only, late_by, record_arrivals
 from trajectory_msgs.msg import JointTrajectory
 
-from lwl2_ros.core.feasibility import FeasibilityChecker
+from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 from lwl2_ros.nodes.common import DIAG_QOS, ERROR, LATCHED_QOS, NodeConfigError
 from lwl2_ros.nodes.pybullet_sim import PyBulletSim
 from lwl2_ros.nodes.robot_driver import RobotDriver

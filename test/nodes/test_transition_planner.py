@@ -14,7 +14,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty
 
-from lwl2_ros.core.limits import STEP_TOLERANCE
+from lwl2_ros.core.safety.limits import STEP_TOLERANCE
 from lwl2_ros.nodes.common import DIAG_QOS, NodeConfigError, RobotModels, to_stamp
 from lwl2_ros.nodes.transition_planner import TransitionPlanner
 
@@ -250,7 +250,7 @@ def test_refuses_to_start_from_an_unsafe_pose(ros):
 
 def blocked_pair(judge) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Feasible poses a, b whose straight line collides, and a pose m with free lines a → m → b (seeded)."""
-    from lwl2_ros.core.segment_check import LineChecker, line_is_free
+    from lwl2_ros.core.safety.segment_check import LineChecker, line_is_free
 
     kin, checker = judge.kin, judge.checker
     step = kin.velocity_limit * kin.spec.control_period_s
@@ -275,8 +275,8 @@ def blocked_pair(judge) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def test_blocked_line_holds_without_a_graph_and_goes_around_with_one(ros, judge, tmp_path):
-    from lwl2_ros.core.pose_graph import PoseGraph
-    from lwl2_ros.core.segment_check import steps_needed
+    from lwl2_ros.core.retarget.pose_graph import PoseGraph
+    from lwl2_ros.core.safety.segment_check import steps_needed
 
     a, b, m = blocked_pair(judge)
     kin = judge.kin

@@ -186,7 +186,7 @@ using Neighbours = std::vector<std::pair<double, unsigned>>;  // (distance, bank
 // `SweptChecker.certify`: every capsule pair's signed distance stays >= threshold on q0 -> q1, certified per pair
 // by the motion bounds (a piece [ta, tb] is certified for pair p when its two end slacks add up to at least
 // L_p (tb - ta), L_p = B_p |q1 - q0|), else bisected, within a depth and a number of evaluated poses. The same
-// rule, arithmetic and order of work as the Python reference (lwl2_ros/core/swept.py).
+// rule, arithmetic and order of work as the Python reference (lwl2_ros/core/safety/swept.py).
 class Swept {
  public:
   enum Status { Free = 0, Collision = 1, Uncertified = 2, Limits = 3, Malformed = 4 };
