@@ -34,25 +34,12 @@ from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.robot.skeleton import KEYPOINTS
 
 from .cdr import little_endian, read_stamp_ns, write_stamp_ns
-from .common import (
-    COMMANDS,
-    LATCHED_QOS,
-    PIPELINE_QOS,
-    PLANNED_QOS,
-    SKELETON,
-    STATES,
-    STREAM_QOS,
-    NodeConfigError,
-    Param,
-    Params,
-    freeze_startup_objects,
-    make_executor,
-    pose_array,
-    spin_executor,
-    steady_clock,
-    to_stamp,
-)
+from .errors import NodeConfigError
+from .messages import pose_array, steady_clock, to_stamp
+from .params import Param, Params
 from .relay import message_class
+from .spin import freeze_startup_objects, make_executor, spin_executor
+from .topics import COMMANDS, LATCHED_QOS, PIPELINE_QOS, PLANNED_QOS, SKELETON, STATES, STREAM_QOS
 
 
 def percentiles(values_ms: list[float]) -> dict[str, float | None]:
@@ -121,7 +108,7 @@ class BenchProbe(Node):
         self.diagnostics: dict[str, dict[str, str]] = {}  # status name → the values of its last report
         from diagnostic_msgs.msg import DiagnosticArray
 
-        from .common import DIAG_QOS, DIAGNOSTICS
+        from .topics import DIAG_QOS, DIAGNOSTICS
 
         self.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, DIAG_QOS)
         self.measured: list[int] = []  # stamps of the measured frames

@@ -51,61 +51,28 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from lwl2_ros.core.collision.capsules import _z_to
 from lwl2_ros.core.safety.limits import STEP_TOLERANCE
+from lwl2_ros.core.safety.refusal import DISAGREEMENT, Reason, Refusal, refusal_kind
 from lwl2_ros.core.safety.stream_feasibility import StreamFeasibility
 from lwl2_ros.core.safety.swept import SweptChecker
 from lwl2_ros.core.safety.velocity_gate import GO, WAIT, Pacer, VelocityGate
 
-from .common import (
-    CAPSULES,
-    COMMANDS,
-    ERROR,
-    GUARD_HOLD,
-    OK,
-    PLANNED,
-    PLANNED_QOS,
-    STATES,
-    STREAM_QOS,
-    WARN,
-    JointMap,
-    NodeInputError,
-    Param,
-    Params,
-    Reporter,
-    RobotModels,
-    frame_stamp,
-    period_param,
-    robot_param,
-    spin_nodes,
-    steady_clock,
-    velocity_scale_param,
-)
+from .diagnostics import ERROR, OK, WARN, Reporter
+from .errors import NodeInputError
 from .estop import EstopLatch
+from .messages import JointMap, frame_stamp, steady_clock
 from .one_shot_timer import OneShotTimer
+from .params import Param, Params, period_param, robot_param, velocity_scale_param
+from .robot_models import RobotModels
+from .spin import spin_nodes
+from .topics import CAPSULES, COMMANDS, GUARD_HOLD, PLANNED, PLANNED_QOS, STATES, STREAM_QOS
 
 MARKER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 _RED = ColorRGBA(r=1.0, g=0.1, b=0.1, a=0.8)
 _FREE = ColorRGBA(r=0.2, g=0.6, b=1.0, a=0.35)
-DISAGREEMENT = "the verdicts disagree: the fast one refuses the pose, the full report finds no reason (fail closed)"
 VELOCITY_FIELD_TOLERANCE = 1e-6
 """Relative slack of the velocity-field test (|v| <= vmax (1 + this) + STEP_TOLERANCE): the planner's velocities
 are its steps divided by their time, rounded."""
-
-
-def reason_kind(reasons: list[str]) -> str:
-    """The kind of a refusal, for counting: disagreement, swept, collision, joint_limit, start_jump or velocity."""
-    if DISAGREEMENT in reasons:
-        return "disagreement"
-    if any(r.startswith("swept") for r in reasons):
-        return "swept"
-    text = " ".join(reasons)
-    if "capsules" in text or "exact" in text:
-        return "collision"
-    if "joint limit" in text:
-        return "joint_limit"
-    if "start jump" in text:
-        return "start_jump"
-    return "velocity"
 
 
 class CollisionGuard(Node):
@@ -267,11 +234,11 @@ class CollisionGuard(Node):
             self._states_sub = None
         return True
 
-    def _refuse(self, reasons: list[str], stamp: Time | None) -> None:
+    def _refuse(self, reasons: list[Reason], stamp: Time | None) -> None:
         self.unsafe += 1
-        kind = reason_kind(reasons)
+        kind = refusal_kind(reasons)
         self._reject(kind, "; ".join(reasons[:3]) + (" ..." if len(reasons) > 3 else ""), stamp=stamp,
-                     level=ERROR if kind == "disagreement" else WARN)
+                     level=ERROR if kind is Refusal.DISAGREEMENT else WARN)
 
     def _on_pace(self) -> None:
         """When a waiting command's turn or a hold is due: forward the waiting commands in order as the velocity
@@ -290,7 +257,7 @@ class CollisionGuard(Node):
                     break  # refused: the guard holds, nothing that waited goes out
                 self._waited.append(waited)
                 continue
-            self._refuse([f"waited {waited * 1e3:.0f} ms for its turn", *reasons], stamp)
+            self._refuse([Reason(Refusal.VELOCITY, f"waited {waited * 1e3:.0f} ms for its turn"), *reasons], stamp)
             break
         if self._hold_due and now - self._last_out >= self.period:
             self._send_hold(now)
@@ -311,11 +278,11 @@ class CollisionGuard(Node):
         """Nothing that waits goes out."""
         self.pacer.clear()
 
-    def _check(self, q: np.ndarray, v: np.ndarray | None, stamp: Time) -> tuple[list[str], float] | None:
+    def _check(self, q: np.ndarray, v: np.ndarray | None, stamp: Time) -> tuple[list[Reason], float] | None:
         """(Why q is not safe to forward: its pose, the start, its velocity field — the velocity gate and the
         motion from the last command are asked when it goes out —, empty when it is; a lower bound of its capsule
         clearance [m], NaN when refused); None when already refused (no reference pose yet)."""
-        reasons = []
+        reasons: list[Reason] = []
         clearance = self.verdict.feasible_clearance(q)
         if clearance is None:
             reasons, clearance = list(self.models.checker.check(q).reasons) or [DISAGREEMENT], math.nan
@@ -327,10 +294,12 @@ class CollisionGuard(Node):
             else:
                 tol = self.vmax * self.period + self.params["start_tolerance_rad"] + STEP_TOLERANCE
                 far = np.flatnonzero(~(np.abs(q - self.measured) <= tol))
-                reasons += [f"start jump: {self.joints.names[i]} is {abs(q[i] - self.measured[i]):.3f} rad from "
-                            f"{STATES} (max {tol[i]:.3f})" for i in far]
+                reasons += [Reason(Refusal.START_JUMP, f"start jump: {self.joints.names[i]} is "
+                                   f"{abs(q[i] - self.measured[i]):.3f} rad from {STATES} (max {tol[i]:.3f})")
+                            for i in far]
         if v is not None:  # (floats: cheaper than a few numpy calls per command; NaN is refused)
-            reasons += [f"velocity limit: {self.joints.names[i]} velocity {x:.3f} rad/s (max {self.vmax[i]:.3f})"
+            reasons += [Reason(Refusal.VELOCITY, f"velocity limit: {self.joints.names[i]} velocity {x:.3f} rad/s "
+                               f"(max {self.vmax[i]:.3f})")
                         for i, (x, lim) in enumerate(zip(v.tolist(), self._vfield_limit)) if not abs(x) <= lim]
         return reasons, clearance
 

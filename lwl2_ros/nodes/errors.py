@@ -1,4 +1,4 @@
-"""The errors of the node layer (re-exported by `nodes.common`)."""
+"""The errors of the node layer (NodeConfigError: a bad configuration; NodeInputError: a bad message)."""
 
 from __future__ import annotations
 

@@ -36,7 +36,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import Bool, Empty
 from std_srvs.srv import Trigger
 
-from .common import ESTOP, ESTOP_STATE, LATCHED_QOS, OK, REARM, WARN, Reporter
+from .diagnostics import OK, WARN, Reporter
+from .topics import ESTOP, ESTOP_STATE, LATCHED_QOS, REARM
 
 COMMAND_QOS = (
     QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,

@@ -32,9 +32,15 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty, String
 
 from lwl2_ros.core.robot.skeleton import KEYPOINTS
+from lwl2_ros.core.safety.refusal import Refusal
 
 from .cdr import write_stamp_ns
-from .common import (
+from .errors import NodeConfigError, NodeInputError
+from .fault_tags import MOVING_RAD, SKELETON_TAGS
+from .messages import JointMap, pose_array, to_stamp
+from .params import Param, Params
+from .robot_models import RobotModels
+from .topics import (
     COMMANDS,
     ESTOP,
     LATCHED_QOS,
@@ -45,16 +51,7 @@ from .common import (
     SKELETON_INFO,
     STREAM_QOS,
     TARGET,
-    JointMap,
-    NodeConfigError,
-    NodeInputError,
-    Param,
-    Params,
-    RobotModels,
-    pose_array,
-    to_stamp,
 )
-from .fault_tags import MOVING_RAD, SKELETON_TAGS
 
 REARM = "/lwl2/rearm"
 VOLATILE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
@@ -463,7 +460,7 @@ class FaultInjector(Node):
             q = rng.uniform(kin.lower, kin.upper)
             if not checker.is_feasible(q) and kin.within_limits(q):
                 report = checker.check(q)
-                if any("capsule" in r or "exact" in r for r in report.reasons):
+                if any(r.code is Refusal.COLLISION for r in report.reasons):
                     break
         else:
             raise NodeConfigError("found no colliding pose within the limits in 5000 samples")
@@ -728,7 +725,7 @@ def main(args=None) -> None:
 
     from lwl2_ros.core.errors import Lwl2Error
 
-    from .common import freeze_startup_objects, make_executor, spin_executor
+    from .spin import freeze_startup_objects, make_executor, spin_executor
 
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):

@@ -27,8 +27,11 @@ import numpy as np
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .common import COMMANDS, DIAG_QOS, DIAGNOSTICS, LATCHED_QOS, NodeConfigError, Param, Params, steady_clock
+from .errors import NodeConfigError
+from .messages import steady_clock
+from .params import Param, Params
 from .relay import message_class, message_class_error
+from .topics import COMMANDS, DIAG_QOS, DIAGNOSTICS, LATCHED_QOS
 
 DEEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)

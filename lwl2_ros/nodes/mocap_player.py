@@ -35,25 +35,12 @@ from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.robot.skeleton import KEYPOINTS, Skeleton
 
 from .cdr import read_stamp_ns, restamped
-from .common import (
-    CLOCK,
-    LATCHED_QOS,
-    OK,
-    PIPELINE_QOS,
-    RECORDER_STATUS,
-    SKELETON,
-    STREAM_QOS,
-    WARN,
-    NodeConfigError,
-    NodeInputError,
-    Param,
-    Params,
-    Reporter,
-    pose_array,
-    spin_nodes,
-    steady_clock,
-    to_stamp,
-)
+from .diagnostics import OK, WARN, Reporter
+from .errors import NodeConfigError, NodeInputError
+from .messages import pose_array, steady_clock, to_stamp
+from .params import Param, Params
+from .spin import spin_nodes
+from .topics import CLOCK, LATCHED_QOS, PIPELINE_QOS, RECORDER_STATUS, SKELETON, STREAM_QOS
 
 DEFAULT_SOURCE = "humanoid3d_punch"
 def is_bag(path: str) -> bool:

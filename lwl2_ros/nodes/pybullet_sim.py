@@ -23,26 +23,14 @@ from std_msgs.msg import String
 
 from lwl2_ros.sim.pybullet_robot import PyBulletRobot
 
-from .common import (
-    COMMANDS,
-    DESCRIPTION,
-    LATCHED_QOS,
-    OK,
-    STATES,
-    STREAM_QOS,
-    WARN,
-    JointMap,
-    NodeConfigError,
-    NodeInputError,
-    Param,
-    Params,
-    Reporter,
-    RobotModels,
-    robot_param,
-    spin_nodes,
-    steady_clock,
-)
+from .diagnostics import OK, WARN, Reporter
+from .errors import NodeConfigError, NodeInputError
 from .estop import EstopLatch
+from .messages import JointMap, steady_clock
+from .params import Param, Params, robot_param
+from .robot_models import RobotModels
+from .spin import spin_nodes
+from .topics import COMMANDS, DESCRIPTION, LATCHED_QOS, STATES, STREAM_QOS
 
 
 class PyBulletSim(Node):

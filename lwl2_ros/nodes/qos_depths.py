@@ -1,5 +1,5 @@
 """How many messages each stream keeps (reliable, keep last), without rclpy: the nodes' QoS profiles
-(`common.py`) and `lwl2 bench pipeline`'s relay chain, which gives each hop the depth of the nodes' hop."""
+(`topics.py`) and `lwl2 bench pipeline`'s relay chain, which gives each hop the depth of the nodes' hop."""
 
 STREAM_DEPTH = 10
 """Forwarded commands and joint states."""

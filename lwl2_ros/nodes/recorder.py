@@ -24,7 +24,12 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from .common import (
+from .errors import NodeConfigError
+from .messages import steady_clock
+from .params import Param, Params
+from .relay import message_class, message_class_error
+from .spin import spin_nodes
+from .topics import (
     COMMANDS,
     DESCRIPTION,
     ESTOP_STATE,
@@ -34,13 +39,7 @@ from .common import (
     SKELETON_INFO,
     STATES,
     TARGET,
-    NodeConfigError,
-    Param,
-    Params,
-    spin_nodes,
-    steady_clock,
 )
-from .relay import message_class, message_class_error
 
 DEFAULT_TOPICS = [SKELETON, SKELETON_INFO, TARGET, COMMANDS, STATES]
 DEFAULT_TYPES = ["geometry_msgs/msg/PoseArray", "std_msgs/msg/String", "sensor_msgs/msg/JointState",

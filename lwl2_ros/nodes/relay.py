@@ -12,8 +12,11 @@ import importlib
 
 from rclpy.node import Node
 
-from .common import NodeConfigError, Param, Params, reliable_qos, spin_nodes
+from .errors import NodeConfigError
+from .params import Param, Params
 from .qos_depths import STREAM_DEPTH
+from .spin import spin_nodes
+from .topics import reliable_qos
 
 
 def message_class(msgtype: str) -> type:

@@ -63,28 +63,13 @@ from lwl2_ros.core.robot.plausibility import (
 from lwl2_ros.core.robot.skeleton import KEYPOINTS
 
 from .cdr import read_pose_array
-from .common import (
-    ERROR,
-    LATCHED_QOS,
-    OK,
-    PIPELINE_QOS,
-    SKELETON,
-    SKELETON_INFO,
-    TARGET,
-    WARN,
-    JointMap,
-    NodeConfigError,
-    NodeInputError,
-    Param,
-    Params,
-    Reporter,
-    RobotModels,
-    SkeletonMap,
-    frame_stamp,
-    robot_param,
-    spin_nodes,
-    steady_clock,
-)
+from .diagnostics import ERROR, OK, WARN, Reporter
+from .errors import NodeConfigError, NodeInputError
+from .messages import JointMap, SkeletonMap, frame_stamp, steady_clock
+from .params import Param, Params, robot_param
+from .robot_models import RobotModels
+from .spin import spin_nodes
+from .topics import LATCHED_QOS, PIPELINE_QOS, SKELETON, SKELETON_INFO, TARGET
 
 METHODS = ("lwl2", "ik")
 

@@ -49,37 +49,22 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from lwl2_ros.core.safety.command_stream import CommandLimiter
 from lwl2_ros.core.safety.limits import LIMIT_TOLERANCE
+from lwl2_ros.core.safety.refusal import DISAGREEMENT, Reason, Refusal, refusal_kind
 from lwl2_ros.core.safety.swept import SweptChecker
 from lwl2_ros.core.safety.velocity_gate import GO, REFUSE, WAIT, Pacer, VelocityGate
 
-from .common import (
-    COMMANDS,
-    DESCRIPTION,
-    ERROR,
-    LATCHED_QOS,
-    OK,
-    STATES,
-    STREAM_QOS,
-    WARN,
-    JointMap,
-    NodeConfigError,
-    NodeInputError,
-    Param,
-    Params,
-    Reporter,
-    RobotModels,
-    period_param,
-    robot_param,
-    spin_nodes,
-    steady_clock,
-    velocity_scale_param,
-)
+from .diagnostics import ERROR, OK, WARN, Reporter
+from .errors import NodeConfigError, NodeInputError
 from .estop import EstopLatch
+from .messages import JointMap, steady_clock
 from .one_shot_timer import OneShotTimer
+from .params import Param, Params, period_param, robot_param, velocity_scale_param
+from .robot_models import RobotModels
+from .spin import spin_nodes
+from .topics import COMMANDS, DESCRIPTION, LATCHED_QOS, STATES, STREAM_QOS
 
 OUTPUT_TYPES = {"joint_state": JointState, "float64_multi_array": Float64MultiArray,
                 "joint_trajectory": JointTrajectory}
-DISAGREEMENT = "the verdicts disagree: the fast one refuses the pose, the full report finds no reason (fail closed)"
 HOLD_SPACING = 0.5
 """Holds come from the control-period timer, one per tick; an immediate one (e-stop, stall) is left out when one
 went out less than this many periods before (the next tick sends it)."""
@@ -230,11 +215,12 @@ class RobotDriver(Node):
         pose = self.params["safe_pose"]
         return np.asarray(pose, dtype=float) if pose else self.models.kin.neutral()
 
-    def _safe(self, q: np.ndarray) -> list[str]:
+    def _safe(self, q: np.ndarray) -> list[Reason]:
         """Why q may not be sent (empty: it may)."""
         kin, checker = self.models.kin, self.models.checker
         if not self.params["check_collisions"]:
-            return [] if kin.within_limits(q, tol=LIMIT_TOLERANCE) else ["outside the joint limits"]
+            return [] if kin.within_limits(q, tol=LIMIT_TOLERANCE) else [Reason(Refusal.JOINT_LIMIT,
+                                                                                "outside the joint limits")]
         if checker.is_feasible(q):
             return []
         return list(checker.check(q).reasons) or [DISAGREEMENT]
@@ -251,7 +237,7 @@ class RobotDriver(Node):
             return
         reasons = self._safe(q)
         if reasons:
-            kind = "disagreement" if reasons == [DISAGREEMENT] else "unsafe"
+            kind = "disagreement" if refusal_kind(reasons) is Refusal.DISAGREEMENT else "unsafe"
             self._refused(kind, f"{'; '.join(reasons[:3])}: ignored (holding the last output)",
                           ERROR if kind == "disagreement" else WARN)
             return

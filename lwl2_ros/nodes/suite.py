@@ -16,7 +16,8 @@ from collections.abc import Callable, Sequence
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
-from .common import NodeConfigError, spin_nodes
+from .errors import NodeConfigError
+from .spin import spin_nodes
 
 NODE_CLASSES = {
     "mocap_player": "MocapPlayer",

@@ -60,32 +60,14 @@ from lwl2_ros.core.retarget.streaming import DEFAULT_LOOKAHEAD_STEPS, StreamingR
 from lwl2_ros.core.safety.command_stream import DEFAULT_ACCELERATION, Command
 from lwl2_ros.core.safety.limits import LIMIT_TOLERANCE, STEP_TOLERANCE
 
-from .common import (
-    ERROR,
-    GUARD_HOLD,
-    OK,
-    PIPELINE_QOS,
-    PLANNED,
-    PLANNED_QOS,
-    STATES,
-    STREAM_QOS,
-    TARGET,
-    WARN,
-    JointMap,
-    NodeConfigError,
-    NodeInputError,
-    Param,
-    Params,
-    Reporter,
-    RobotModels,
-    frame_stamp,
-    period_param,
-    robot_param,
-    spin_nodes,
-    steady_clock,
-    velocity_scale_param,
-)
+from .diagnostics import ERROR, OK, WARN, Reporter
+from .errors import NodeConfigError, NodeInputError
 from .estop import EstopLatch
+from .messages import JointMap, frame_stamp, steady_clock
+from .params import Param, Params, period_param, robot_param, velocity_scale_param
+from .robot_models import RobotModels
+from .spin import spin_nodes
+from .topics import GUARD_HOLD, PIPELINE_QOS, PLANNED, PLANNED_QOS, STATES, STREAM_QOS, TARGET
 
 NOTICES = ("stamp", "dropout")
 """Kinds on /diagnostics that count events, not refused input."""

@@ -40,7 +40,7 @@ class Observer:
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Bool
 
-        from lwl2_ros.nodes.common import DIAG_QOS, DIAGNOSTICS, ESTOP
+        from lwl2_ros.nodes.topics import DIAG_QOS, DIAGNOSTICS, ESTOP
 
         self.node = rclpy.create_node("e2e_observer", context=self.context)
         self.lock = threading.Lock()

@@ -169,7 +169,7 @@ def test_a_damaged_bank_or_graph_is_a_clear_error_naming_the_file(copy, damage):
     file itself is refused as corrupt: a ModelArtifactError (PoseGraphError for the graph) naming it, no traceback."""
     from lwl2_ros.core.retarget.pose_graph import PoseGraph, PoseGraphError
     from lwl2_ros.io.model_verify import sign_graph
-    from lwl2_ros.nodes.common import RobotModels
+    from lwl2_ros.nodes.robot_models import RobotModels
 
     models = RobotModels.load("theo")
     art = load_model_folder(copy, models.kin)

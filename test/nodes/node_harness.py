@@ -49,7 +49,7 @@ class Harness:
 
         from rclpy.experimental.events_executor import EventsExecutor
 
-        from lwl2_ros.nodes.common import freeze_startup_objects
+        from lwl2_ros.nodes.spin import freeze_startup_objects
 
         overrides = [Parameter(k.replace("__", "."), value=v) for k, v in params.items()]
         node = cls(context=self.context, parameter_overrides=overrides)
@@ -93,7 +93,7 @@ class Harness:
 
     def collect(self, msg_type: type, topic: str, qos=None) -> list:
         """A list that fills with the messages of `topic`."""
-        from lwl2_ros.nodes.common import STREAM_QOS
+        from lwl2_ros.nodes.topics import STREAM_QOS
 
         got: list = []
         self.probe.create_subscription(msg_type, topic, got.append, qos or STREAM_QOS)
@@ -101,7 +101,7 @@ class Harness:
 
     def collect_timed(self, msg_type: type, topic: str, qos=None) -> list:
         """A list that fills with (receive time [s, monotonic], message) of `topic`."""
-        from lwl2_ros.nodes.common import STREAM_QOS
+        from lwl2_ros.nodes.topics import STREAM_QOS
 
         got: list = []
         self.probe.create_subscription(msg_type, topic, lambda m: got.append((time.monotonic(), m)),
@@ -112,7 +112,7 @@ class Harness:
         """A list that fills with (source time [s], receipt time [s], message) of `topic`: when the publisher
         sent it and when this process's middleware received it (both system clock), apart from when the
         executor got round to it."""
-        from lwl2_ros.nodes.common import STREAM_QOS
+        from lwl2_ros.nodes.topics import STREAM_QOS
 
         got: list = []
 
@@ -124,7 +124,7 @@ class Harness:
         return got
 
     def publisher(self, msg_type: type, topic: str, qos=None):
-        from lwl2_ros.nodes.common import STREAM_QOS
+        from lwl2_ros.nodes.topics import STREAM_QOS
 
         return self.probe.create_publisher(msg_type, topic, qos or STREAM_QOS)
 

@@ -17,7 +17,8 @@ from lwl2_ros.nodes.cdr import (
     restamped,
     write_stamp_ns,
 )
-from lwl2_ros.nodes.common import JointMap, NodeInputError, pose_array
+from lwl2_ros.nodes.errors import NodeInputError
+from lwl2_ros.nodes.messages import JointMap, pose_array
 
 
 @pytest.mark.parametrize("frame_id", ["", "w", "world", "mocap_frame_01", "ünïcode"])

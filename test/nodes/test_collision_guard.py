@@ -18,8 +18,10 @@ from visualization_msgs.msg import MarkerArray
 from lwl2_ros.core.collision.exact_collision import FclExactChecker
 from lwl2_ros.core.safety.stream_feasibility import StreamFeasibility
 from lwl2_ros.nodes.collision_guard import CollisionGuard
-from lwl2_ros.nodes.common import DIAG_QOS, ERROR, LATCHED_QOS, PLANNED_QOS, to_stamp
+from lwl2_ros.nodes.diagnostics import ERROR
+from lwl2_ros.nodes.messages import to_stamp
 from lwl2_ros.nodes.qos_depths import PIPELINE_DEPTH, PLANNED_DEPTH
+from lwl2_ros.nodes.topics import DIAG_QOS, LATCHED_QOS, PLANNED_QOS
 
 NAME = "lwl2_ros/collision_guard"
 

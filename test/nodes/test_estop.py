@@ -24,8 +24,8 @@ from std_msgs.msg import Bool, Empty
 from std_srvs.srv import Trigger
 
 from lwl2_ros.nodes.collision_guard import CollisionGuard
-from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS
 from lwl2_ros.nodes.robot_driver import RobotDriver
+from lwl2_ros.nodes.topics import DIAG_QOS, LATCHED_QOS
 from lwl2_ros.nodes.transition_planner import TransitionPlanner
 
 ROOT = Path(__file__).resolve().parents[2]

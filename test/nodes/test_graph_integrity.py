@@ -10,7 +10,8 @@ import shutil
 import pytest
 
 from lwl2_ros.core.robot.robot_spec import load_robot
-from lwl2_ros.nodes.common import NodeConfigError, RobotModels
+from lwl2_ros.nodes.errors import NodeConfigError
+from lwl2_ros.nodes.robot_models import RobotModels
 from lwl2_ros.nodes.transition_planner import load_graph
 
 

@@ -12,9 +12,11 @@ from geometry_msgs.msg import PoseArray
 from std_msgs.msg import String
 
 from lwl2_ros.core.robot.skeleton import KEYPOINTS
-from lwl2_ros.nodes.common import LATCHED_QOS, RECORDER_STATUS, NodeConfigError, stamp_ns
+from lwl2_ros.nodes.errors import NodeConfigError
+from lwl2_ros.nodes.messages import stamp_ns
 from lwl2_ros.nodes.mocap_player import MocapPlayer, clip_skeleton
 from lwl2_ros.nodes.recorder import Recorder
+from lwl2_ros.nodes.topics import LATCHED_QOS, RECORDER_STATUS
 
 
 def points(msg: PoseArray) -> np.ndarray:

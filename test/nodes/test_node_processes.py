@@ -80,7 +80,8 @@ PUBLISHES_THROUGH_A_SIGNAL = '''
 import os, signal, time
 from rclpy.node import Node
 from std_msgs.msg import String
-from lwl2_ros.nodes.common import STREAM_QOS, spin_nodes
+from lwl2_ros.nodes.spin import spin_nodes
+from lwl2_ros.nodes.topics import STREAM_QOS
 
 class Talker(Node):
     """Signals its own process in the middle of a callback, then publishes again, as a node does when a

@@ -7,7 +7,7 @@ import time
 
 from rclpy.node import Node
 
-from lwl2_ros.nodes.common import steady_clock
+from lwl2_ros.nodes.messages import steady_clock
 from lwl2_ros.nodes.one_shot_timer import OneShotTimer
 
 

@@ -9,8 +9,8 @@ from node_harness import ARMS_CROSSED, diagnostics_text, last_values
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
-from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS
 from lwl2_ros.nodes.pybullet_sim import PyBulletSim
+from lwl2_ros.nodes.topics import DIAG_QOS, LATCHED_QOS
 
 
 def controlled(msg: JointState, names) -> np.ndarray:

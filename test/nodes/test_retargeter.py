@@ -18,10 +18,11 @@ from std_msgs.msg import String
 from lwl2_ros.core import native
 from lwl2_ros.core.robot.skeleton import KEYPOINTS
 from lwl2_ros.io.bags import skeleton_info
-from lwl2_ros.nodes.common import DIAG_QOS, LATCHED_QOS, PIPELINE_QOS, pose_array, to_stamp
+from lwl2_ros.nodes.messages import pose_array, to_stamp
 from lwl2_ros.nodes.mocap_player import clip_skeleton
 from lwl2_ros.nodes.qos_depths import PIPELINE_DEPTH, STREAM_DEPTH
 from lwl2_ros.nodes.retargeter import Retargeter
+from lwl2_ros.nodes.topics import DIAG_QOS, LATCHED_QOS, PIPELINE_QOS
 
 NAME = "lwl2_ros/retargeter"
 
@@ -244,7 +245,7 @@ def test_a_damaged_model_stops_the_node_even_with_fallback_to_ik(ros, walk, tiny
     the node with the error; the default is no fallback at all."""
     import shutil
 
-    from lwl2_ros.nodes.common import NodeConfigError
+    from lwl2_ros.nodes.errors import NodeConfigError
 
     bad = tmp_path / "model"
     shutil.copytree(tiny_model("theo"), bad)

@@ -18,9 +18,11 @@ from test_collision_guard import _play, assert_safety_parameters_read_only, late
 from trajectory_msgs.msg import JointTrajectory
 
 from lwl2_ros.core.safety.feasibility import FeasibilityChecker
-from lwl2_ros.nodes.common import DIAG_QOS, ERROR, LATCHED_QOS, NodeConfigError
+from lwl2_ros.nodes.diagnostics import ERROR
+from lwl2_ros.nodes.errors import NodeConfigError
 from lwl2_ros.nodes.pybullet_sim import PyBulletSim
 from lwl2_ros.nodes.robot_driver import RobotDriver
+from lwl2_ros.nodes.topics import DIAG_QOS, LATCHED_QOS
 
 NAME = "lwl2_ros/robot_driver"
 

@@ -17,8 +17,10 @@ from rclpy.context import Context
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from lwl2_ros.nodes.common import DIAG_QOS, NodeConfigError, RobotModels
+from lwl2_ros.nodes.errors import NodeConfigError
+from lwl2_ros.nodes.robot_models import RobotModels
 from lwl2_ros.nodes.suite import NODE_CLASSES, build_suite, node_factory, parse_nodes
+from lwl2_ros.nodes.topics import DIAG_QOS
 
 ROOT = Path(__file__).resolve().parents[2]
 

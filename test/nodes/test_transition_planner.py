@@ -15,7 +15,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty
 
 from lwl2_ros.core.safety.limits import STEP_TOLERANCE
-from lwl2_ros.nodes.common import DIAG_QOS, NodeConfigError, RobotModels, to_stamp
+from lwl2_ros.nodes.errors import NodeConfigError
+from lwl2_ros.nodes.messages import to_stamp
+from lwl2_ros.nodes.robot_models import RobotModels
+from lwl2_ros.nodes.topics import DIAG_QOS
 from lwl2_ros.nodes.transition_planner import TransitionPlanner
 
 NAME = "lwl2_ros/transition_planner"
