@@ -14,8 +14,9 @@ import numpy as np
 
 from lwl2_ros.core.errors import ConfigError
 from lwl2_ros.core.native import native_limiter
-from lwl2_ros.core.safety.feasibility import FeasibilityChecker, reason_kind
+from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 from lwl2_ros.core.safety.limits import STEP_TOLERANCE
+from lwl2_ros.core.safety.refusal import Refusal, refusal_kind
 from lwl2_ros.core.safety.swept import SweptChecker, SweptResult
 
 DEFAULT_ACCELERATION = 40.0  # rad/s², every joint
@@ -29,8 +30,7 @@ class Command:
     v: np.ndarray  # (n,) velocity [rad/s]
     held: bool  # True when the step was refused and the last safe command is repeated
     reason: str = ""
-    kind: str = ""  # why a step was held (the `kind` on /diagnostics): malformed, joint_limit, velocity,
-    # collision, swept or disagreement; "" when not held
+    kind: Refusal | None = None  # why a step was held (the `kind` on /diagnostics); None when not held
 
 
 class CommandLimiter:
@@ -83,7 +83,7 @@ class CommandLimiter:
         if target.shape != self.q.shape or not np.isfinite(target).all():
             self.v = np.zeros_like(self.v)
             return Command(self.q.copy(), self.v.copy(), True, "target is not a finite pose of the right size",
-                           "malformed")
+                           Refusal.MALFORMED)
         if self._native is not None:
             d_prev = math.nan if self.clearance is None else self.clearance
             q_next, v_next, within, clearance, swept = self._native.step(self.q, self.v, target, dt,
@@ -142,7 +142,7 @@ class CommandLimiter:
         """A step the fast check passed: taken when its motion from the last command is certified, else held."""
         if not swept.free:
             self.v = np.zeros_like(self.v)
-            return Command(self.q.copy(), self.v.copy(), True, self.swept.reason(swept), "swept")
+            return Command(self.q.copy(), self.v.copy(), True, self.swept.reason(swept), Refusal.SWEPT)
         self.v, self.q, self.clearance = v_next, q_next, clearance
         return Command(self.q.copy(), self.v.copy(), False)
 
@@ -153,9 +153,9 @@ class CommandLimiter:
         self.v = np.zeros_like(self.v)
         if report.ok:
             return Command(self.q.copy(), self.v.copy(), True, "disagreement: the fast verdict refused the step and "
-                           "the full report found no reason: holding", "disagreement")
+                           "the full report found no reason: holding", Refusal.DISAGREEMENT)
         return Command(self.q.copy(), self.v.copy(), True, "; ".join(report.reasons[:3]),
-                       reason_kind(report.reasons[0]))
+                       refusal_kind(report.reasons))
 
     def stopping_pose(self) -> np.ndarray:
         """(n,) where `step` towards it comes to rest from the current velocity without braking harder than the

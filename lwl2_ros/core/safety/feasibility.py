@@ -16,6 +16,7 @@ from lwl2_ros.core.collision.capsules import CapsuleModel
 from lwl2_ros.core.collision.exact_collision import CoalExactChecker, FclExactChecker
 from lwl2_ros.core.robot.kinematics import RobotKinematics
 from lwl2_ros.core.safety.limits import LIMIT_TOLERANCE, STEP_TOLERANCE
+from lwl2_ros.core.safety.refusal import Reason, Refusal
 
 
 @dataclass(frozen=True)
@@ -24,19 +25,7 @@ class FeasibilityReport:
 
     ok: bool
     min_distance: float  # smallest capsule signed distance [m]
-    reasons: list[str] = field(default_factory=list)
-
-
-def reason_kind(reason: str) -> str:
-    """The refusal kind of one `FeasibilityReport` reason (the `kind` value on `/diagnostics`): `joint_limit`,
-    `velocity`, `collision` or `malformed`."""
-    if reason.startswith("joint limit"):
-        return "joint_limit"
-    if reason.startswith("velocity limit"):
-        return "velocity"
-    if reason.startswith(("capsules", "exact")):
-        return "collision"
-    return "malformed"
+    reasons: list[Reason] = field(default_factory=list)
 
 
 class FeasibilityChecker:
@@ -105,23 +94,24 @@ class FeasibilityChecker:
     def check(self, q: np.ndarray, q_prev: np.ndarray | None = None, dt: float | None = None,
               velocity_scale: float = 1.0) -> FeasibilityReport:
         """Full report; with `q_prev` and `dt` the step must also respect the velocity limits."""
-        reasons = []
+        reasons: list[Reason] = []
         q = np.asarray(q, dtype=float)
         if q.shape != (self.kin.n,) or not np.all(np.isfinite(q)):
-            return FeasibilityReport(False, float("nan"), [f"pose of shape {q.shape} with non-finite values"
-                                                           if q.shape == (self.kin.n,) else
-                                                           f"pose has shape {q.shape}, expected ({self.kin.n},)"])
+            return FeasibilityReport(False, float("nan"), [Reason(
+                Refusal.MALFORMED, f"pose of shape {q.shape} with non-finite values" if q.shape == (self.kin.n,) else
+                f"pose has shape {q.shape}, expected ({self.kin.n},)")])
         out = np.flatnonzero(~((self._lower <= q) & (q <= self._upper)))  # the `within_limits` test
-        reasons += [f"joint limit: {self.kin.joint_names[i]}={q[i]:.4f}" for i in out]
+        reasons += [Reason(Refusal.JOINT_LIMIT, f"joint limit: {self.kin.joint_names[i]}={q[i]:.4f}") for i in out]
         if q_prev is not None and dt is not None:
             # the limiter's test: (velocity limit · scale) · dt + STEP_TOLERANCE, in that order of operations
             step_limit = (self.kin.velocity_limit * velocity_scale) * dt + STEP_TOLERANCE
             fast = np.flatnonzero(np.abs(q - q_prev) > step_limit)
-            reasons += [f"velocity limit: {self.kin.joint_names[i]} moves {abs(q[i] - q_prev[i]):.4f} rad "
-                        f"in {dt * 1e3:.1f} ms (max {step_limit[i]:.4f})" for i in fast]
+            reasons += [Reason(Refusal.VELOCITY, f"velocity limit: {self.kin.joint_names[i]} moves "
+                               f"{abs(q[i] - q_prev[i]):.4f} rad in {dt * 1e3:.1f} ms (max {step_limit[i]:.4f})")
+                        for i in fast]
         report = self.capsules.check(q)
-        reasons += [f"capsules: {p}" for p in report.colliding]
-        reasons += [f"exact (coal): {p}" for p in self.exact.colliding_pairs(q)]
+        reasons += [Reason(Refusal.COLLISION, f"capsules: {p}") for p in report.colliding]
+        reasons += [Reason(Refusal.COLLISION, f"exact (coal): {p}") for p in self.exact.colliding_pairs(q)]
         if self.fcl is not None:
-            reasons += [f"exact (python-fcl): {p}" for p in self.fcl.colliding_pairs(q)]
+            reasons += [Reason(Refusal.COLLISION, f"exact (python-fcl): {p}") for p in self.fcl.colliding_pairs(q)]
         return FeasibilityReport(not reasons, report.min_distance, reasons)

@@ -38,6 +38,7 @@ from lwl2_ros.core.collision.motion_bounds import capsule_motion_bounds
 from lwl2_ros.core.errors import ConfigError
 from lwl2_ros.core.native import native_swept
 from lwl2_ros.core.safety.feasibility import FeasibilityChecker
+from lwl2_ros.core.safety.refusal import Reason, Refusal
 
 DEFAULT_MAX_DEPTH = 12
 """Bisections of a piece at most: the finest piece is 2⁻¹² of the segment."""
@@ -114,24 +115,25 @@ class SweptChecker:
                 return False
         return self.certify(q0, q1, d0, d1).free
 
-    def why(self, q0: np.ndarray, q1: np.ndarray, d0: float | None = None, d1: float | None = None) -> str | None:
+    def why(self, q0: np.ndarray, q1: np.ndarray, d0: float | None = None, d1: float | None = None) -> Reason | None:
         """None when `is_free`, else why not (starting with `swept:`)."""
         return self.reason(self.certify(q0, q1, d0, d1))
 
-    def reason(self, res: SweptResult) -> str | None:
-        """The `why` text of a result (None when free)."""
+    def reason(self, res: SweptResult) -> Reason | None:
+        """The `why` of a result (None when free), code `swept`."""
         if res.free:
             return None
         if res.status == "malformed":
-            return f"swept: the segment's ends are not finite poses of {self.n} joints"
-        if res.status == "limits":
-            return "swept: an end of the segment is outside the joint limits"
-        pair = self.pair_names[res.pair]
-        if res.status == "collision":
-            return (f"swept: capsules {pair} at {res.distance * 1e3:.2f} mm (below {self.threshold * 1e3:.2f}) "
-                    f"at t={res.t:.3f} of the step")
-        return (f"swept: capsules {pair} not certified clear near t={res.t:.3f} of the step "
-                f"({res.evaluations} poses, depth {self.max_depth}; closest known {res.distance * 1e3:.2f} mm)")
+            text = f"swept: the segment's ends are not finite poses of {self.n} joints"
+        elif res.status == "limits":
+            text = "swept: an end of the segment is outside the joint limits"
+        elif res.status == "collision":
+            text = (f"swept: capsules {self.pair_names[res.pair]} at {res.distance * 1e3:.2f} mm (below "
+                    f"{self.threshold * 1e3:.2f}) at t={res.t:.3f} of the step")
+        else:
+            text = (f"swept: capsules {self.pair_names[res.pair]} not certified clear near t={res.t:.3f} of the step "
+                    f"({res.evaluations} poses, depth {self.max_depth}; closest known {res.distance * 1e3:.2f} mm)")
+        return Reason(Refusal.SWEPT, text)
 
     def certify(self, q0: np.ndarray, q1: np.ndarray, d0: float | None = None, d1: float | None = None) -> SweptResult:
         """The verdict on q0 → q1 with what decided it (see the module docstring for the rule)."""

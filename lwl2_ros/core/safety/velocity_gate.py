@@ -35,6 +35,7 @@ import numpy as np
 
 from lwl2_ros.core.errors import ConfigError
 from lwl2_ros.core.safety.limits import STEP_TOLERANCE
+from lwl2_ros.core.safety.refusal import Reason, Refusal
 
 DEFAULT_HORIZON_S = 0.2
 """[s] how far back the rule looks: windows up to this long are bounded by vmax (1 + allowance / D) directly."""
@@ -120,21 +121,22 @@ class VelocityGate:
         return out
 
     # ------------------------------------------------------------------ verdicts
-    def _never(self, values: list[float]) -> list[str]:
+    def _never(self, values: list[float]) -> list[Reason]:
         """Why `values` can never pass (until the stream accepts something else): size, NaN, the step cap."""
         if len(values) != len(self._v):
-            return [f"velocity limit: {len(values)} joint values, the stream has {len(self._v)}"]
+            return [Reason(Refusal.MALFORMED, f"velocity limit: {len(values)} joint values, the stream has "
+                           f"{len(self._v)}")]
         out = []
         for i, (x, last, cap) in enumerate(zip(values, self._q, self._cap)):
             if not abs(x - last) <= cap:  # (NaN is a violation)
-                out.append(f"velocity limit: {self.names[i]} moves {abs(x - last):.4f} rad in one step, at most "
-                           f"{cap:.4f} ({self.max_periods:g} period(s) at the limit)")
+                out.append(Reason(Refusal.VELOCITY, f"velocity limit: {self.names[i]} moves {abs(x - last):.4f} rad in "
+                                  f"one step, at most {cap:.4f} ({self.max_periods:g} period(s) at the limit)"))
         return out
 
     def _values(self, q: np.ndarray | Sequence[float]) -> list[float]:
         return q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
 
-    def split_violations(self, q: np.ndarray, now: float) -> tuple[list[str], list[str]]:
+    def split_violations(self, q: np.ndarray, now: float) -> tuple[list[Reason], list[Reason]]:
         """(why `q` never passes, why it does not pass yet at `now`): both empty when it passes (or the stream
         has no command yet). A command with only the second kind passes at `earliest(q)`. (Times only go
         forward: asking about `now` forgets the commands older than the horizon before it.)"""
@@ -154,12 +156,12 @@ class VelocityGate:
                 early.append(self._why(i, x, hi[0] + v * hi[1], hi[1], s))
         return [], early
 
-    def _why(self, i: int, x: float, q_k: float, s_k: float, s: float) -> str:
+    def _why(self, i: int, x: float, q_k: float, s_k: float, s: float) -> Reason:
         limit = self._v[i] * (s - s_k + self.allowance) + self.tolerance
-        return (f"velocity limit: {self.names[i]} is {abs(x - q_k):.4f} rad from the command of "
-                f"{(s - s_k) * 1e3:.1f} ms before, at most {limit:.4f}")
+        return Reason(Refusal.VELOCITY, f"velocity limit: {self.names[i]} is {abs(x - q_k):.4f} rad from the command "
+                      f"of {(s - s_k) * 1e3:.1f} ms before, at most {limit:.4f}")
 
-    def violations(self, q: np.ndarray, now: float) -> list[str]:
+    def violations(self, q: np.ndarray, now: float) -> list[Reason]:
         """Why `q` does not pass at `now` (empty: it passes)."""
         never, early = self.split_violations(q, now)
         return never + early
@@ -220,7 +222,7 @@ class Pacer:
         due = self.gate.earliest(q, now)
         return now if due == math.inf or due - came > self.max_wait else max(now, due)
 
-    def offer(self, q: np.ndarray, item: Any, now: float) -> tuple[str, list[str]]:
+    def offer(self, q: np.ndarray, item: Any, now: float) -> tuple[str, list[Reason]]:
         """(GO, []) send it now; (WAIT, []) queued; (REFUSE, reasons)."""
         if self._queue:  # others wait: it goes after them (judged when its turn comes)
             self._queue.append((q, item, now))
@@ -230,7 +232,7 @@ class Pacer:
             self._queue.append((q, item, now))
         return verdict, reasons
 
-    def next(self, now: float) -> tuple[str, Any, list[str], float]:
+    def next(self, now: float) -> tuple[str, Any, list[Reason], float]:
         """The verdict on the oldest waiting command at `now`: (verdict, item, reasons, how long it waited [s]).
         GO takes it off the queue, with the waiting ones after it that pass now too (the newest of them is the
         one returned); REFUSE takes it off; (WAIT, None, [], 0) also when nothing waits."""
@@ -247,7 +249,7 @@ class Pacer:
                 self.skipped += 1
         return verdict, item, reasons, now - came
 
-    def _judge(self, q: np.ndarray, came: float, now: float) -> tuple[str, list[str]]:
+    def _judge(self, q: np.ndarray, came: float, now: float) -> tuple[str, list[Reason]]:
         never, early = self.gate.split_violations(q, now)
         if never:
             return REFUSE, never
@@ -255,6 +257,6 @@ class Pacer:
             return GO, []
         due = self.gate.earliest(q, now)
         if due - came > self.max_wait:
-            return REFUSE, [*early, f"it would wait {(due - came) * 1e3:.1f} ms for its turn (at most "
-                                    f"{self.max_wait * 1e3:.0f})"]
+            return REFUSE, [*early, Reason(Refusal.VELOCITY, f"it would wait {(due - came) * 1e3:.1f} ms for its "
+                                                             f"turn (at most {self.max_wait * 1e3:.0f})")]
         return WAIT, []
