@@ -79,3 +79,12 @@ def test_judge_is_independent():
         assert not bad, f"{path} imports {bad}: the judge must not use the project's own checkers"
         ros = {n for n in imports(path) if is_ros(n) or n == "torch"}
         assert not ros, f"{path} imports {ros}"
+
+
+def test_no_module_imports_another_modules_private_names():
+    """`from m import _name` reaches into another module's internals (the compiled `_native` module aside)."""
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                private = [a.name for a in node.names if a.name.startswith("_") and a.name != "_native"]
+                assert not private, f"{path}:{node.lineno} imports the private {private} of {node.module}"

@@ -12,7 +12,7 @@ import subprocess
 import sys
 import time
 
-from .processes import _launch_argv
+from .processes import launch_argv
 
 _LOOP = ("import sys, time\nend = time.monotonic() + float(sys.argv[1])\n"
          "while time.monotonic() < end:\n    pass\n")
@@ -40,7 +40,7 @@ class CpuHog:
         self.pinned = False
 
     def __enter__(self) -> CpuHog:
-        argv = _launch_argv([sys.executable, "-I", "-S", "-c", _LOOP, str(self.max_s)])
+        argv = launch_argv([sys.executable, "-I", "-S", "-c", _LOOP, str(self.max_s)])
         self.popen = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                       stderr=subprocess.DEVNULL, start_new_session=True)
         if hasattr(os, "sched_setaffinity"):

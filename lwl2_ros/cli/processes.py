@@ -172,7 +172,7 @@ os.execvpe(sys.argv[2], sys.argv[2:], os.environ)
 child gets SIGKILL when its parent dies (Linux) and default SIGINT/SIGTERM handling."""
 
 
-def _launch_argv(argv: Sequence[str]) -> list[str]:
+def launch_argv(argv: Sequence[str]) -> list[str]:
     if not sys.platform.startswith("linux"):
         return list(argv)
     return [sys.executable, "-I", "-S", "-c", _LAUNCHER, str(os.getpid()), *argv]
@@ -273,7 +273,7 @@ class ProcessGroup:
                     log.write(f"\n----- restarted at {time.strftime('%H:%M:%S')} -----\n".encode())
                     log.flush()
                 try:
-                    popen = subprocess.Popen(_launch_argv(argv), stdin=subprocess.DEVNULL, stdout=log,
+                    popen = subprocess.Popen(launch_argv(argv), stdin=subprocess.DEVNULL, stdout=log,
                                              stderr=subprocess.STDOUT, env=full_env, cwd=cwd,
                                              start_new_session=True)
                 except OSError as err:

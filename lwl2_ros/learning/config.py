@@ -16,13 +16,15 @@ METHODS = ("lwl2", "ale")
 LADPP_ROBOT_FEATURES = ("hands", "q")
 
 
-def _int(obj, name: str, lo: int, hi: int) -> None:
+def check_int(obj: object, name: str, lo: int, hi: int) -> None:
+    """Raise ConfigError unless `obj.name` is an integer in [lo, hi]."""
     value = getattr(obj, name)
     if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
         raise ConfigError(f"{type(obj).__name__}.{name} must be an integer in [{lo}, {hi}], got {value!r}")
 
 
-def _float(obj, name: str, lo: float, hi: float, *, lo_open: bool = False) -> None:
+def check_float(obj: object, name: str, lo: float, hi: float, *, lo_open: bool = False) -> None:
+    """Raise ConfigError unless `obj.name` is a finite number in [lo, hi] ((lo, hi] with `lo_open`)."""
     value = getattr(obj, name)
     ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
     ok = ok and (value > lo if lo_open else value >= lo) and value <= hi
@@ -74,17 +76,17 @@ class WaeConfig:
     lr_final_fraction: float = 0.1  # cosine decay of both rates to this fraction of their start at the end
 
     def __post_init__(self) -> None:
-        _int(self, "latent_dim", 1, 64)
-        _int(self, "width", 4, 4096)
-        _int(self, "blocks", 0, 32)
-        _int(self, "discriminator_width", 4, 4096)
-        _int(self, "discriminator_blocks", 0, 32)
-        _float(self, "beta", 0.0, 1e6)
-        _float(self, "lambda_consensus", 0.0, 1e6)
-        _float(self, "lambda_cross", 0.0, 1e6)
-        _float(self, "lr", 0.0, 1.0, lo_open=True)
-        _float(self, "lr_discriminator", 0.0, 1.0, lo_open=True)
-        _float(self, "lr_final_fraction", 0.0, 1.0)
+        check_int(self, "latent_dim", 1, 64)
+        check_int(self, "width", 4, 4096)
+        check_int(self, "blocks", 0, 32)
+        check_int(self, "discriminator_width", 4, 4096)
+        check_int(self, "discriminator_blocks", 0, 32)
+        check_float(self, "beta", 0.0, 1e6)
+        check_float(self, "lambda_consensus", 0.0, 1e6)
+        check_float(self, "lambda_cross", 0.0, 1e6)
+        check_float(self, "lr", 0.0, 1.0, lo_open=True)
+        check_float(self, "lr_discriminator", 0.0, 1.0, lo_open=True)
+        check_float(self, "lr_final_fraction", 0.0, 1.0)
 
     def to_dict(self) -> dict:
         return {"method": self.method, **asdict(self)}
@@ -146,26 +148,26 @@ class TrainConfig:
     threads: int = 2  # torch intra-op threads
 
     def __post_init__(self) -> None:
-        _int(self, "steps", 1, 100_000_000)
+        check_int(self, "steps", 1, 100_000_000)
         if self.minutes is not None:
-            _float(self, "minutes", 0.0, 1e6, lo_open=True)
-        _int(self, "batch_size", 2, 1_000_000)
-        _int(self, "paired_batch_size", 1, 1_000_000)
-        _float(self, "generated_pair_fraction", 0.0, 1.0)
+            check_float(self, "minutes", 0.0, 1e6, lo_open=True)
+        check_int(self, "batch_size", 2, 1_000_000)
+        check_int(self, "paired_batch_size", 1, 1_000_000)
+        check_float(self, "generated_pair_fraction", 0.0, 1.0)
         if not isinstance(self.ladpp, bool):
             raise ConfigError(f"TrainConfig.ladpp must be True or False, got {self.ladpp!r}")
         _choice(self, "ladpp_robot_features", LADPP_ROBOT_FEATURES)
-        _float(self, "ladpp_oversample", 1.0, 1e3)
-        _float(self, "ladpp_beta", 0.0, 1e9, lo_open=True)
-        _int(self, "seed", 0, 2**32 - 1)
-        _float(self, "holdout_fraction", 0.0, 0.9)
-        _int(self, "holdout_block_frames", 1, 1_000_000)
-        _int(self, "domain_holdout", 0, 100_000_000)
-        _int(self, "eval_every", 1, 100_000_000)
-        _int(self, "patience", 0, 1_000_000)
-        _int(self, "checkpoint_every", 1, 100_000_000)
-        _int(self, "log_every", 1, 100_000_000)
-        _int(self, "threads", 1, 256)
+        check_float(self, "ladpp_oversample", 1.0, 1e3)
+        check_float(self, "ladpp_beta", 0.0, 1e9, lo_open=True)
+        check_int(self, "seed", 0, 2**32 - 1)
+        check_float(self, "holdout_fraction", 0.0, 0.9)
+        check_int(self, "holdout_block_frames", 1, 1_000_000)
+        check_int(self, "domain_holdout", 0, 100_000_000)
+        check_int(self, "eval_every", 1, 100_000_000)
+        check_int(self, "patience", 0, 1_000_000)
+        check_int(self, "checkpoint_every", 1, 100_000_000)
+        check_int(self, "log_every", 1, 100_000_000)
+        check_int(self, "threads", 1, 256)
 
     def to_dict(self) -> dict:
         return asdict(self)

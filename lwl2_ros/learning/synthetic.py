@@ -34,7 +34,7 @@ from torch import Tensor, nn
 from lwl2_ros.core.data.ladpp import LadppBatchSampler
 from lwl2_ros.core.errors import ConfigError
 
-from .config import WaeConfig, _float, _int
+from .config import WaeConfig, check_float, check_int
 from .losses import Batch, discriminator_bce, encoder_adversarial, generator_loss, l1_reconstruction
 from .wae import DomainWAE, ResidualMLP, SharedLatentWAE
 from .workers import check_jobs, run_tasks
@@ -128,18 +128,18 @@ class SyntheticConfig:
                              ("batch_size", 2, 100_000), ("width", 4, 4096), ("blocks", 0, 32),
                              ("discriminator_width", 4, 4096), ("discriminator_blocks", 0, 32),
                              ("ladpp_bank", 1, 100_000), ("threads", 1, 256)):
-            _int(self, name, lo, hi)
+            check_int(self, name, lo, hi)
         for name, lo, hi in (("beta", 0.0, 1e6), ("lambda_consensus", 0.0, 1e6), ("lambda_cross", 0.0, 1e6),
                              ("lr_final_fraction", 0.0, 1.0), ("imbalance_fraction", 0.0, 1.0),
                              ("ladpp_oversample", 1.0, 1e3)):
-            _float(self, name, lo, hi)
+            check_float(self, name, lo, hi)
         for name in ("lr", "lr_discriminator", "ladpp_beta"):
-            _float(self, name, 0.0, 1e9 if name == "ladpp_beta" else 1.0, lo_open=True)
+            check_float(self, name, 0.0, 1e9 if name == "ladpp_beta" else 1.0, lo_open=True)
         if self.batch_size * self.ladpp_oversample > self.n_domain:
             raise ConfigError(f"SyntheticConfig: batch_size × ladpp_oversample = "
                               f"{self.batch_size * self.ladpp_oversample:g} exceeds n_domain = {self.n_domain}")
-        _float(self, "dense_half", 0.0, 1.0, lo_open=True)
-        _float(self, "dense_offset", 0.0, 1.0)
+        check_float(self, "dense_half", 0.0, 1.0, lo_open=True)
+        check_float(self, "dense_offset", 0.0, 1.0)
         if self.dense_offset + self.dense_half > 1.0:
             raise ConfigError(f"SyntheticConfig: dense_offset + dense_half = {self.dense_offset + self.dense_half:g} "
                               "puts the dense squares outside the domain [-1, 1]²; it must be <= 1")

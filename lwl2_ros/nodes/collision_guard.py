@@ -49,7 +49,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from lwl2_ros.core.collision.capsules import _z_to
+from lwl2_ros.core.collision.capsules import rotation_onto
 from lwl2_ros.core.safety.limits import STEP_TOLERANCE
 from lwl2_ros.core.safety.refusal import DISAGREEMENT, Reason, Refusal, refusal_kind
 from lwl2_ros.core.safety.stream_feasibility import StreamFeasibility
@@ -359,7 +359,7 @@ class CollisionGuard(Node):
             r, axis = float(caps.radii[k]), b - a
             length = float(np.linalg.norm(axis))
             color = _RED if k in red else _FREE
-            rot = _z_to(axis / length) if length > 1e-12 else np.eye(3)
+            rot = rotation_onto(axis / length) if length > 1e-12 else np.eye(3)
             qx, qy, qz, qw = Rotation.from_matrix(rot).as_quat()
             body = Marker(type=Marker.CYLINDER, action=Marker.ADD, ns="lwl2_capsules", id=2 * k, color=color,
                           lifetime=Duration(sec=1))

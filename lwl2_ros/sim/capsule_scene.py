@@ -12,7 +12,7 @@ import numpy as np
 import pybullet as pb
 from scipy.spatial.transform import Rotation
 
-from lwl2_ros.core.collision.capsules import CapsuleModel, _z_to
+from lwl2_ros.core.collision.capsules import CapsuleModel, rotation_onto
 
 from .pybullet_robot import PyBulletRobot
 
@@ -28,7 +28,7 @@ def capsule_urdf(caps: CapsuleModel) -> str:
     for cap, a, b, r in zip(caps.capsules, caps.local_a, caps.local_b, caps.radii):
         seg = b - a
         length = float(np.linalg.norm(seg))
-        rot = _z_to(seg / length) if length > 1e-12 else np.eye(3)
+        rot = rotation_onto(seg / length) if length > 1e-12 else np.eye(3)
         with warnings.catch_warnings():  # gimbal lock: scipy still returns an equivalent rpy
             warnings.simplefilter("ignore", UserWarning)
             rpy = Rotation.from_matrix(rot).as_euler("xyz")

@@ -28,8 +28,8 @@ class CapsuleReport:
     colliding: list[str]  # "a|b" of every pair below the margin
 
 
-def _z_to(direction: np.ndarray) -> np.ndarray:
-    """Rotation taking +z onto `direction` (unit)."""
+def rotation_onto(direction: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation taking +z onto `direction` ((3,) unit): the axis of a capsule segment."""
     z = np.array([0.0, 0.0, 1.0])
     axis = np.cross(z, direction)
     s, c = np.linalg.norm(axis), float(z @ direction)
@@ -87,7 +87,7 @@ class CapsuleModel:
             frame = model.frames[fid]
             seg = b - a
             half = float(np.linalg.norm(seg)) / 2.0
-            rot = _z_to(seg / (2 * half)) if half > 1e-12 else np.eye(3)
+            rot = rotation_onto(seg / (2 * half)) if half > 1e-12 else np.eye(3)
             local = pin.SE3(rot, (a + b) / 2.0)
             # coal.Capsule takes the full segment length (halfLength = lz / 2)
             shape = coal.Capsule(float(r), 2.0 * half) if half > 1e-12 else coal.Sphere(float(r))

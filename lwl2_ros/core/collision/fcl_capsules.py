@@ -5,7 +5,7 @@ from __future__ import annotations
 import fcl
 import numpy as np
 
-from lwl2_ros.core.collision.capsules import CapsuleModel, _z_to
+from lwl2_ros.core.collision.capsules import CapsuleModel, rotation_onto
 
 
 class FclCapsuleChecker:
@@ -17,7 +17,7 @@ class FclCapsuleChecker:
         for a, b, r in zip(caps.local_a, caps.local_b, caps.radii):
             seg = b - a
             length = float(np.linalg.norm(seg))
-            rot = _z_to(seg / length) if length > 1e-12 else np.eye(3)
+            rot = rotation_onto(seg / length) if length > 1e-12 else np.eye(3)
             shape = fcl.Capsule(float(r), length) if length > 1e-12 else fcl.Sphere(float(r))
             self._objects.append(fcl.CollisionObject(shape, fcl.Transform()))
             local = np.eye(4)
