@@ -13,7 +13,9 @@ LOCK_PIP := pip==26.3.1
 
 $(STAMP): requirements.lock setup.py lwl2_ros/core/native/lwl2_native.cpp
 	$(PY) -m venv $(VENV)
-	$(VENV)/bin/pip install -q --require-hashes -r requirements.lock  # only what the lock names, hashes checked (pip too)
+	sed -n '/^pip==/,/^ *# via/p' requirements.lock > $(VENV)/pip.lock  # the installer first: the lock's pip entry
+	$(VENV)/bin/pip install -q --require-hashes --no-deps -r $(VENV)/pip.lock
+	$(VENV)/bin/pip install -q --require-hashes -r requirements.lock  # only what the lock names, hashes checked
 	$(VENV)/bin/pip install -q --no-deps --no-build-isolation -e .  # compiles lwl2_ros/core/_native (~4 min)
 	touch $(STAMP)
 

@@ -133,10 +133,19 @@ def test_makefile_installs_only_the_lock(makefile, lock):
     prerequisites, recipe = stamp_rule(makefile)
     assert "requirements.lock" in prerequisites.split()
     installs = [line for line in recipe if "pip install" in line]
-    assert len(installs) == 2, installs
-    assert "--require-hashes -r requirements.lock" in installs[0]
-    assert "--upgrade" not in installs[0] and " -U " not in installs[0]
-    assert all(flag in installs[1] for flag in ("--no-deps", "--no-build-isolation", "-e ."))
+    assert len(installs) == 3, installs
+    *locked, editable = installs
+    # the lock's own pip first (bundled pip 23.2 is noisy with the file:// indexes), then the whole lock
+    assert "--require-hashes --no-deps -r $(VENV)/pip.lock" in locked[0]
+    assert any("sed -n '/^pip==/" in line and "requirements.lock > $(VENV)/pip.lock" in line for line in recipe)
+    assert "--require-hashes -r requirements.lock" in locked[1]
+    assert not any("--upgrade" in line or " -U " in line for line in installs)
+    assert all(flag in editable for flag in ("--no-deps", "--no-build-isolation", "-e ."))
+    # what that sed range cuts from the lock: pip's entry alone, with its hashes
+    lines = LOCK.read_text().splitlines(keepends=True)
+    start = next(i for i, line in enumerate(lines) if line.startswith("pip=="))
+    end = next(i for i in range(start, len(lines)) if re.match(r" *# via", lines[i]))
+    assert parse_lock("".join(lines[start:end + 1])).keys() == {"pip"}
     # the installer's pin that `make lock` adds is the one locked
     (pip_pin,) = re.findall(r"^LOCK_PIP\s*:=\s*(\S+)", makefile, re.M)
     assert locked_version(lock["pip"][0]) == locked_version(Requirement(pip_pin))
