@@ -12,6 +12,9 @@ process group on the same ROS domain (loopback Fast DDS profile):
 With `--hops` the probe also time-stamps the first arrival on `/lwl2/target` and `/lwl2/planned` (where
 the time goes, per stage; the extra subscriptions cost the publishers a little). With `--cpu-hog` a busy loop
 pinned to one CPU runs through all the phases (`cpu_hog.py`; reported as `cpu_hog` in the JSON).
+
+The probe only records (the stamps it sent, the first arrival of each stamp, how late it sent); the matching and
+the percentiles are made here (`probe_summary`). Every phase names the code that ran (`impl`).
 """
 
 from __future__ import annotations
@@ -20,13 +23,16 @@ import argparse
 import json
 import os
 import time
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from .common import add_robot_argument, console
+from .speed_ref import SpeedRef
 
 CHAIN = ("retargeter", "transition_planner", "collision_guard")
 PHASES = ("nodes", "relay", "inprocess")
 DEFAULT_LOG_DIR = Path("lwl2_out") / "bench_pipeline" / "logs"
+RAW_KEYS = ("sent_ns", "reply_arrivals", "tap_arrivals", "send_late_ms")  # the probe's record, summarised here
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -51,6 +57,57 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cpu-hog", action="store_true",
                         help="run a busy-loop process pinned to one CPU during every phase (the nodes and the relay "
                              "chain under the same load)")
+
+
+def percentiles(values_ms: Sequence[float]) -> dict[str, float | None]:
+    """p50, p90, p99, max and mean of latencies [ms] (numpy's linear percentiles; None when there are none)."""
+    import numpy as np
+
+    if not len(values_ms):
+        return {"p50_ms": None, "p90_ms": None, "p99_ms": None, "max_ms": None, "mean_ms": None}
+    a = np.asarray(values_ms, dtype=float)
+    p50, p90, p99 = np.percentile(a, [50, 90, 99])
+    return {"p50_ms": float(p50), "p90_ms": float(p90), "p99_ms": float(p99), "max_ms": float(a.max()),
+            "mean_ms": float(a.mean())}
+
+
+def match_stamps(sent_ns: Sequence[int], arrivals: Iterable[Sequence[int]]) -> dict:
+    """The stamps sent [ns], each matched with the first arrival that carries it. `arrivals`: (stamp, receive time)
+    [ns] pairs in the order received; a stamp's later copies are ignored, stamps may come back in any order, and
+    stamps never sent (the warm-up's) are ignored. Returns sent, received, lost, the latencies' `percentiles` [ms]
+    and the latencies in send order (`latencies_ms`)."""
+    first: dict[int, int] = {}
+    for stamp, t_ns in arrivals:
+        first.setdefault(int(stamp), int(t_ns))
+    latencies = [(first[s] - s) / 1e6 for s in sent_ns if s in first]
+    return {"sent": len(sent_ns), "received": len(latencies), "lost": len(sent_ns) - len(latencies),
+            **percentiles(latencies), "latencies_ms": latencies}
+
+
+def probe_summary(raw: dict) -> dict:
+    """A phase's figures from the probe's record (its result file): the reply stamps matched (`match_stamps`), each
+    tapped topic's first arrivals (`hops`: received and percentiles), the p99 of how late the probe sent
+    (`send_late_p99_ms`), the probe's other fields as they are. A record without stamps (an error) is returned as is."""
+    if "sent_ns" not in raw:
+        return dict(raw)
+    sent = raw["sent_ns"]
+    out = {k: v for k, v in raw.items() if k not in RAW_KEYS}
+    out.update(match_stamps(sent, raw["reply_arrivals"]))
+    out["latencies_ms"] = [round(x, 4) for x in out["latencies_ms"]]
+    hop_keys = ("sent", "lost", "latencies_ms")
+    out["hops"] = {topic: {k: v for k, v in match_stamps(sent, got).items() if k not in hop_keys}
+                   for topic, got in raw.get("tap_arrivals", {}).items()}
+    out["send_late_p99_ms"] = percentiles(raw["send_late_ms"])["p99_ms"]
+    return out
+
+
+def phase_impl(phase: str, args: argparse.Namespace, verdicts: str) -> str:
+    """What ran in a phase: its processes, their executor, the verdict path and method of the nodes."""
+    if phase == "relay":
+        how = "forwarding CDR bytes" if args.raw_relay else "deserialise + publish"
+        return f"{len(CHAIN)} relay processes (rclpy, {how}), {args.executor} executor"
+    where = "one process each" if phase == "nodes" else "one suite process"
+    return f"{', '.join(CHAIN)} ({where}, rclpy), {args.executor} executor, {verdicts} verdicts, method {args.method}"
 
 
 def _probe_params(args: argparse.Namespace, result: Path, output: str, input_: str, input_type: str,
@@ -115,7 +172,7 @@ def _run_phase(phase: str, args: argparse.Namespace, log_root: Path, domain_id: 
             group.stop("bench_probe")
     out: dict = {"phase": phase, "wall_s": time.monotonic() - started, "log_dir": str(log_dir)}
     try:
-        out.update(json.loads(result.read_text()))
+        out.update(probe_summary(json.loads(result.read_text())))
     except (OSError, ValueError):
         out["error"] = f"the probe wrote no result (log {log_dir / 'bench_probe.log'})"
     if dead:
@@ -149,11 +206,11 @@ def verdict(payload: dict) -> tuple[bool, bool, str]:
 def run(args: argparse.Namespace) -> int:
     from contextlib import nullcontext
 
+    from lwl2_ros.core import native
     from lwl2_ros.core.errors import ConfigError
 
     from .cpu_hog import CpuHog
     from .processes import random_domain_id
-    from .speed_ref import speed_ref_us
 
     if not args.rate > 0 or not args.seconds > 0:
         raise ConfigError(f"--rate and --seconds must be > 0, got {args.rate} and {args.seconds}")
@@ -167,22 +224,26 @@ def run(args: argparse.Namespace) -> int:
     log_root.mkdir(parents=True, exist_ok=True)
     domain_id = args.domain_id if args.domain_id is not None else random_domain_id()
     results: dict[str, dict] = {}
-    speed = speed_ref_us()
+    speed = SpeedRef()
+    verdicts = "native" if native.available() else "python"
     load_before = os.getloadavg()[0]
     hog = CpuHog() if args.cpu_hog else None
     with hog if hog is not None else nullcontext():
         if hog is not None:
             out.print(f"cpu hog: a busy loop on CPU {hog.cpu} through every phase")
-        _run_phases(phases, args, log_root, domain_id, results, out)
+        _run_phases(phases, args, log_root, domain_id, results, out, verdicts)
+    speed.finish()
     _report(args, results, out, domain_id, log_root, load_before, hog, speed)
     return 0 if not any("error" in r for r in results.values()) else 1
 
 
 def _run_phases(phases: list[str], args: argparse.Namespace, log_root: Path, domain_id: int, results: dict,
-                out) -> None:
+                out, verdicts: str) -> None:
     for phase in phases:
-        out.print(f"phase {phase}: {args.rate:g} Hz for {args.seconds:g} s ({args.executor} executor) ...")
+        impl = phase_impl(phase, args, verdicts)
+        out.print(f"phase {phase}: {args.rate:g} Hz for {args.seconds:g} s; {impl} ...", markup=False)
         r = _run_phase(phase, args, log_root, domain_id)
+        r["impl"] = impl
         results[phase] = r
         if "error" in r:
             out.print(f"  [red]failed[/red]: {r['error']}")
@@ -201,7 +262,7 @@ def _run_phases(phases: list[str], args: argparse.Namespace, log_root: Path, dom
 
 
 def _report(args: argparse.Namespace, results: dict, out, domain_id: int, log_root: Path, load_before: float,
-            hog, speed: float) -> None:
+            hog, speed: SpeedRef) -> None:
     from .main import print_json
 
     def field(phase: str, key: str):
@@ -229,7 +290,9 @@ def _report(args: argparse.Namespace, results: dict, out, domain_id: int, log_ro
     payload["cpus"] = os.cpu_count()
     payload["send_late_p99_ms"] = {p: r.get("send_late_p99_ms") for p, r in results.items()}
     payload["cpu_hog"] = hog.info() if hog is not None else None
-    payload["speed_ref_us"] = speed
+    payload.update(speed.fields())
+    payload["impl"] = {p: r.get("impl") for p, r in results.items()}
+    payload["timing"] = "p50 / p99 over every frame sent in a phase (no best-of: a latency distribution)"
     payload["baseline_ok"], payload["target_met"], why = verdict(payload)
     payload["phases"] = {p: {k: v for k, v in r.items() if k not in ("latencies_ms", "log_tails")
                              and not k.startswith("hop_latencies")} for p, r in results.items()}
@@ -241,6 +304,7 @@ def _report(args: argparse.Namespace, results: dict, out, domain_id: int, log_ro
     if payload["load_avg_1min"][0] > (payload["cpus"] or 1):
         out.print(f"[yellow]note[/yellow]: load average {payload['load_avg_1min'][0]:.1f} on {payload['cpus']} CPUs: "
                   "other processes compete, the figures are not the pipeline's own")
+    out.print(speed.line())
     out.print(f"logs: {log_root}")
     if args.json:
         print_json(payload)
