@@ -284,7 +284,19 @@ def _fmt(x) -> str:
     return "n/a" if x is None else f"{x:.3f}"
 
 
+def row_impl(chain: str, robot: str, verdicts: str) -> str:
+    """What ran in a row: the chain's node processes and their verdict path; the judge that scored them."""
+    from .fault_chain import Chain
+
+    nodes = Chain(chain, robot, Path(), 0.0).nodes
+    return f"{chain} chain: {', '.join(nodes)} (rclpy processes, {verdicts} verdicts); scored by lwl2_ros.judge"
+
+
 def _payload(args, results, recs, judge, rate, log_root, campaign_s, judge_s, started, speed) -> dict:
+    from lwl2_ros.core import native
+
+    verdicts = "native" if native.available() else "python"
+    results = [{**r, "impl": row_impl(r["chain"], args.robot, verdicts)} for r in results]
     vel = _velocity_summary(recs)
     estops = [r["stop_s"] for r in results if r["fault"].startswith(("estop_", "rearm_")) and r["stop_s"] is not None]
     judged = sum(s.n for rec in recs.values() if rec is not None for k, s in rec.streams.items()

@@ -73,3 +73,27 @@ def test_bench_faults_soak(tmp_path):
     assert soak["rate_hz"] == 240.0 and soak["sent"] > 1000
     assert soak["lost_commands"] >= 0 and soak["lost_targets"] >= 0
     assert [r["fault"] for r in data["rows"]] == ["soak"] and data["judged"] > 1000
+
+
+def test_every_row_names_the_code_that_ran(tmp_path):
+    """The JSON's rows (no campaign: hand-built rows and a stand-in judge) each say which chain's processes ran, on
+    which verdict path, and what scored them; the speed reference is the faster of the two."""
+    import argparse
+    import time
+    from types import SimpleNamespace
+
+    from lwl2_ros.cli.bench_faults import _payload, row_impl
+
+    rows = [{"fault": name, "chain": chain, "ok": True, "crashes": 0, "unsafe": 0, "stop_s": None, "recover_s": None}
+            for name, chain in (("baseline_sim", "sim"), ("baseline_driver", "driver"))]
+    judge = SimpleNamespace(model=SimpleNamespace(control_period_s=0.008),
+                            scene=SimpleNamespace(filter=SimpleNamespace(counts=dict), pairs=[]))
+    payload = _payload(argparse.Namespace(robot="theo"), rows, {}, judge, 120.0, tmp_path, 1.0, 0.5,
+                       time.monotonic(), [13.0, 12.5])
+    sim, driver = payload["rows"]
+    assert sim["impl"] == row_impl("sim", "theo", "native") == (
+        "sim chain: retargeter, transition_planner, collision_guard, pybullet_sim (rclpy processes, native verdicts); "
+        "scored by lwl2_ros.judge")
+    assert "robot_driver" in driver["impl"] and "robot_driver" not in sim["impl"]
+    assert "impl" not in rows[0]  # the rows given are left as they were
+    assert payload["speed_ref_us"] == 12.5 and payload["speed_ref_us_both"] == [13.0, 12.5]
