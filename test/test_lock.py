@@ -135,7 +135,7 @@ def test_makefile_installs_only_the_lock(makefile, lock):
     installs = [line for line in recipe if "pip install" in line]
     assert len(installs) == 3, installs
     *locked, editable = installs
-    # the lock's own pip first (bundled pip 23.2 is noisy with the file:// indexes), then the whole lock
+    # the lock's own pip first (so the venv's bundled pip 23.2 installs nothing else), then the whole lock with it
     assert "--require-hashes --no-deps -r $(VENV)/pip.lock" in locked[0]
     assert any("sed -n '/^pip==/" in line and "requirements.lock > $(VENV)/pip.lock" in line for line in recipe)
     assert "--require-hashes -r requirements.lock" in locked[1]
