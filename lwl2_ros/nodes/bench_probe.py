@@ -22,15 +22,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseArray
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.robot.skeleton import KEYPOINTS
 
 from .cdr import little_endian, read_stamp_ns, write_stamp_ns
@@ -38,7 +35,7 @@ from .errors import NodeConfigError
 from .messages import pose_array, steady_clock, to_stamp
 from .params import Param, Params
 from .relay import message_class
-from .spin import freeze_startup_objects, make_executor, spin_executor
+from .spin import run_nodes
 from .topics import COMMANDS, LATCHED_QOS, PIPELINE_QOS, PLANNED_QOS, SKELETON, STATES, STREAM_QOS
 
 
@@ -246,27 +243,10 @@ class BenchProbe(Node):
         return super().destroy_node()
 
 
-def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = BenchProbe()
-        executor = make_executor()
-        executor.add_node(node)
-        freeze_startup_objects()  # as every node process does (spin_nodes): no full-collection pause mid-run
-        spin_executor(executor, until=node.done.is_set)
-        code = 0 if node.result and "error" not in node.result else 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = 130
-    except Lwl2Error as err:
-        rclpy.logging.get_logger("bench_probe").fatal(str(err))
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(code)
+def main(args: list[str] | None = None) -> None:
+    raise SystemExit(run_nodes([BenchProbe], "bench_probe", args, done=lambda nodes: nodes[0].done.is_set(),
+                               exit_code=lambda nodes: 0 if nodes and nodes[0].result and "error" not in
+                               nodes[0].result else 1))
 
 
 if __name__ == "__main__":

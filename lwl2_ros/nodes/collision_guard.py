@@ -61,7 +61,7 @@ from .errors import NodeInputError
 from .estop import EstopLatch
 from .messages import JointMap, frame_stamp, steady_clock
 from .one_shot_timer import OneShotTimer
-from .params import Param, Params, period_param, robot_param, velocity_scale_param
+from .params import Param, Params, diagnostics_period_param, period_param, robot_param, velocity_scale_param
 from .robot_models import RobotModels
 from .spin import spin_nodes
 from .topics import CAPSULES, COMMANDS, GUARD_HOLD, PLANNED, PLANNED_QOS, STATES, STREAM_QOS
@@ -75,36 +75,40 @@ VELOCITY_FIELD_TOLERANCE = 1e-6
 are its steps divided by their time, rounded."""
 
 
+PARAMETERS: tuple[Param, ...] = (
+    robot_param(),
+    period_param(),
+    velocity_scale_param(),
+    Param("jitter_s", 0.001, "the velocity gate's one timing slack: any two forwarded commands D s apart "
+          "differ by at most the velocity limits × (D + jitter_s); a command that comes earlier waits for "
+          "its turn [s]", low=0.0, high=0.01, read_only=True),
+    Param("max_step_periods", 1.0, "a step from the last forwarded command covers at most this many "
+          "periods at the velocity limits (also after a pause)", low=1.0, high=100.0, read_only=True),
+    Param("pace_max_s", 0.05, "a safe command that only comes early (arrival jitter, a burst held up on the "
+          "way) waits for its turn, in order with the ones after it, at most this long [s] (0 = refuse it "
+          "and hold)", low=0.0, high=1.0, read_only=True),
+    Param("require_joint_states", True, "forward nothing before /joint_states arrived (the first "
+          "command is checked against them)", read_only=True),
+    Param("start_tolerance_rad", 0.05, "the first command may differ from /joint_states by one step plus "
+          "this", low=0.0, high=1.0, read_only=True),
+    Param("republish_on_reject", True, "hold on a refusal: a fresh JointState of the held pose, zero "
+          "velocity (at most one per control period)", read_only=True),
+    Param("markers_period_s", 0.1, "publish /lwl2/capsules at most this often (0 = never)", low=0.0,
+          high=60.0),
+    Param("markers_frame", "", "frame_id of the capsule markers ('' = the robot's base link)"),
+    Param("keep_states", False, "keep listening to /joint_states after the first forwarded command (they "
+          "are only needed to check it; each state message costs a callback)", read_only=True),
+    diagnostics_period_param(),
+)
+"""The collision_guard node\'s parameters, the one place their defaults are written (see `param_files.py`)."""
+
+
 class CollisionGuard(Node):
     """Checks every planned command independently; forwards it or holds the last safe one."""
 
     def __init__(self, **kwargs):
         super().__init__("collision_guard", **kwargs)
-        self.params = Params(self, [
-            robot_param(),
-            period_param(),
-            velocity_scale_param(),
-            Param("jitter_s", 0.001, "the velocity gate's one timing slack: any two forwarded commands D s apart "
-                  "differ by at most the velocity limits × (D + jitter_s); a command that comes earlier waits for "
-                  "its turn [s]", low=0.0, high=0.01, read_only=True),
-            Param("max_step_periods", 1.0, "a step from the last forwarded command covers at most this many "
-                  "periods at the velocity limits (also after a pause)", low=1.0, high=100.0, read_only=True),
-            Param("pace_max_s", 0.05, "a safe command that only comes early (arrival jitter, a burst held up on the "
-                  "way) waits for its turn, in order with the ones after it, at most this long [s] (0 = refuse it "
-                  "and hold)", low=0.0, high=1.0, read_only=True),
-            Param("require_joint_states", True, "forward nothing before /joint_states arrived (the first "
-                  "command is checked against them)", read_only=True),
-            Param("start_tolerance_rad", 0.05, "the first command may differ from /joint_states by one step plus "
-                  "this", low=0.0, high=1.0, read_only=True),
-            Param("republish_on_reject", True, "hold on a refusal: a fresh JointState of the held pose, zero "
-                  "velocity (at most one per control period)", read_only=True),
-            Param("markers_period_s", 0.1, "publish /lwl2/capsules at most this often (0 = never)", low=0.0,
-                  high=60.0),
-            Param("markers_frame", "", "frame_id of the capsule markers ('' = the robot's base link)"),
-            Param("keep_states", False, "keep listening to /joint_states after the first forwarded command (they "
-                  "are only needed to check it; each state message costs a callback)", read_only=True),
-            Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
-        ])
+        self.params = Params(self, PARAMETERS)
         p = self.params
         self.models = RobotModels.load(p["robot"], second_opinion=True)  # coal + python-fcl
         self.verdict = StreamFeasibility(self.models.checker)  # its verdicts, certified shortcuts on a stream

@@ -716,40 +716,10 @@ class FaultInjector(Node):
         return super().destroy_node()
 
 
-def main(args=None) -> None:
-    import signal
+def main(args: list[str] | None = None) -> None:
+    from .spin import run_nodes
 
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.signals import SignalHandlerOptions
-
-    from lwl2_ros.core.errors import Lwl2Error
-
-    from .spin import freeze_startup_objects, make_executor, spin_executor
-
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, frame: stop.set())
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    code = 0
-    try:
-        node = FaultInjector()
-        executor = make_executor()
-        executor.add_node(node)
-        freeze_startup_objects()
-        spin_executor(executor, until=lambda: stop.is_set() or node.done.is_set())
-        executor.remove_node(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = 130
-    except Lwl2Error as err:
-        rclpy.logging.get_logger("fault_injector").fatal(str(err))
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(code)
+    raise SystemExit(run_nodes([FaultInjector], "fault_injector", args, done=lambda nodes: nodes[0].done.is_set()))
 
 
 if __name__ == "__main__":

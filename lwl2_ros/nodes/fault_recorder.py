@@ -19,9 +19,8 @@ from __future__ import annotations
 
 import json
 import re
-import signal
-import threading
 import time
+from collections.abc import Sequence
 
 import numpy as np
 from rclpy.node import Node
@@ -163,38 +162,21 @@ def raise_priority() -> str:
     return f"nice {os.nice(0)}"
 
 
-def main(args=None) -> None:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
+def main(args: list[str] | None = None) -> None:
+    from .spin import run_nodes
 
-    from lwl2_ros.core.errors import Lwl2Error
-
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, frame: stop.set())
     priority = raise_priority()  # before rclpy.init: the middleware's receive threads inherit it
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    rclpy.logging.get_logger("fault_recorder").info(f"scheduling: {priority}")
-    node = None
-    code = 0
-    try:
+
+    def make() -> FaultRecorder:
         node = FaultRecorder()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not stop.is_set():
-            executor.spin_once(timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Lwl2Error as err:
-        rclpy.logging.get_logger("fault_recorder").fatal(str(err))
-        code = 2
-    finally:
-        if node is not None:
+        node.get_logger().info(f"scheduling: {priority}")
+        return node
+
+    def write(nodes: Sequence[Node]) -> None:
+        for node in nodes:
             node.write()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(code)
+
+    raise SystemExit(run_nodes([make], "fault_recorder", args, before_destroy=write, executor="single"))
 
 
 if __name__ == "__main__":

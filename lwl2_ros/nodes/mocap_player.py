@@ -38,7 +38,7 @@ from .cdr import read_stamp_ns, restamped
 from .diagnostics import OK, WARN, Reporter
 from .errors import NodeConfigError, NodeInputError
 from .messages import pose_array, steady_clock, to_stamp
-from .params import Param, Params
+from .params import Param, Params, diagnostics_period_param
 from .spin import spin_nodes
 from .topics import CLOCK, LATCHED_QOS, PIPELINE_QOS, RECORDER_STATUS, SKELETON, STREAM_QOS
 
@@ -79,34 +79,7 @@ class MocapPlayer(Node):
 
     def __init__(self, **kwargs):
         super().__init__("mocap_player", **kwargs)
-        self.params = Params(self, [
-            Param("source", DEFAULT_SOURCE, "skeleton bag (folder/.mcap/.db3), BVH or DeepMimic file, or DeepMimic "
-                  "clip name", check=_source_check, read_only=True),
-            Param("bag_topic", SKELETON, "PoseArray topic to replay from a bag", read_only=True),
-            Param("topic", SKELETON, "output topic (geometry_msgs/PoseArray)", read_only=True),
-            Param("rate", 1.0, "playback speed factor (2.0 = twice as fast)", low=0.01, high=100.0),
-            Param("loop", True, "start again at the end"),
-            Param("max_loops", 0, "stop after this many passes (0 = no limit)", low=0, high=1_000_000),
-            Param("restamp", True, "bags: write the publish time into the header stamps (clips are always "
-                  "stamped with the publish time)"),
-            Param("publish_clock", False, "publish the frame stamps on /clock (for use_sim_time)"),
-            Param("skeleton.joints", list(KEYPOINTS), "clips: joints to publish, in this order (keypoint names "
-                  "map through the clip's keypoints)", check=_names_check, read_only=True),
-            Param("include_hips", True, "clips: append the hip joints r_hip, l_hip when the clip has them",
-                  read_only=True),
-            Param("frame_id", "world", "header frame_id of clip frames"),
-            Param("start_delay_s", 0.0, "wait this long before the first frame [s]", low=0.0, high=3600.0),
-            Param("wait_for_subscribers", 0, "wait until this many subscribers are matched (0 = do not wait)",
-                  low=0, high=64),
-            Param("wait_for_recorder", [], "wait until a recorder reports on /lwl2/recorder/status that its own "
-                  "subscriptions matched these topics ([] = do not wait)", kind="string_array", read_only=True),
-            Param("wait_timeout_s", 10.0, "give up waiting for subscribers (and the recorder) after this long [s]",
-                  low=0.0, high=3600.0),
-            Param("match_settle_s", 1.0, "after the subscribers matched, wait this long before the first frame: "
-                  "discovery is two-sided, and a subscriber that has not yet matched the player on its side misses "
-                  "the first frames [s]", low=0.0, high=60.0),
-            Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
-        ])
+        self.params = Params(self, PARAMETERS)
         p = self.params
         self.report = Reporter(self, hardware_id=p["source"])
         self.pub = self.create_publisher(PoseArray, p["topic"], PIPELINE_QOS)
@@ -298,6 +271,37 @@ def _names_check(value: list[str]) -> str | None:
     if len(set(value)) != len(value):
         return f"skeleton.joints has duplicates: {value}"
     return None
+
+
+PARAMETERS: tuple[Param, ...] = (
+    Param("source", DEFAULT_SOURCE, "skeleton bag (folder/.mcap/.db3), BVH or DeepMimic file, or DeepMimic "
+          "clip name", check=_source_check, read_only=True),
+    Param("bag_topic", SKELETON, "PoseArray topic to replay from a bag", read_only=True),
+    Param("topic", SKELETON, "output topic (geometry_msgs/PoseArray)", read_only=True),
+    Param("rate", 1.0, "playback speed factor (2.0 = twice as fast)", low=0.01, high=100.0),
+    Param("loop", True, "start again at the end"),
+    Param("max_loops", 0, "stop after this many passes (0 = no limit)", low=0, high=1_000_000),
+    Param("restamp", True, "bags: write the publish time into the header stamps (clips are always "
+          "stamped with the publish time)"),
+    Param("publish_clock", False, "publish the frame stamps on /clock (for use_sim_time)"),
+    Param("skeleton.joints", list(KEYPOINTS), "clips: joints to publish, in this order (keypoint names "
+          "map through the clip's keypoints)", check=_names_check, read_only=True),
+    Param("include_hips", True, "clips: append the hip joints r_hip, l_hip when the clip has them",
+          read_only=True),
+    Param("frame_id", "world", "header frame_id of clip frames"),
+    Param("start_delay_s", 0.0, "wait this long before the first frame [s]", low=0.0, high=3600.0),
+    Param("wait_for_subscribers", 0, "wait until this many subscribers are matched (0 = do not wait)",
+          low=0, high=64),
+    Param("wait_for_recorder", [], "wait until a recorder reports on /lwl2/recorder/status that its own "
+          "subscriptions matched these topics ([] = do not wait)", kind="string_array", read_only=True),
+    Param("wait_timeout_s", 10.0, "give up waiting for subscribers (and the recorder) after this long [s]",
+          low=0.0, high=3600.0),
+    Param("match_settle_s", 1.0, "after the subscribers matched, wait this long before the first frame: "
+          "discovery is two-sided, and a subscriber that has not yet matched the player on its side misses "
+          "the first frames [s]", low=0.0, high=60.0),
+    diagnostics_period_param(),
+)
+"""The mocap_player node\'s parameters, the one place their defaults are written (see `param_files.py`)."""
 
 
 def main(args: list[str] | None = None) -> None:

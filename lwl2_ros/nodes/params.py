@@ -186,3 +186,7 @@ def period_param(what: str = "control") -> Param:
 def velocity_scale_param(what: str = "a command") -> Param:
     return Param("velocity_scale", 1.0, f"fraction of the URDF velocity limits {what} may use", low=0.01, high=1.0,
                  read_only=True)
+
+
+def diagnostics_period_param() -> Param:
+    return Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0)

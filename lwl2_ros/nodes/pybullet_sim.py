@@ -27,10 +27,35 @@ from .diagnostics import OK, WARN, Reporter
 from .errors import NodeConfigError, NodeInputError
 from .estop import EstopLatch
 from .messages import JointMap, steady_clock
-from .params import Param, Params, robot_param
+from .params import Param, Params, diagnostics_period_param, robot_param
 from .robot_models import RobotModels
 from .spin import spin_nodes
 from .topics import COMMANDS, DESCRIPTION, LATCHED_QOS, STATES, STREAM_QOS
+
+PARAMETERS: tuple[Param, ...] = (
+    robot_param(),
+    Param("gui", False, "open the PyBullet GUI (DIRECT otherwise)", read_only=True),
+    Param("mode", "position", "position: PyBullet position motors; kinematic: joints set to each command",
+          choices=("position", "kinematic"), read_only=True),
+    Param("time_step_s", 1.0 / 240.0, "physics time step [s]", low=1e-4, high=0.05, read_only=True),
+    Param("publish_period_s", 0.008, "period of /joint_states [s] (the physics is stepped then)",
+          low=0.001, high=1.0, read_only=True),
+    Param("real_time", True, "step the physics to keep up with the wall clock (else a fixed number of "
+          "steps per publish period)", read_only=True),
+    Param("max_steps_per_tick", 4, "real_time: at most this many physics steps per publish period (a "
+          "sim that falls behind drops the rest of its backlog instead of starving the executor; counted "
+          "as dropped_physics_steps on /diagnostics)", low=1, high=1000),
+    Param("position_gain", 0.5, "PyBullet position motor gain (kp)", low=0.001, high=10.0),
+    Param("velocity_gain", 1.0, "PyBullet position motor velocity gain (kd)", low=0.0, high=10.0),
+    Param("max_force", 500.0, "largest motor force/torque [N m]", low=0.1, high=1e5),
+    Param("gravity", True, "simulate gravity", read_only=True),
+    Param("initial_pose", [], "start pose of the controlled joints ([] = zero pose)", kind="double_array",
+          read_only=True),
+    Param("contact_check_period_s", 0.05, "count self-contacts this often (0 = never)", low=0.0, high=60.0),
+    Param("publish_description", True, "publish the URDF on /robot_description (latched)", read_only=True),
+    diagnostics_period_param(),
+)
+"""The pybullet_sim node\'s parameters, the one place their defaults are written (see `param_files.py`)."""
 
 
 class PyBulletSim(Node):
@@ -38,29 +63,7 @@ class PyBulletSim(Node):
 
     def __init__(self, **kwargs):
         super().__init__("pybullet_sim", **kwargs)
-        self.params = Params(self, [
-            robot_param(),
-            Param("gui", False, "open the PyBullet GUI (DIRECT otherwise)", read_only=True),
-            Param("mode", "position", "position: PyBullet position motors; kinematic: joints set to each command",
-                  choices=("position", "kinematic"), read_only=True),
-            Param("time_step_s", 1.0 / 240.0, "physics time step [s]", low=1e-4, high=0.05, read_only=True),
-            Param("publish_period_s", 0.008, "period of /joint_states [s] (the physics is stepped then)",
-                  low=0.001, high=1.0, read_only=True),
-            Param("real_time", True, "step the physics to keep up with the wall clock (else a fixed number of "
-                  "steps per publish period)", read_only=True),
-            Param("max_steps_per_tick", 4, "real_time: at most this many physics steps per publish period (a "
-                  "sim that falls behind drops the rest of its backlog instead of starving the executor; counted "
-                  "as dropped_physics_steps on /diagnostics)", low=1, high=1000),
-            Param("position_gain", 0.5, "PyBullet position motor gain (kp)", low=0.001, high=10.0),
-            Param("velocity_gain", 1.0, "PyBullet position motor velocity gain (kd)", low=0.0, high=10.0),
-            Param("max_force", 500.0, "largest motor force/torque [N m]", low=0.1, high=1e5),
-            Param("gravity", True, "simulate gravity", read_only=True),
-            Param("initial_pose", [], "start pose of the controlled joints ([] = zero pose)", kind="double_array",
-                  read_only=True),
-            Param("contact_check_period_s", 0.05, "count self-contacts this often (0 = never)", low=0.0, high=60.0),
-            Param("publish_description", True, "publish the URDF on /robot_description (latched)", read_only=True),
-            Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
-        ])
+        self.params = Params(self, PARAMETERS)
         p = self.params
         self.models = RobotModels.load(p["robot"])
         kin = self.models.kin

@@ -66,7 +66,7 @@ from .cdr import read_pose_array
 from .diagnostics import ERROR, OK, WARN, Reporter
 from .errors import NodeConfigError, NodeInputError
 from .messages import JointMap, SkeletonMap, frame_stamp, steady_clock
-from .params import Param, Params, robot_param
+from .params import Param, Params, diagnostics_period_param, robot_param
 from .robot_models import RobotModels
 from .spin import spin_nodes
 from .topics import LATCHED_QOS, PIPELINE_QOS, SKELETON, SKELETON_INFO, TARGET
@@ -162,48 +162,7 @@ class Retargeter(Node):
 
     def __init__(self, **kwargs):
         super().__init__("retargeter", **kwargs)
-        self.params = Params(self, [
-            robot_param(),
-            Param("method", "lwl2", "retargeting method", choices=METHODS, read_only=True),
-            Param("model_dir", "", "trained model folder ('' = models/<robot>/lwl2)", read_only=True),
-            Param("fallback_to_ik", False, "use the ik method when the lwl2 model folder does not exist (never when "
-                  "a model file fails its integrity check: that stops the node)", read_only=True),
-            Param("k_max", DEFAULT_K_MAX, "K: largest number of blended neighbours tried", low=1, high=16,
-                  read_only=True),
-            Param("kernel", "inverse_distance", "neighbour weights", choices=("inverse_distance", "gaussian",
-                                                                               "uniform"), read_only=True),
-            Param("knn_eps", DEFAULT_KNN_EPS, "approximate k-NN: neighbours at most (1 + eps) times farther than "
-                  "the exact ones (0 = exact)", low=0.0, high=10.0, read_only=True),
-            Param("fit", DEFAULT_FIT, "average: the paper's weighted averages (k = K..1); linear: first a "
-                  "locally weighted linear fit over k_fit neighbours, then the averages", choices=FITS,
-                  read_only=True),
-            Param("k_fit", DEFAULT_K_FIT, "neighbours of the linear fit", low=2, high=256, read_only=True),
-            Param("ridge", DEFAULT_RIDGE, "slope regularisation of the linear fit", low=1e-9, high=1e3,
-                  read_only=True),
-            Param("refine_iterations", DEFAULT_REFINE_ITERATIONS, "most Gauss-Newton steps of the LWL² pose towards "
-                  "the frame's joint-of-interest targets (fewer once a step no longer helps), kept when feasible "
-                  "(0 = the look-up alone)", low=0, high=20, read_only=True),
-            Param("refine_posture", DEFAULT_REFINE_POSTURE, "weight pulling the refinement back to the LWL² "
-                  "pose", low=0.0, high=1e3, read_only=True),
-            Param("refine_box", DEFAULT_REFINE_BOX, "the refined target stays within refine_box x velocity "
-                  "limits x the time since the last target's frame of it (0 = no bound)", low=0.0, high=100.0,
-                  read_only=True),
-            Param("skeleton.joints", [], "joint names of the PoseArray, in order ([] = from /mocap/skeleton_info)",
-                  kind="string_array", check=_unique),
-            Param("skeleton.keypoints", [], f"joint names of the keypoints {list(KEYPOINTS)} ([] = from the info, "
-                  "or the keypoint names themselves)", kind="string_array", check=_seven),
-            Param("skeleton.hip_joints", ["r_hip", "l_hip"], "right and left hip joints (facing direction), used "
-                  "when present", check=_two),
-            Param("stamp_reset_s", 1.0, "a stamp this much older than the last starts a new stream (0 = never); "
-                  "a stamp interval above it is odd (stamps never order or drop frames)", low=0.0, high=3600.0,
-                  read_only=True),
-            Param("future_stamp_s", 0.5, "a stamp this far ahead of this node's clock is counted as odd [s]",
-                  low=0.0, high=3600.0, read_only=True),
-            Param("allowed_frame_ids", list(DEFAULT_FRAME_IDS), "header frame_ids a skeleton may have (z up)",
-                  read_only=True),
-            *_bound_params(),
-            Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
-        ], cross_check=_names_agree, on_change=self._on_params)
+        self.params = Params(self, PARAMETERS, cross_check=_names_agree, on_change=self._on_params)
         p = self.params
         values = {k: p[f"plausibility.{k}"] for k in PlausibilityBounds.names()}
         self.bounds = PlausibilityBounds(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
@@ -408,6 +367,51 @@ def _names_agree(values: dict) -> str | None:
             return (f"skeleton.keypoints names unknown joint names {unknown}; skeleton.joints: {joints}"
                     if keypoints else f"skeleton.joints lacks the keypoints {unknown}; set skeleton.keypoints")
     return None
+
+
+PARAMETERS: tuple[Param, ...] = (
+    robot_param(),
+    Param("method", "lwl2", "retargeting method", choices=METHODS, read_only=True),
+    Param("model_dir", "", "trained model folder ('' = models/<robot>/lwl2)", read_only=True),
+    Param("fallback_to_ik", False, "use the ik method when the lwl2 model folder does not exist (never when "
+          "a model file fails its integrity check: that stops the node)", read_only=True),
+    Param("k_max", DEFAULT_K_MAX, "K: largest number of blended neighbours tried", low=1, high=16,
+          read_only=True),
+    Param("kernel", "inverse_distance", "neighbour weights", choices=("inverse_distance", "gaussian",
+                                                                       "uniform"), read_only=True),
+    Param("knn_eps", DEFAULT_KNN_EPS, "approximate k-NN: neighbours at most (1 + eps) times farther than "
+          "the exact ones (0 = exact)", low=0.0, high=10.0, read_only=True),
+    Param("fit", DEFAULT_FIT, "average: the paper's weighted averages (k = K..1); linear: first a "
+          "locally weighted linear fit over k_fit neighbours, then the averages", choices=FITS,
+          read_only=True),
+    Param("k_fit", DEFAULT_K_FIT, "neighbours of the linear fit", low=2, high=256, read_only=True),
+    Param("ridge", DEFAULT_RIDGE, "slope regularisation of the linear fit", low=1e-9, high=1e3,
+          read_only=True),
+    Param("refine_iterations", DEFAULT_REFINE_ITERATIONS, "most Gauss-Newton steps of the LWL² pose towards "
+          "the frame's joint-of-interest targets (fewer once a step no longer helps), kept when feasible "
+          "(0 = the look-up alone)", low=0, high=20, read_only=True),
+    Param("refine_posture", DEFAULT_REFINE_POSTURE, "weight pulling the refinement back to the LWL² "
+          "pose", low=0.0, high=1e3, read_only=True),
+    Param("refine_box", DEFAULT_REFINE_BOX, "the refined target stays within refine_box x velocity "
+          "limits x the time since the last target's frame of it (0 = no bound)", low=0.0, high=100.0,
+          read_only=True),
+    Param("skeleton.joints", [], "joint names of the PoseArray, in order ([] = from /mocap/skeleton_info)",
+          kind="string_array", check=_unique),
+    Param("skeleton.keypoints", [], f"joint names of the keypoints {list(KEYPOINTS)} ([] = from the info, "
+          "or the keypoint names themselves)", kind="string_array", check=_seven),
+    Param("skeleton.hip_joints", ["r_hip", "l_hip"], "right and left hip joints (facing direction), used "
+          "when present", check=_two),
+    Param("stamp_reset_s", 1.0, "a stamp this much older than the last starts a new stream (0 = never); "
+          "a stamp interval above it is odd (stamps never order or drop frames)", low=0.0, high=3600.0,
+          read_only=True),
+    Param("future_stamp_s", 0.5, "a stamp this far ahead of this node's clock is counted as odd [s]",
+          low=0.0, high=3600.0, read_only=True),
+    Param("allowed_frame_ids", list(DEFAULT_FRAME_IDS), "header frame_ids a skeleton may have (z up)",
+          read_only=True),
+    *_bound_params(),
+    diagnostics_period_param(),
+)
+"""The retargeter node\'s parameters, the one place their defaults are written (see `param_files.py`)."""
 
 
 def main(args: list[str] | None = None) -> None:

@@ -58,7 +58,7 @@ from .errors import NodeConfigError, NodeInputError
 from .estop import EstopLatch
 from .messages import JointMap, steady_clock
 from .one_shot_timer import OneShotTimer
-from .params import Param, Params, period_param, robot_param, velocity_scale_param
+from .params import Param, Params, diagnostics_period_param, period_param, robot_param, velocity_scale_param
 from .robot_models import RobotModels
 from .spin import spin_nodes
 from .topics import COMMANDS, DESCRIPTION, LATCHED_QOS, STATES, STREAM_QOS
@@ -76,61 +76,65 @@ STATUS = {"no_state": "waiting for the measured joint states", "waiting": "waiti
           "ease": "watchdog: easing to the safe pose", "safe": "at the safe pose", "estop": "e-stop: holding"}
 
 
+PARAMETERS: tuple[Param, ...] = (
+    robot_param(),
+    period_param(),
+    Param("output_topic", "/robot/joint_command", "the robot's command topic", read_only=True),
+    Param("output_type", "joint_state", "message type of the output", choices=tuple(OUTPUT_TYPES),
+          read_only=True),
+    Param("output_joints", [], "joint names of the output, one per controlled joint in the robot's order "
+          "([] = the robot's names)", kind="string_array", read_only=True),
+    Param("state_topic", "", "the robot's measured joint states (sensor_msgs/JointState, named as the "
+          "output); required unless open_loop ('/joint_states' = the hardware publishes there itself, "
+          "any other topic is relayed to /joint_states with the robot's names)", read_only=True),
+    Param("open_loop", False, "no measured states: the robot is assumed to stand at start_pose and the "
+          "output is published as /joint_states (simulation and bench tests only; logged as an ERROR)",
+          read_only=True),
+    Param("start_pose", [], "open loop only (required there): the pose the robot is assumed to stand in "
+          "at start-up", kind="double_array", read_only=True),
+    Param("tracking_tolerance_rad", 0.3, "a measured pose farther than this from the last output (any "
+          "joint) for longer than tracking_timeout_s is a stall: the e-stop latches", low=0.001, high=3.2,
+          read_only=True),
+    Param("tracking_timeout_s", 0.5, "how long the measured pose may stay beyond tracking_tolerance_rad "
+          "(or the measured states stay away) before the driver latches the e-stop as a stall [s]", low=0.01,
+          high=60.0, read_only=True),
+    Param("watchdog_s", 0.1, "hold the last output when no valid command came for this long [s]",
+          low=0.001, high=60.0, read_only=True),
+    Param("ease_after_s", 2.0, "after holding this long, ease to safe_pose [s]", low=0.0, high=3600.0,
+          read_only=True),
+    Param("safe_pose", [], "pose eased to after silence ([] = zero pose)", kind="double_array",
+          read_only=True),
+    Param("ease_velocity_scale", 0.2, "fraction of the velocity limits for easing to the safe pose",
+          low=0.01, high=1.0, read_only=True),
+    Param("catch_up_velocity_scale", 0.5, "fraction of the velocity limits for ramping to a command too "
+          "far from the last output", low=0.01, high=1.0, read_only=True),
+    Param("acceleration", 10.0, "acceleration limit for easing and catching up [rad/s²]", low=0.1,
+          high=10000.0, read_only=True),
+    velocity_scale_param("a relayed command"),
+    Param("max_step_periods", 1.0, "a step from the last output covers at most this many periods at the "
+          "velocity limits (also after a pause)", low=1.0, high=100.0, read_only=True),
+    Param("jitter_s", 0.001, "the velocity gate's one timing slack: any two outputs D s apart differ by at "
+          "most the velocity limits × (D + jitter_s); a command that comes earlier waits for its turn [s]",
+          low=0.0, high=0.01, read_only=True),
+    Param("pace_max_s", 0.05, "a command that only comes early waits for its turn at most this long, else "
+          "it is ramped to [s]", low=0.0, high=1.0, read_only=True),
+    Param("trajectory_time_s", 0.0, "joint_trajectory: time_from_start of the point (0 = one period)",
+          low=0.0, high=10.0, read_only=True),
+    Param("check_collisions", True, "check capsules and exact geometry of every output (limits always)",
+          read_only=True),
+    Param("publish_description", True, "publish the URDF on /robot_description (latched)", read_only=True),
+    diagnostics_period_param(),
+)
+"""The robot_driver node\'s parameters, the one place their defaults are written (see `param_files.py`)."""
+
+
 class RobotDriver(Node):
     """Relays checked commands to a robot, closed loop, with a watchdog, a safe pose, stall detection and
     e-stop."""
 
     def __init__(self, **kwargs):
         super().__init__("robot_driver", **kwargs)
-        self.params = Params(self, [
-            robot_param(),
-            period_param(),
-            Param("output_topic", "/robot/joint_command", "the robot's command topic", read_only=True),
-            Param("output_type", "joint_state", "message type of the output", choices=tuple(OUTPUT_TYPES),
-                  read_only=True),
-            Param("output_joints", [], "joint names of the output, one per controlled joint in the robot's order "
-                  "([] = the robot's names)", kind="string_array", read_only=True),
-            Param("state_topic", "", "the robot's measured joint states (sensor_msgs/JointState, named as the "
-                  "output); required unless open_loop ('/joint_states' = the hardware publishes there itself, "
-                  "any other topic is relayed to /joint_states with the robot's names)", read_only=True),
-            Param("open_loop", False, "no measured states: the robot is assumed to stand at start_pose and the "
-                  "output is published as /joint_states (simulation and bench tests only; logged as an ERROR)",
-                  read_only=True),
-            Param("start_pose", [], "open loop only (required there): the pose the robot is assumed to stand in "
-                  "at start-up", kind="double_array", read_only=True),
-            Param("tracking_tolerance_rad", 0.3, "a measured pose farther than this from the last output (any "
-                  "joint) for longer than tracking_timeout_s is a stall: the e-stop latches", low=0.001, high=3.2,
-                  read_only=True),
-            Param("tracking_timeout_s", 0.5, "how long the measured pose may stay beyond tracking_tolerance_rad "
-                  "(or the measured states stay away) before the driver latches the e-stop as a stall [s]", low=0.01,
-                  high=60.0, read_only=True),
-            Param("watchdog_s", 0.1, "hold the last output when no valid command came for this long [s]",
-                  low=0.001, high=60.0, read_only=True),
-            Param("ease_after_s", 2.0, "after holding this long, ease to safe_pose [s]", low=0.0, high=3600.0,
-                  read_only=True),
-            Param("safe_pose", [], "pose eased to after silence ([] = zero pose)", kind="double_array",
-                  read_only=True),
-            Param("ease_velocity_scale", 0.2, "fraction of the velocity limits for easing to the safe pose",
-                  low=0.01, high=1.0, read_only=True),
-            Param("catch_up_velocity_scale", 0.5, "fraction of the velocity limits for ramping to a command too "
-                  "far from the last output", low=0.01, high=1.0, read_only=True),
-            Param("acceleration", 10.0, "acceleration limit for easing and catching up [rad/s²]", low=0.1,
-                  high=10000.0, read_only=True),
-            velocity_scale_param("a relayed command"),
-            Param("max_step_periods", 1.0, "a step from the last output covers at most this many periods at the "
-                  "velocity limits (also after a pause)", low=1.0, high=100.0, read_only=True),
-            Param("jitter_s", 0.001, "the velocity gate's one timing slack: any two outputs D s apart differ by at "
-                  "most the velocity limits × (D + jitter_s); a command that comes earlier waits for its turn [s]",
-                  low=0.0, high=0.01, read_only=True),
-            Param("pace_max_s", 0.05, "a command that only comes early waits for its turn at most this long, else "
-                  "it is ramped to [s]", low=0.0, high=1.0, read_only=True),
-            Param("trajectory_time_s", 0.0, "joint_trajectory: time_from_start of the point (0 = one period)",
-                  low=0.0, high=10.0, read_only=True),
-            Param("check_collisions", True, "check capsules and exact geometry of every output (limits always)",
-                  read_only=True),
-            Param("publish_description", True, "publish the URDF on /robot_description (latched)", read_only=True),
-            Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
-        ])
+        self.params = Params(self, PARAMETERS)
         p = self.params
         self.models = RobotModels.load(p["robot"])
         self.swept = SweptChecker(self.models.checker)  # every output's motion from the last one, certified

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 
+from rclpy.executors import Executor
 from rclpy.node import Node
 
 from lwl2_ros.core.errors import Lwl2Error
@@ -13,8 +14,8 @@ from .errors import NodeConfigError
 EXECUTORS = ("events", "single", "multi")
 
 
-def make_executor(threads: int = 1):
-    """The executor of a node process: $LWL2_EXECUTOR = events (default: rclpy's C++ EventsExecutor, driven
+def make_executor(threads: int = 1, kind: str | None = None) -> Executor:
+    """The executor of a node process: `kind`, else $LWL2_EXECUTOR = events (default: rclpy's C++ EventsExecutor, driven
     by spin_once; it dispatches a message for about half the CPU of the Python SingleThreadedExecutor: at
     240 Hz on two cores the separate node processes lose nothing under it in a quiet minute, ~40% under the
     SingleThreadedExecutor), single (SingleThreadedExecutor) or multi (MultiThreadedExecutor); `threads` > 1
@@ -23,7 +24,7 @@ def make_executor(threads: int = 1):
 
     from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 
-    kind = os.environ.get("LWL2_EXECUTOR", "events").strip().lower()
+    kind = (kind or os.environ.get("LWL2_EXECUTOR", "events")).strip().lower()
     if kind not in EXECUTORS:
         raise NodeConfigError(f"LWL2_EXECUTOR must be one of {list(EXECUTORS)}, got {kind!r}")
     if threads > 1 or kind == "multi":
@@ -35,7 +36,7 @@ def make_executor(threads: int = 1):
     return EventsExecutor()
 
 
-def spin_executor(executor, until: Callable[[], bool] | None = None) -> None:
+def spin_executor(executor: Executor, until: Callable[[], bool] | None = None) -> None:
     """Spin until the context shuts down (or `until()` is true). spin_once in a loop: the EventsExecutor's
     own spin() of these wheels does not dispatch, its spin_once does."""
     import rclpy
@@ -58,8 +59,19 @@ def freeze_startup_objects() -> int:
 
 def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] | None = None,
                threads: int = 1) -> None:
-    """rclpy.init, build the nodes, spin them on one executor (SingleThreaded, or MultiThreaded with
-    `threads` > 1) until SIGINT/SIGTERM, then clean up. A configuration error exits with status 2."""
+    """`run_nodes` until SIGINT/SIGTERM; a configuration error exits with status 2."""
+    code = run_nodes(makers, name, args, threads)
+    if code:
+        raise SystemExit(code)
+
+
+def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] | None = None, threads: int = 1, *,
+              done: Callable[[Sequence[Node]], bool] | None = None,
+              exit_code: Callable[[Sequence[Node]], int] | None = None,
+              before_destroy: Callable[[Sequence[Node]], None] | None = None, executor: str | None = None) -> int:
+    """rclpy.init, build the nodes, spin them on one executor (`make_executor`; `executor` names its kind instead
+    of $LWL2_EXECUTOR) until SIGINT/SIGTERM or `done(nodes)`, then clean up (`before_destroy(nodes)` first).
+    Returns 2 for a configuration error, else `exit_code(nodes)` (default 0)."""
     import signal
     import threading
 
@@ -75,14 +87,14 @@ def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] 
         signal.signal(sig, lambda signum, frame: stop.set())
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes: list[Node] = []
-    executor = make_executor(threads)
-    code = 0
+    spinner = make_executor(threads, executor)
+    code = None
     try:
         for make in makers:
             nodes.append(make())
-            executor.add_node(nodes[-1])
+            spinner.add_node(nodes[-1])
         freeze_startup_objects()
-        spin_executor(executor, until=stop.is_set)
+        spin_executor(spinner, until=lambda: stop.is_set() or (done is not None and done(nodes)))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Lwl2Error as err:  # a bad configuration: say why and exit (bad input never gets here)
@@ -92,19 +104,22 @@ def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] 
         if rclpy.ok():
             raise
     finally:
-        # take the nodes off the executor first: the C++ EventsExecutor aborted the process once in CI
-        # ("Destroying callback manager with callbacks remaining") when shut down with them still added
+        # take the nodes off the executor first: the C++ EventsExecutor aborts the process ("Destroying callback
+        # manager with callbacks remaining") when shut down with them still added
         for node in nodes:
             try:
-                executor.remove_node(node)
+                spinner.remove_node(node)
             except Exception as err:  # noqa: BLE001 - shutting down: report, go on with the others
                 rclpy.logging.get_logger(name).warning(f"removing {node.get_name()}: {err}")
-        executor.shutdown(timeout_sec=1.0)
+        spinner.shutdown(timeout_sec=1.0)
+        if before_destroy is not None:
+            before_destroy(nodes)
         for node in reversed(nodes):
             try:
                 node.destroy_node()
             except Exception as err:  # noqa: BLE001 - shutting down: report, go on with the others
                 rclpy.logging.get_logger(name).warning(f"destroying {node.get_name()}: {err}")
         rclpy.try_shutdown()
-    if code:
-        raise SystemExit(code)
+    if code is None:
+        code = exit_code(nodes) if exit_code is not None else 0
+    return code

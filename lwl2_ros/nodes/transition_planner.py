@@ -64,7 +64,7 @@ from .diagnostics import ERROR, OK, WARN, Reporter
 from .errors import NodeConfigError, NodeInputError
 from .estop import EstopLatch
 from .messages import JointMap, frame_stamp, steady_clock
-from .params import Param, Params, period_param, robot_param, velocity_scale_param
+from .params import Param, Params, diagnostics_period_param, period_param, robot_param, velocity_scale_param
 from .robot_models import RobotModels
 from .spin import spin_nodes
 from .topics import GUARD_HOLD, PIPELINE_QOS, PLANNED, PLANNED_QOS, STATES, STREAM_QOS, TARGET
@@ -93,50 +93,54 @@ def load_graph(value: str, model_dir: str, models: RobotModels) -> PoseGraph | N
     return graph
 
 
+PARAMETERS: tuple[Param, ...] = (
+    robot_param(),
+    replace(period_param(), read_only=True),
+    velocity_scale_param("the commands"),
+    Param("acceleration", DEFAULT_ACCELERATION, "acceleration limit of every joint [rad/s²]", low=0.1,
+          high=10000.0, read_only=True),
+    Param("lookahead_steps", DEFAULT_LOOKAHEAD_STEPS, "control steps of the straight line checked ahead of "
+          "the robot, checked again before it gets there (0 = the whole line at once)", low=0, high=100000,
+          read_only=True),
+    Param("model_dir", "", "trained model folder ('' = models/<robot>/lwl2), where the pose graph is looked "
+          "for", read_only=True),
+    Param("pose_graph", "", "pose graph file ('' = <model_dir>/pose_graph.npz when present, 'none' = "
+          "straight lines only)", read_only=True),
+    Param("start_tolerance_rad", 0.02, "/joint_states this far outside the joint limits are clipped into "
+          "them for the start (further out: refused)", low=0.0, high=0.5, read_only=True),
+    Param("future_stamp_s", 0.5, "a target stamp this far ahead of the node's clock is counted as odd "
+          "(`stamp` on /diagnostics; targets are planned by arrival whatever their stamps) [s] (0 = never)",
+          low=0.0, high=3600.0, read_only=True),
+    Param("follow_guard", True, "re-plan from the collision guard's command when it holds one (listens "
+          "to /lwl2/guard_hold)", read_only=True),
+    Param("resync_window_s", 0.05, "after re-planning from a held command, repeats of it within this time "
+          "are taken for refusals of commands still in flight [s]", low=0.0, high=10.0, read_only=True),
+    Param("states_window_s", 1.0, "listen to /joint_states until the commands have gone out this long "
+          "without the guard refusing them for want of a pose (again after such a refusal); 0 = always "
+          "(each state message costs a callback; the tracking error on /diagnostics needs them)", low=0.0,
+          high=3600.0, read_only=True),
+    Param("merge_window_s", 0.0015, "leave a periodic command out when the next target is due within this "
+          "long (its command follows at once): targets at 105–125 Hz then give one command each, not two "
+          "0.3 ms apart at 120 Hz; 0 = never [s]", low=0.0, high=0.01, read_only=True),
+    Param("dropout_s", 0.1, "no target for this long: hold (brake within the acceleration limit, then "
+          "zero-velocity commands) [s]", low=0.01, high=60.0, read_only=True),
+    Param("ease_after_s", 2.0, "held for a dropout this long: ease to safe_pose [s]", low=0.0, high=3600.0,
+          read_only=True),
+    Param("ease_velocity_scale", 0.2, "fraction of the velocity limits for easing to safe_pose", low=0.01,
+          high=1.0, read_only=True),
+    Param("safe_pose", [], "pose eased to after a dropout ([] = the robot's neutral pose); must be safe",
+          kind="double_array", read_only=True),
+    diagnostics_period_param(),
+)
+"""The transition_planner node\'s parameters, the one place their defaults are written (see `param_files.py`)."""
+
+
 class TransitionPlanner(Node):
     """Targets in, limited and checked commands out at the control rate."""
 
     def __init__(self, **kwargs):
         super().__init__("transition_planner", **kwargs)
-        self.params = Params(self, [
-            robot_param(),
-            replace(period_param(), read_only=True),
-            velocity_scale_param("the commands"),
-            Param("acceleration", DEFAULT_ACCELERATION, "acceleration limit of every joint [rad/s²]", low=0.1,
-                  high=10000.0, read_only=True),
-            Param("lookahead_steps", DEFAULT_LOOKAHEAD_STEPS, "control steps of the straight line checked ahead of "
-                  "the robot, checked again before it gets there (0 = the whole line at once)", low=0, high=100000,
-                  read_only=True),
-            Param("model_dir", "", "trained model folder ('' = models/<robot>/lwl2), where the pose graph is looked "
-                  "for", read_only=True),
-            Param("pose_graph", "", "pose graph file ('' = <model_dir>/pose_graph.npz when present, 'none' = "
-                  "straight lines only)", read_only=True),
-            Param("start_tolerance_rad", 0.02, "/joint_states this far outside the joint limits are clipped into "
-                  "them for the start (further out: refused)", low=0.0, high=0.5, read_only=True),
-            Param("future_stamp_s", 0.5, "a target stamp this far ahead of the node's clock is counted as odd "
-                  "(`stamp` on /diagnostics; targets are planned by arrival whatever their stamps) [s] (0 = never)",
-                  low=0.0, high=3600.0, read_only=True),
-            Param("follow_guard", True, "re-plan from the collision guard's command when it holds one (listens "
-                  "to /lwl2/guard_hold)", read_only=True),
-            Param("resync_window_s", 0.05, "after re-planning from a held command, repeats of it within this time "
-                  "are taken for refusals of commands still in flight [s]", low=0.0, high=10.0, read_only=True),
-            Param("states_window_s", 1.0, "listen to /joint_states until the commands have gone out this long "
-                  "without the guard refusing them for want of a pose (again after such a refusal); 0 = always "
-                  "(each state message costs a callback; the tracking error on /diagnostics needs them)", low=0.0,
-                  high=3600.0, read_only=True),
-            Param("merge_window_s", 0.0015, "leave a periodic command out when the next target is due within this "
-                  "long (its command follows at once): targets at 105–125 Hz then give one command each, not two "
-                  "0.3 ms apart at 120 Hz; 0 = never [s]", low=0.0, high=0.01, read_only=True),
-            Param("dropout_s", 0.1, "no target for this long: hold (brake within the acceleration limit, then "
-                  "zero-velocity commands) [s]", low=0.01, high=60.0, read_only=True),
-            Param("ease_after_s", 2.0, "held for a dropout this long: ease to safe_pose [s]", low=0.0, high=3600.0,
-                  read_only=True),
-            Param("ease_velocity_scale", 0.2, "fraction of the velocity limits for easing to safe_pose", low=0.01,
-                  high=1.0, read_only=True),
-            Param("safe_pose", [], "pose eased to after a dropout ([] = the robot's neutral pose); must be safe",
-                  kind="double_array", read_only=True),
-            Param("diagnostics_period_s", 1.0, "period of the status on /diagnostics [s]", low=0.1, high=60.0),
-        ])
+        self.params = Params(self, PARAMETERS)
         p = self.params
         self.models = RobotModels.load(p["robot"])
         kin = self.models.kin
