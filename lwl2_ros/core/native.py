@@ -20,6 +20,8 @@ The verdict path is chosen once per process from the environment (`verdict_path`
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 import pinocchio  # noqa: F401 - loads the Pinocchio and coal libraries the extension links
@@ -27,12 +29,18 @@ import pinocchio  # noqa: F401 - loads the Pinocchio and coal libraries the exte
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.safety.limits import LIMIT_TOLERANCE, STEP_TOLERANCE
 
-try:
+if TYPE_CHECKING:
+    from lwl2_ros.core.robot.targets import TargetBuilder
+    from lwl2_ros.core.safety.feasibility import FeasibilityChecker
+
+try:  # (`_native` stays unbound when the import fails: every use is behind `require`)
     from lwl2_ros.core import _native
 except ImportError as err:  # not built (e.g. a source tree without `pip install -e .`)
-    _native, _IMPORT_ERROR = None, str(err)
+    _BUILT, _IMPORT_ERROR = False, str(err)
 else:
-    _IMPORT_ERROR = ""
+    _BUILT, _IMPORT_ERROR = True, ""
+
+T = TypeVar("T")
 
 
 class NativeError(Lwl2Error):
@@ -46,7 +54,7 @@ BUILD_HINT = ("build it with `pip install --no-build-isolation -e .` (or `make s
 
 def built() -> bool:
     """True when the extension could be imported."""
-    return _native is not None
+    return _BUILT
 
 
 def python_selected() -> bool:
@@ -87,7 +95,7 @@ def verdict_path_note() -> str:
 
 def require() -> None:
     """Raise `NativeError` (saying how to build it) when the extension is not available."""
-    if _native is None:
+    if not _BUILT:
         raise _missing()
     if not available():
         raise NativeError("the native extension is turned off (LWL2_NATIVE=0)")
@@ -96,17 +104,16 @@ def require() -> None:
 KERNEL_CODES = {"inverse_distance": 0, "gaussian": 1, "uniform": 2}
 
 
-def _make(what: str, cls: str, *args) -> object:
-    """The extension's class `cls` made from `args` (after `require`); the ValueError it raises on a wrong size
-    as NativeError."""
+def _make(what: str, make: Callable[[], T]) -> T:
+    """`make()` (after `require`), its ValueError on a wrong size as NativeError."""
     require()
     try:
-        return getattr(_native, cls)(*args)
+        return make()
     except ValueError as err:
         raise NativeError(f"native {what}: {err}") from None
 
 
-def native_robot(checker) -> object:
+def native_robot(checker: FeasibilityChecker) -> _native.Robot:
     """The extension's `Robot` for a `FeasibilityChecker`: its reduced model, capsule geometry and exact geometry
     (with their checked pairs), limits (tested with `LIMIT_TOLERANCE`) and joint order."""
     require()
@@ -116,29 +123,33 @@ def native_robot(checker) -> object:
                          np.asarray(kin.lower, dtype=float), np.asarray(kin.upper, dtype=float), LIMIT_TOLERANCE)
 
 
-def native_lookup(robot: object, rows: np.ndarray, latent_dim: int, k_max: int, kernel: str, linear: bool,
-                  k_fit: int, ridge: float) -> object:
+def native_lookup(robot: _native.Robot, rows: np.ndarray, latent_dim: int, k_max: int, kernel: str, linear: bool,
+                  k_fit: int, ridge: float) -> _native.Lookup:
     """The extension's `Lookup` over a bank's (M, 1 + latent_dim + n) rows (kept by reference, not copied)."""
     require()
     if kernel not in KERNEL_CODES:
         raise NativeError(f"unknown kernel {kernel!r}")
-    return _make("look-up", "Lookup", robot, np.ascontiguousarray(rows, dtype=float), int(latent_dim),
-                 int(k_max), KERNEL_CODES[kernel], bool(linear), int(k_fit), float(ridge))
+    bank = np.ascontiguousarray(rows, dtype=float)
+    return _make("look-up", lambda: _native.Lookup(robot, bank, int(latent_dim), int(k_max), KERNEL_CODES[kernel],
+                                                   bool(linear), int(k_fit), float(ridge)))
 
 
-def native_swept(robot: object, bounds: np.ndarray, threshold: float, max_depth: int, max_evaluations: int) -> object:
+def native_swept(robot: _native.Robot, bounds: np.ndarray, threshold: float, max_depth: int,
+                 max_evaluations: int) -> _native.Swept:
     """The extension's `Swept` (`SweptChecker.certify`) with (n_pairs, n) motion bounds."""
-    return _make("swept check", "Swept", robot, np.ascontiguousarray(bounds, dtype=float), float(threshold),
-                 int(max_depth), int(max_evaluations))
+    return _make("swept check", lambda: _native.Swept(robot, np.ascontiguousarray(bounds, dtype=float),
+                                                      float(threshold), int(max_depth), int(max_evaluations)))
 
 
-def native_limiter(robot: object, vmax: np.ndarray, amax: float, swept: object | None = None) -> object:
+def native_limiter(robot: _native.Robot, vmax: np.ndarray, amax: float,
+                   swept: _native.Swept | None = None) -> _native.Limiter:
     """The extension's `Limiter` (`CommandLimiter.step`'s motion, fast check and, with `swept` (a native `Swept`),
-    the step's swept check), its steps tested with `STEP_TOLERANCE`."""
-    return _make("limiter", "Limiter", robot, np.asarray(vmax, dtype=float), float(amax), STEP_TOLERANCE, swept)
+    the step's swept check) for (n,) velocity limits `vmax`, its steps tested with `STEP_TOLERANCE`."""
+    return _make("limiter", lambda: _native.Limiter(robot, np.asarray(vmax, dtype=float), float(amax),
+                                                    STEP_TOLERANCE, swept))
 
 
-def native_frames(targets) -> object:
+def native_frames(targets: TargetBuilder) -> _native.Frames:
     """The extension's `Frames` (`frame_features` and `frame_targets` of one frame) for a `TargetBuilder`."""
     require()
     return _native.Frames(np.asarray(targets._shoulders_in_torso, dtype=float),
@@ -146,8 +157,8 @@ def native_frames(targets) -> object:
 
 
 def refine_config(iterations: int, posture: float, damping: float, max_step: float, tolerance: float,
-                  frames: list[int], sqrt_w: np.ndarray) -> object:
-    """The extension's `RefineConfig` of a `JoiRefiner`."""
+                  frames: list[int], sqrt_w: np.ndarray) -> _native.RefineConfig:
+    """The extension's `RefineConfig` of a `JoiRefiner` ((18,) square roots of the weights `sqrt_w`)."""
     require()
     cfg = _native.RefineConfig()
     cfg.iterations, cfg.posture, cfg.damping = int(iterations), float(posture), float(damping)
