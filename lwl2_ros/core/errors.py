@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import numpy as np
+
 
 class Lwl2Error(Exception):
     """Root of every error raised on purpose by lwl2_ros."""
@@ -35,12 +40,13 @@ class ResolveError(Lwl2Error):
     """Collision resolution could not reach a collision-free pose within joint limits.
 
     Attributes:
-        q: the last pose reached, in controlled-joint order.
+        q: the last pose reached (n,), in controlled-joint order (None when unknown).
         pairs: names of the capsule pairs still in collision.
         penetration: sum of the negative signed distances left [m].
     """
 
-    def __init__(self, message: str, q=None, pairs: list[str] | None = None, penetration: float = 0.0):
+    def __init__(self, message: str, q: np.ndarray | None = None, pairs: list[str] | None = None,
+                 penetration: float = 0.0):
         super().__init__(message)
         self.q = q
         self.pairs = pairs or []

@@ -3,12 +3,17 @@ of the python-fcl check and of the stream check. Two objects whose spheres are a
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from lwl2_ros.core.collision.motion_bounds import centre_motion_bounds
 from lwl2_ros.core.errors import UrdfError
 from lwl2_ros.core.robot.kinematics import RobotKinematics
 from lwl2_ros.core.robot.urdf_model import CollisionPrimitive
+
+if TYPE_CHECKING:
+    from lwl2_ros.core.collision.exact_collision import CoalExactChecker
 
 
 def bounding_sphere(prim: CollisionPrimitive) -> tuple[np.ndarray, float]:
@@ -49,7 +54,7 @@ class BoundingSpheres:
         reference: the coal checker whose objects and pair filter are used.
     """
 
-    def __init__(self, kin: RobotKinematics, reference):
+    def __init__(self, kin: RobotKinematics, reference: CoalExactChecker):
         self.kin = kin
         prims = {p.name: p for p in reference.urdf.collisions}
         missing = [n for n in reference.names if n not in prims]

@@ -79,7 +79,7 @@ class CoalExactChecker:
         return [self.pair_names[k] for k, r in enumerate(self.geometry_data.collisionResults) if r.isCollision()]
 
 
-def _fcl_convex(prim: CollisionPrimitive):
+def _fcl_convex(prim: CollisionPrimitive) -> fcl.Convex:
     """python-fcl Convex of a mesh primitive's convex hull (geometry frame, scaled)."""
     from scipy.spatial import ConvexHull
 
@@ -93,7 +93,7 @@ def _fcl_convex(prim: CollisionPrimitive):
     return fcl.Convex(np.ascontiguousarray(verts[used]), len(tris), faces.astype(np.int64))
 
 
-def _fcl_shape(prim: CollisionPrimitive):
+def _fcl_shape(prim: CollisionPrimitive) -> fcl.CollisionGeometry:
     if prim.kind == "mesh":
         return _fcl_convex(prim)
     if prim.kind == "box":

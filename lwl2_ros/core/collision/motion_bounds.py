@@ -12,11 +12,15 @@ sum of the two bodies' point speeds over the joints above exactly one of them.""
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lwl2_ros.core.errors import ConfigError
 from lwl2_ros.core.robot.kinematics import RobotKinematics
+
+if TYPE_CHECKING:
+    from lwl2_ros.core.safety.feasibility import FeasibilityChecker
 
 
 def _joint_kind(name: str) -> str:
@@ -63,7 +67,7 @@ def pair_bounds(per_item: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     return own * (per_item[a] + per_item[b])
 
 
-def capsule_motion_bounds(checker) -> np.ndarray:
+def capsule_motion_bounds(checker: FeasibilityChecker) -> np.ndarray:
     """(n_pairs, n) bounds for the capsule pairs of a FeasibilityChecker: the witness points lie within
     the segment's farther end plus the radius from the capsule's joint."""
     kin, caps = checker.kin, checker.capsules

@@ -38,7 +38,7 @@ class HumanArmModel:
         if n < 1:
             raise ConfigError(f"HumanArmModel.sample: n must be >= 1, got {n}")
 
-        def u(rng_deg: tuple[float, float], size=n) -> np.ndarray:
+        def u(rng_deg: tuple[float, float], size: int = n) -> np.ndarray:
             return np.radians(rng.uniform(*rng_deg, size))
 
         # torso: twist about z, then lean forward (about y) and sideways (about x)

@@ -8,16 +8,20 @@ scores is what the node publishes."""
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lwl2_ros.core import native as native_ext
-from lwl2_ros.core.errors import Lwl2Error
+from lwl2_ros.core.errors import ConfigError, Lwl2Error
 from lwl2_ros.core.retarget.features import frame_features, pose_features
 from lwl2_ros.core.retarget.joi_refine import JoiRefiner
 from lwl2_ros.core.robot.targets import TargetBuilder
 
 from .lwl2_lookup import LookupResult, Lwl2Lookup
+
+if TYPE_CHECKING:
+    from lwl2_ros.core import _native
 
 Encoder = Callable[[np.ndarray], np.ndarray]  # (B, 15) raw features → (B, z) latent codes
 
@@ -28,13 +32,14 @@ class FrameError(Lwl2Error):
 
 
 class FrameRetargeter:
-    """features → encoder → `Lwl2Lookup.query`, refined by `refiner` when given."""
+    """features → encoder → `Lwl2Lookup.query`, refined by `refiner` when given. Without a look-up and an encoder
+    (a stream that plans from given targets, e.g. the transition planner's) it retargets no frames."""
 
-    def __init__(self, lookup: Lwl2Lookup, encode: Encoder, refiner: JoiRefiner | None = None):
+    def __init__(self, lookup: Lwl2Lookup | None, encode: Encoder | None, refiner: JoiRefiner | None = None):
         self.lookup, self.encode, self.refiner = lookup, encode, refiner
         # the frame's features and targets in one native call where the look-up runs natively (the same floats);
-        # no look-up (the transition planner's stream plans from given targets): no frames either
-        self._frames = None
+        # no look-up: no frames either
+        self._frames: _native.Frames | None = None
         if lookup is not None and lookup.native:
             builder = refiner.targets if refiner is not None else TargetBuilder(lookup.checker.kin)
             self._frames = native_ext.native_frames(builder)
@@ -43,7 +48,10 @@ class FrameRetargeter:
                  dt: float | None = None) -> LookupResult:
         """The target of one frame ((7, 3) keypoints, optional (2, 3) hips). `near` (n,), the previous target,
         and `dt`, the seconds since its frame, keep the refined target within reach of it (`JoiRefiner`);
-        None for the first frame of a stream. Raises `FrameError` for a frame that gives no target."""
+        None for the first frame of a stream. Raises `FrameError` for a frame that gives no target, `ConfigError`
+        without a look-up and an encoder."""
+        if self.lookup is None or self.encode is None:
+            raise ConfigError("this retargeter has no look-up and encoder: it plans from given targets only")
         kp = np.asarray(keypoints, dtype=float)
         if kp.shape != (7, 3) or not np.isfinite(kp).all() or (
                 hip_line is not None and (np.shape(hip_line) != (2, 3) or not np.isfinite(hip_line).all())):

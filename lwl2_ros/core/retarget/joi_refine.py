@@ -14,6 +14,7 @@ infeasible.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -25,6 +26,9 @@ from lwl2_ros.core.robot.ik import IkConfig
 from lwl2_ros.core.robot.robot_spec import JOI_NAMES
 from lwl2_ros.core.robot.targets import TargetBuilder
 from lwl2_ros.core.safety.feasibility import FeasibilityChecker
+
+if TYPE_CHECKING:
+    from lwl2_ros.core import _native
 
 DEFAULT_REFINE_ITERATIONS = 2  # at most; measured choice, see the README (LWL² retargeting)
 DEFAULT_REFINE_POSTURE = 0.03
@@ -66,10 +70,10 @@ class JoiRefiner:
         self._sqrt_w = np.repeat(np.sqrt(np.asarray(JOI_WEIGHTS)), 3)  # (18,)
         self._sqrt_w_col = self._sqrt_w[:, None].copy()  # (18, 1)
         self._diag = (DAMPING + self.posture) * np.eye(kin.n)  # (n, n), Pinocchio order (same size)
-        self._native_config = None  # the extension's RefineConfig, made on first use
+        self._native_config: _native.RefineConfig | None = None  # made on first use
 
     @property
-    def native_config(self) -> object:
+    def native_config(self) -> _native.RefineConfig:
         """These settings for the native look-up (`native.refine_config`; like `_diag`, made from the settings
         given at construction)."""
         if self._native_config is None:
@@ -155,7 +159,7 @@ class FrameRefinement:
         return self.refiner.refine(q, self.goal, self.lower, self.upper)
 
     @property
-    def native(self) -> tuple[object, np.ndarray, np.ndarray, np.ndarray]:
+    def native(self) -> tuple[_native.RefineConfig, np.ndarray, np.ndarray, np.ndarray]:
         """(RefineConfig, goal (18,), lower (n,), upper (n,)) for `native.Lookup.query`."""
         return self.refiner.native_config, self.goal.reshape(18), self.lower, self.upper
 

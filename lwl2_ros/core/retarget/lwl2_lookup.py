@@ -21,6 +21,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.linalg.lapack import dposv
@@ -29,6 +30,9 @@ from scipy.spatial import cKDTree
 from lwl2_ros.core import native as native_ext
 from lwl2_ros.core.errors import ConfigError, Lwl2Error
 from lwl2_ros.core.safety.feasibility import FeasibilityChecker
+
+if TYPE_CHECKING:
+    from lwl2_ros.core import _native
 
 KERNELS = ("inverse_distance", "gaussian", "uniform")
 FITS = ("average", "linear")
@@ -161,16 +165,19 @@ class Lwl2Lookup:
         if native and checker.native is None:
             raise ConfigError("native look-up asked for, but the checker does not run natively")
         self.native = checker.native is not None and native is not False
-        self._native, self._native_rows = None, None  # the extension's Lookup and the bank rows it was built on
+        self._native: _native.Lookup | None = None  # the extension's Lookup
+        self._native_rows: np.ndarray | None = None  # the bank rows it was built on
         if self.native:
             self._native_lookup()
 
-    def _native_lookup(self) -> object:
+    def _native_lookup(self) -> _native.Lookup:
         """The extension's Lookup over the bank (built again when `add_poses` replaced the bank's rows)."""
-        if self._native_rows is not self.bank.rows:
-            self._native = native_ext.native_lookup(self.checker.native, self.bank.rows, self.bank.latent_dim,
-                                                    self.k_max, self.kernel, self.fit == "linear", self.k_fit,
-                                                    self.ridge)
+        if self._native is None or self._native_rows is not self.bank.rows:
+            robot = self.checker.native
+            if robot is None:
+                raise ConfigError("native look-up asked for, but the checker does not run natively")
+            self._native = native_ext.native_lookup(robot, self.bank.rows, self.bank.latent_dim, self.k_max,
+                                                    self.kernel, self.fit == "linear", self.k_fit, self.ridge)
             self._native_rows = self.bank.rows
         return self._native
 
@@ -223,12 +230,10 @@ class Lwl2Lookup:
         dist, idx = self.bank.tree.query(z, k=self._k_query, eps=self.knn_eps)
         if self._k_query == 1:  # (scalars then)
             dist, idx = np.atleast_1d(dist), np.atleast_1d(idx)
-        if self.native and (refine is None or hasattr(refine, "native")):
-            native = self._native_lookup()
-            margin = self.checker.capsules.margin
-            q, k, clearance, refined = (native.query(z, dist, idx, margin) if refine is None else
-                                        native.query(z, dist, idx, margin, *refine.native))
-            return LookupResult(q, k, clearance, time.perf_counter() - t0, idx, refined)
+        if self.native and refine is None:
+            return self._native_query(z, dist, idx, None, t0)
+        if self.native and refine is not None and hasattr(refine, "native"):  # (e.g. `FrameRefinement`)
+            return self._native_query(z, dist, idx, refine.native, t0)
         check = self.checker.feasible_clearance
         if self.fit == "linear":
             q = self.linear_fit(z, dist[:self.k_fit], idx[:self.k_fit])
@@ -247,6 +252,17 @@ class Lwl2Lookup:
                 return self._result(q, k, clearance, refine, t0, idx)
         q = poses[0].copy()  # k = 1: a bank pose
         return self._result(q, 1, self.checker.capsule_distance(q), refine, t0, idx)
+
+    def _native_query(self, z: np.ndarray, dist: np.ndarray, idx: np.ndarray,
+                      refinement: tuple[_native.RefineConfig, np.ndarray, np.ndarray, np.ndarray] | None,
+                      t0: float) -> LookupResult:
+        """`query` after the k-NN (dist, idx: (k,) nearest first) in one native call; `refinement`: a refinement's
+        native form (`FrameRefinement.native`)."""
+        native = self._native_lookup()
+        margin = self.checker.capsules.margin
+        q, k, clearance, refined = (native.query(z, dist, idx, margin) if refinement is None else
+                                    native.query(z, dist, idx, margin, *refinement))
+        return LookupResult(q, k, clearance, time.perf_counter() - t0, idx, refined)
 
     def _result(self, q: np.ndarray, k: int, clearance: float, refine: Refinement | None, t0: float,
                 idx: np.ndarray) -> LookupResult:

@@ -43,9 +43,10 @@ class FrameResult:
 
 
 class StreamingRetargeter:
-    """LWL² targets (refined by `refiner` when given) + transition logic + limited, checked commands."""
+    """LWL² targets (refined by `refiner` when given) + transition logic + limited, checked commands. Without a
+    look-up and an encoder it streams given targets only (`set_target`)."""
 
-    def __init__(self, checker: FeasibilityChecker, lookup: Lwl2Lookup, encode: Encoder,
+    def __init__(self, checker: FeasibilityChecker, lookup: Lwl2Lookup | None, encode: Encoder | None,
                  graph: PoseGraph | None = None, q0: np.ndarray | None = None, period_s: float | None = None,
                  velocity_scale: float = 1.0, acceleration: float = DEFAULT_ACCELERATION,
                  lookahead_steps: int | None = DEFAULT_LOOKAHEAD_STEPS, refiner: JoiRefiner | None = None):
@@ -99,7 +100,7 @@ class StreamingRetargeter:
             self.waypoints, self._pending = [self.target], True
             return ""
         self._pending = False
-        if self._line_ahead_is_free():
+        if self._line_ahead_is_free(self.target):
             self.waypoints, self.mode = [self.target], "direct"
             return ""
         if self.graph is None:
@@ -116,17 +117,17 @@ class StreamingRetargeter:
         self.mode = "graph"
         return ""
 
-    def _line_ahead_is_free(self) -> bool:
-        """Is the straight line from the current command to the target free for the next `lookahead` control
+    def _line_ahead_is_free(self, target: np.ndarray) -> bool:
+        """Is the straight line from the current command to `target` (n,) free for the next `lookahead` control
         steps (the whole line when it is shorter)? `tick` checks again before the robot passes the checked part."""
         self._since_check = 0.0
         q = self.limiter.q
-        n = steps_needed(q, self.target, self.max_step)
+        n = steps_needed(q, target, self.max_step)
         known = self.limiter.clearance  # of the current command, from its own check
         d0 = None if known is None else known - self.checker.capsules.margin
         if self.lookahead is None or n <= self.lookahead:
-            return self.lines.is_free(q, self.target, d0=d0, d1=self._target_clearance)
-        return self.lines.is_free(q, q + self.lookahead / n * (self.target - q), d0=d0)
+            return self.lines.is_free(q, target, d0=d0, d1=self._target_clearance)
+        return self.lines.is_free(q, q + self.lookahead / n * (target - q), d0=d0)
 
     def hold(self) -> None:
         """Stop where the stream stands: no target, no waypoints, no line check left to do, zero velocity."""
@@ -154,7 +155,7 @@ class StreamingRetargeter:
     def check_pending(self) -> str:
         """Check the line to a deferred target when a control period of motion has passed since the last
         check; returns why the stream now holds ("" = it does not, or nothing was due)."""
-        if self._pending and self._since_check >= 1.0:
+        if self._pending and self.target is not None and self._since_check >= 1.0:
             return self.set_target(self.target, self._target_clearance)
         return ""
 
@@ -163,8 +164,8 @@ class StreamingRetargeter:
         the next waypoint (or hold). A deferred line check is left to `check_pending`."""
         period = self.limiter.period
         self._since_check += 1.0 if dt is None else min(max(dt, 0.0), period) / period
-        if not self._pending and self.mode == "direct" and self.lookahead is not None:
-            if self._since_check >= max(1, self.lookahead // 2) and not self._line_ahead_is_free():
+        if not self._pending and self.mode == "direct" and self.lookahead is not None and self.target is not None:
+            if self._since_check >= max(1, self.lookahead // 2) and not self._line_ahead_is_free(self.target):
                 self.set_target(self.target, self._target_clearance)  # blocked further on: re-plan from here
         while len(self.waypoints) > 1 and (np.abs(self.waypoints[0] - self.limiter.q) < 1e-9).all():
             self.waypoints.pop(0)  # reached: continue with the next one

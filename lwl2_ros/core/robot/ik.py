@@ -7,6 +7,7 @@ It is the paired-data source for training and the `ik` method of the evaluation.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,6 +18,9 @@ from lwl2_ros.core.collision.exact_collision import CoalExactChecker
 from lwl2_ros.core.collision.resolve import resolve
 from lwl2_ros.core.errors import ConfigError, ResolveError
 from lwl2_ros.core.robot.kinematics import RobotKinematics
+
+Progress = Callable[[int, int], None]
+"""`progress(done, total)`, called after each pose or frame."""
 
 
 @dataclass(frozen=True)
@@ -106,7 +110,7 @@ class IkRetargeter:
             q = np.clip(q + dq / scale, lower, upper)
         return q
 
-    def retarget_poses(self, targets: np.ndarray, progress=None) -> tuple[np.ndarray, np.ndarray]:
+    def retarget_poses(self, targets: np.ndarray, progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray]:
         """IK for unrelated poses (no clip order): each from the neutral pose, then `resolve` on collision.
 
         targets: (N, 6, 3). Returns q (N, n) collision-free and within limits, or NaN rows where the
@@ -120,9 +124,8 @@ class IkRetargeter:
         errors = np.full(len(targets), np.nan)
         for i, target in enumerate(targets):
             if np.all(np.isfinite(target)):
-                q = self.solve(target, neutral)
-                if not self._free(q):
-                    q = self._resolved(q)
+                solved = self.solve(target, neutral)
+                q = solved if self._free(solved) else self._resolved(solved)
                 if q is not None:
                     out[i], errors[i] = q, self.error(q, target)
             if progress is not None:
@@ -144,7 +147,7 @@ class IkRetargeter:
         return float(np.linalg.norm(self.kin.joi_positions(q) - targets, axis=1).mean())
 
     def retarget(self, targets: np.ndarray, q_init: np.ndarray | None = None, fps: float | None = None,
-                 progress=None) -> IkClipResult:
+                 progress: Progress | None = None) -> IkClipResult:
         """IK for every frame of a clip, then `resolve` where a solution collides. targets: (T, 6, 3).
 
         With `fps`, each frame moves at most the velocity limits × 1/fps from the previous one, so the
@@ -171,9 +174,8 @@ class IkRetargeter:
             candidate = q
             if not self._free(q):
                 resolved[t] = True
-                candidate = self._resolved(q)
-                if candidate is None:
-                    candidate = safe
+                pushed = self._resolved(q)
+                candidate = safe if pushed is None else pushed
                 if bound is not None and np.any(np.abs(candidate - safe) > bound):
                     # the push-out moved too far for one frame: go as far as allowed, or hold
                     clipped = safe + np.clip(candidate - safe, -bound, bound)

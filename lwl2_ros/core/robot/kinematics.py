@@ -6,12 +6,17 @@ the URDF is locked at its `locked_joint_values` entry (default 0) in a reduced P
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 
 from lwl2_ros.core.errors import PoseError, RobotModelError, UrdfError
 from lwl2_ros.core.robot.robot_spec import JOI_NAMES, RobotSpec, as_pose, load_robot
 from lwl2_ros.core.safety.limits import LIMIT_TOLERANCE
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 def build_full_model(spec: RobotSpec) -> pin.Model:
@@ -91,9 +96,9 @@ class RobotKinematics:
         """Pinocchio's q order (or velocity/Jacobian columns) → controlled-joint order."""
         return qp if self._identity else qp[..., self._perm]
 
-    def check_pose(self, q, what: str = "pose", limits: bool = True) -> np.ndarray:
+    def check_pose(self, q: ArrayLike, what: str = "pose", limits: bool = True) -> np.ndarray:
         """Validate shape, finiteness and (optionally) joint limits (`within_limits`' test); return q as a float
-        array."""
+        array (n,)."""
         arr = as_pose(q, self.n, what)
         if limits:
             bad = np.flatnonzero(~((self.lower - LIMIT_TOLERANCE <= arr) & (arr <= self.upper + LIMIT_TOLERANCE)))

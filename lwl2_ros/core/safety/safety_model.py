@@ -22,12 +22,17 @@ import hashlib
 import json
 import os
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from lwl2_ros.core.data.model_manifest import sha256_file
 from lwl2_ros.core.errors import Lwl2Error
+
+if TYPE_CHECKING:
+    from lwl2_ros.core.robot.kinematics import RobotKinematics
 
 SAFETY_SCHEMA = 1
 
@@ -86,11 +91,11 @@ def folder_files(folder: Path, skip: set[Path]) -> dict[str, Path]:
     return out
 
 
-def _floats(values) -> list[str]:
+def _floats(values: Iterable[float]) -> list[str]:
     return [repr(float(v)) for v in values]
 
 
-def safety_parts(kin) -> dict:
+def safety_parts(kin: RobotKinematics) -> dict[str, Any]:
     """The safety model of a `RobotKinematics` as plain values (sha256 of the files, the values themselves)."""
     spec = kin.spec
     cfg_path = spec.folder / "robot.yaml"
@@ -120,12 +125,12 @@ def safety_parts(kin) -> dict:
     }
 
 
-def digest_of(parts: dict) -> str:
+def digest_of(parts: dict[str, Any]) -> str:
     """sha256 of the parts' canonical JSON."""
     return hashlib.sha256(json.dumps(parts, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
-def safety_model(kin) -> dict:
+def safety_model(kin: RobotKinematics) -> dict[str, Any]:
     """{"digest": sha256, "parts": `safety_parts`} of a robot's current safety model."""
     parts = safety_parts(kin)
     return {"digest": digest_of(parts), "parts": parts}
@@ -139,7 +144,7 @@ PART_NAMES = {"urdf": "the URDF", "meshes": "the URDF's mesh files", "capsules":
               "schema": "the digest schema"}
 
 
-def changed_parts(recorded: dict, current: dict) -> list[str]:
+def changed_parts(recorded: dict[str, Any], current: dict[str, Any]) -> list[str]:
     """What differs between a recorded and the current safety model (readable names)."""
     old, new = recorded.get("parts") or {}, current.get("parts") or {}
     out = []
@@ -161,7 +166,7 @@ def verify_hint(robot: str, folder: Path | str) -> str:
             f"(`lwl2 dataset build --robot {robot}`, `lwl2 train --robot {robot}`, `lwl2 graph build --robot {robot}`)")
 
 
-def check_recorded(manifest: dict, kin, where: Path | str, folder: Path | str) -> None:
+def check_recorded(manifest: dict[str, Any], kin: RobotKinematics, where: Path | str, folder: Path | str) -> None:
     """Raise `SafetyModelError` unless `manifest["safety_model"]` is the robot's current safety model."""
     recorded = manifest.get("safety_model")
     name = kin.spec.name
@@ -174,7 +179,7 @@ def check_recorded(manifest: dict, kin, where: Path | str, folder: Path | str) -
                                f"{', '.join(changed_parts(recorded, current))}); {verify_hint(name, folder)}")
 
 
-def signed(manifest: dict, kin, verified: dict) -> dict:
+def signed(manifest: dict[str, Any], kin: RobotKinematics, verified: dict[str, Any]) -> dict[str, Any]:
     """`manifest` with `safety_model` = the robot's current safety model and `verified` (what was checked against
     it: counts, margin, verdict path, when and by what); not written."""
     return {**manifest, "safety_model": {**safety_model(kin), "verified": verified}}
