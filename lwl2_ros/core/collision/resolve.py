@@ -35,12 +35,12 @@ def _pair_rows(caps: CapsuleModel, q: np.ndarray, active: np.ndarray, d: np.ndar
     for r, k in enumerate(active):
         i, j = caps.pairs[k]
         direction = c1[k] - c2[k]
-        norm = np.linalg.norm(direction)
+        norm = float(np.linalg.norm(direction))
         if norm < 1e-9:  # segments cross: fall back to the paper's centre-to-centre direction
             if segs is None:
                 segs = caps.segments(q)
             direction = segs[i].mean(axis=0) - segs[j].mean(axis=0)
-            norm = np.linalg.norm(direction)
+            norm = float(np.linalg.norm(direction))
             if norm < 1e-9:
                 direction, norm = np.array([0.0, 0.0, 1.0]), 1.0
         normal = direction / norm

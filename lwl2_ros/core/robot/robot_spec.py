@@ -7,11 +7,15 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
 
 from lwl2_ros.core.errors import CapsuleFileError, RobotModelError, RobotNotFoundError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 JOI_NAMES = ("r_shoulder", "r_elbow", "r_hand", "l_shoulder", "l_elbow", "l_hand")
 """Joints of interest scored and retargeted, in this order (the root is separate)."""
@@ -31,7 +35,7 @@ def models_dirs() -> list[Path]:
 
 def available_robots() -> list[str]:
     """Names of the robot folders found on the search path."""
-    names = set()
+    names: set[str] = set()
     for d in models_dirs():
         if d.is_dir():
             names.update(p.name for p in d.iterdir() if (p / "robot.yaml").is_file())
@@ -98,14 +102,15 @@ class RobotSpec:
         return replace(self, controlled_joints=tuple(joints))
 
 
-def _vec3(value, where: str) -> tuple[float, float, float]:
+def _vec3(value: Any, where: str) -> tuple[float, float, float]:
+    """A capsule end point from the YAML value `value` (3 finite numbers)."""
     try:
         out = tuple(float(v) for v in value)
     except (TypeError, ValueError):
         raise CapsuleFileError(f"{where}: expected 3 numbers, got {value!r}") from None
     if len(out) != 3 or not all(math.isfinite(v) for v in out):
         raise CapsuleFileError(f"{where}: expected 3 finite numbers, got {value!r}")
-    return out  # type: ignore[return-value]
+    return out[0], out[1], out[2]
 
 
 def load_capsules(path: Path) -> list[CapsuleSpec]:
@@ -173,16 +178,17 @@ def load_robot(robot: str | Path) -> RobotSpec:
         raise RobotModelError(f"{cfg_path}: joints_of_interest lacks {lacking}")
     coll = cfg.get("collision") or {}
     try:
+        pairs = tuple(tuple(str(n) for n in p) for p in coll.get("allowed_pairs", []))
         filt = CollisionFilterSpec(
             max_joints_apart=int(coll.get("max_joints_apart", 2)),
             exclude_zero_pose_overlap=bool(coll.get("exclude_zero_pose_overlap", True)),
-            allowed_pairs=tuple(tuple(str(n) for n in p) for p in coll.get("allowed_pairs", [])),
+            allowed_pairs=tuple((p[0], p[1]) for p in pairs if len(p) == 2),
             clearance_margin_m=float(coll.get("clearance_margin_m", 0.0)),
         )
     except (TypeError, ValueError) as err:
         raise RobotModelError(f"{cfg_path}: bad 'collision' section: {err}") from None
-    if any(len(p) != 2 for p in filt.allowed_pairs):
-        raise RobotModelError(f"{cfg_path}: allowed_pairs must be pairs of names, got {filt.allowed_pairs}")
+    if any(len(p) != 2 for p in pairs):
+        raise RobotModelError(f"{cfg_path}: allowed_pairs must be pairs of names, got {pairs}")
     period = float(cfg.get("control_period_s", 0.008))
     if not 0 < period < 1:
         raise RobotModelError(f"{cfg_path}: control_period_s must be in (0, 1) s, got {period}")
@@ -203,7 +209,7 @@ def load_robot(robot: str | Path) -> RobotSpec:
     )
 
 
-def as_pose(q, n: int, what: str = "pose") -> np.ndarray:
+def as_pose(q: ArrayLike, n: int, what: str = "pose") -> np.ndarray:
     """Check a pose's shape and finiteness; return it as a float64 array (n,)."""
     from lwl2_ros.core.errors import PoseError
 

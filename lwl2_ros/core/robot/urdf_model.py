@@ -65,6 +65,8 @@ def _load_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
         mesh = trimesh.load(path, force="mesh")
     except (OSError, ValueError) as err:
         raise UrdfError(f"mesh file {path} cannot be read: {err}") from None
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise UrdfError(f"mesh file {path} holds no triangle mesh (trimesh read a {type(mesh).__name__})")
     verts, faces = np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=int)
     if verts.ndim != 2 or len(verts) < 4 or not np.all(np.isfinite(verts)):
         raise UrdfError(f"mesh file {path} has no usable vertices ({verts.shape})")
@@ -117,6 +119,14 @@ def _origin(element: ET.Element | None) -> np.ndarray:
     return transform
 
 
+def _number(shape: ET.Element, name: str) -> float:
+    """The number in attribute `name` of a geometry element; ValueError when it is missing or not a number."""
+    value = shape.get(name)
+    if value is None:
+        raise ValueError(f"no {name!r} attribute")
+    return float(value)
+
+
 def _primitive(link: str, index: int, element: ET.Element, path: Path) -> CollisionPrimitive:
     geometry = element.find("geometry")
     shape = geometry[0] if geometry is not None and len(geometry) else None
@@ -124,15 +134,16 @@ def _primitive(link: str, index: int, element: ET.Element, path: Path) -> Collis
         raise UrdfError(f"{path}: link {link!r} has a <{element.tag}> without geometry")
     origin = _origin(element.find("origin"))
     mesh = None
+    params: tuple[float, ...]
     try:
         if shape.tag == "box":
             params = tuple(float(v) for v in shape.get("size", "").split())
             if len(params) != 3:
                 raise ValueError("box size needs 3 numbers")
         elif shape.tag in ("cylinder", "capsule"):
-            params = (float(shape.get("radius")), float(shape.get("length")))
+            params = (_number(shape, "radius"), _number(shape, "length"))
         elif shape.tag == "sphere":
-            params = (float(shape.get("radius")),)
+            params = (_number(shape, "radius"),)
         elif shape.tag == "mesh":
             params = tuple(float(v) for v in shape.get("scale", "1 1 1").split())
             if len(params) != 3:
@@ -162,13 +173,13 @@ def read_urdf(path: str | Path) -> UrdfModel:
         raise UrdfError(f"URDF {path} does not parse as XML: {err}") from None
     if robot.tag != "robot":
         raise UrdfError(f"URDF {path}: root element is <{robot.tag}>, expected <robot>")
-    link_names = [link.get("name") for link in robot.findall("link")]
+    link_names = [link.get("name", "") for link in robot.findall("link")]
     joints: dict[str, JointInfo] = {}
     for joint in robot.findall("joint"):
         parent, child = joint.find("parent"), joint.find("child")
         if parent is None or child is None:
             raise UrdfError(f"URDF {path}: joint {joint.get('name')!r} lacks <parent> or <child>")
-        info = JointInfo(joint.get("name"), joint.get("type"), parent.get("link"), child.get("link"))
+        info = JointInfo(joint.get("name", ""), joint.get("type", ""), parent.get("link", ""), child.get("link", ""))
         for link in (info.parent, info.child):
             if link not in link_names:
                 raise UrdfError(f"URDF {path}: joint {info.name!r} names unknown link {link!r}")
@@ -177,12 +188,13 @@ def read_urdf(path: str | Path) -> UrdfModel:
     if len(roots) != 1:
         raise UrdfError(f"URDF {path}: expected one root link, found {roots}")
     collisions, visuals = [], []
-    for link in robot.findall("link"):
-        for index, element in enumerate(link.findall("collision")):
-            collisions.append(_primitive(link.get("name"), index, element, path))
-        for index, element in enumerate(link.findall("visual")):
+    for link_element in robot.findall("link"):
+        name = link_element.get("name", "")
+        for index, element in enumerate(link_element.findall("collision")):
+            collisions.append(_primitive(name, index, element, path))
+        for index, element in enumerate(link_element.findall("visual")):
             try:
-                visuals.append(_primitive(link.get("name"), index, element, path))
+                visuals.append(_primitive(name, index, element, path))
             except UrdfError:  # visuals are for display; one this reader cannot use is left out
                 continue
     return UrdfModel(path, robot.get("name", path.stem), roots[0], joints, collisions, visuals)

@@ -47,6 +47,9 @@ class CommandLimiter:
             it between limiters of the same checker).
     """
 
+    clearance: float | None
+    """Capsule clearance of `q` [m], when known (set by `step`; None after `q` is set)."""
+
     def __init__(self, checker: FeasibilityChecker, q0: np.ndarray, period_s: float | None = None,
                  velocity_scale: float = 1.0, acceleration: float = DEFAULT_ACCELERATION, check: bool = True,
                  swept: SweptChecker | None = None):
@@ -94,7 +97,8 @@ class CommandLimiter:
                 return Command(self.q.copy(), self.v.copy(), False)
             if clearance is None:
                 return self._refused(q_next, dt)
-            res = self.swept.result_of(swept) if self.swept.native else self.swept.certify(self.q, q_next,
+            # (the native step's own swept check when the limiter has the native one)
+            res = self.swept.result_of(swept) if swept is not None else self.swept.certify(self.q, q_next,
                                                                                            self.clearance, clearance)
             return self._take(q_next, v_next, clearance, res)
         # (ndarray methods and ufuncs, not np.clip/np.max: this runs for every command on small arrays)
@@ -140,9 +144,10 @@ class CommandLimiter:
 
     def _take(self, q_next: np.ndarray, v_next: np.ndarray, clearance: float, swept: SweptResult) -> Command:
         """A step the fast check passed: taken when its motion from the last command is certified, else held."""
-        if not swept.free:
+        why = self.swept.reason(swept)  # None when the motion is certified
+        if why is not None:
             self.v = np.zeros_like(self.v)
-            return Command(self.q.copy(), self.v.copy(), True, self.swept.reason(swept), Refusal.SWEPT)
+            return Command(self.q.copy(), self.v.copy(), True, why, Refusal.SWEPT)
         self.v, self.q, self.clearance = v_next, q_next, clearance
         return Command(self.q.copy(), self.v.copy(), False)
 
@@ -177,4 +182,4 @@ class CommandLimiter:
     @q.setter
     def q(self, value: np.ndarray) -> None:
         self._q = value
-        self.clearance = None  # capsule clearance of `q` [m], when known (set by `step`)
+        self.clearance = None

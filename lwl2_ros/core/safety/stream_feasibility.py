@@ -53,11 +53,13 @@ class StreamFeasibility:
         self.calls += 1
         if not self.checker.within_limits(q):
             return None
-        if self._bounds is None:
+        bounds, spheres = self._bounds, self.spheres
+        if bounds is None or spheres is None:
             return self.checker.feasible_clearance(q)
-        if self._q_ref is None:
-            return self._compute_all(q)
-        lb = self._slack_ref - np.einsum("pn,pn->p", self._bounds, np.abs(q - self._q_ref))  # (P,)
+        q_ref, slack_ref = self._q_ref, self._slack_ref
+        if q_ref is None or slack_ref is None:
+            return self._compute_all(q, bounds, spheres)
+        lb = slack_ref - np.einsum("pn,pn->p", bounds, np.abs(q - q_ref))  # (P,)
         redo = np.flatnonzero(lb <= 0.0)
         if not redo.size:
             self.certified += 1
@@ -70,36 +72,39 @@ class StreamFeasibility:
             pin.updateGeometryPlacements(model, data, gm, gd, self.kin.to_pin(q))
             for k in caps_redo:
                 lb[k] = pin.computeDistance(gm, gd, int(k)).min_distance - self.margin
-            self._slack_ref[caps_redo], self._q_ref[caps_redo] = lb[caps_redo], q
+            slack_ref[caps_redo], q_ref[caps_redo] = lb[caps_redo], q
             if lb[caps_redo].min() < 0.0:
                 return None
-        if objects_redo and self._objects_collide(q, lb):
+        if objects_redo and self._objects_collide(q, lb, spheres, q_ref, slack_ref):
             return None
         return self._result(lb)
 
     def _result(self, lb: np.ndarray) -> float:
         return float(lb[:self._n_caps].min()) + self.margin
 
-    def _compute_all(self, q: np.ndarray) -> float | None:
+    def _compute_all(self, q: np.ndarray, bounds: np.ndarray, spheres: BoundingSpheres) -> float | None:
+        """Every pair computed at q, which becomes every pair's reference (bounds: (P, n))."""
         nc = self._n_caps
-        lb = np.empty(len(self._bounds))
+        lb = np.empty(len(bounds))  # (P,) the slacks, also the new references
         lb[:nc] = self.checker.capsules.distances(q) - self.margin
-        self._q_ref, self._slack_ref = np.tile(np.asarray(q, dtype=float), (len(lb), 1)), lb
+        q_ref = np.tile(np.asarray(q, dtype=float), (len(lb), 1))  # (P, n)
+        self._q_ref, self._slack_ref = q_ref, lb
         if lb[:nc].min() < 0.0:
-            lb[nc:] = self.spheres.gaps(q)
+            lb[nc:] = spheres.gaps(q)
             return None
-        if self._objects_collide(q, lb):
+        if self._objects_collide(q, lb, spheres, q_ref, lb):
             return None
         return self._result(lb)
 
-    def _objects_collide(self, q: np.ndarray, lb: np.ndarray) -> bool:
-        """Compute every object pair's sphere gap at q (the new references, into `lb` too); True when one
-        whose spheres touch collides by an exact check."""
+    def _objects_collide(self, q: np.ndarray, lb: np.ndarray, spheres: BoundingSpheres, q_ref: np.ndarray,
+                         slack_ref: np.ndarray) -> bool:
+        """Compute every object pair's sphere gap at q (the new references in q_ref (P, n) and slack_ref (P,), into
+        `lb` (P,) too); True when one whose spheres touch collides by an exact check."""
         nc = self._n_caps
-        placements = self.spheres.placements(q)
-        gaps = self.spheres.gaps(q, placements)
-        lb[nc:] = self._slack_ref[nc:] = gaps
-        self._q_ref[nc:] = q
+        placements = spheres.placements(q)
+        gaps = spheres.gaps(q, placements)
+        lb[nc:] = slack_ref[nc:] = gaps
+        q_ref[nc:] = q
         near = np.flatnonzero(gaps <= 0.0)
         if not near.size:
             return False

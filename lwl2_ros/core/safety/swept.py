@@ -96,9 +96,9 @@ class SweptChecker:
         self.max_evaluations = int(max_evaluations)
         self.bounds = capsule_motion_bounds(checker)  # (n_pairs, n)
         self.pair_names = checker.capsules.pair_names
-        use_native = checker.native is not None if native is None else native
-        self._native = (native_swept(checker.native, self.bounds, self.threshold, self.max_depth,
-                                     self.max_evaluations) if use_native else None)
+        robot = checker.native if native is None or native else None  # (native=True without it raised above)
+        self._native = (native_swept(robot, self.bounds, self.threshold, self.max_depth, self.max_evaluations)
+                        if robot is not None else None)
 
     @property
     def native(self) -> bool:
