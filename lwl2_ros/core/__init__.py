@@ -5,9 +5,9 @@ each imported on first use (`_lazy`)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from lwl2_ros.core._lazy import lazy_exports
+
+TYPE_CHECKING = False  # (True for type checkers; saves importing typing)
 
 __all__ = [
     # errors and the verdict path

@@ -3,9 +3,9 @@ python-fcl), the pair filter, capsule-based resolution and motion bounds."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from lwl2_ros.core._lazy import lazy_exports
+
+TYPE_CHECKING = False  # (True for type checkers; saves importing typing)
 
 __all__ = [
     "CapsuleModel", "CapsuleReport", "CoalExactChecker", "FclExactChecker", "FclCapsuleChecker", "BoundingSpheres",

@@ -3,9 +3,9 @@ manifests."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from lwl2_ros.core._lazy import lazy_exports
+
+TYPE_CHECKING = False  # (True for type checkers; saves importing typing)
 
 __all__ = [
     "LadppBatchSampler", "greedy_select_full", "ladpp_select", "min_pairwise_distance", "paper_block_select",

@@ -3,9 +3,9 @@ graph and the streaming retargeter."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from lwl2_ros.core._lazy import lazy_exports
+
+TYPE_CHECKING = False  # (True for type checkers; saves importing typing)
 
 __all__ = [
     "FEATURE_NAMES", "FeatureError", "FeatureStats", "frame_features", "robot_features", "skeleton_features",

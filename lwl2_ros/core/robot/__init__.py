@@ -3,9 +3,9 @@ its plausibility."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from lwl2_ros.core._lazy import lazy_exports
+
+TYPE_CHECKING = False  # (True for type checkers; saves importing typing)
 
 __all__ = [
     "JOI_NAMES", "CapsuleSpec", "CollisionFilterSpec", "RobotSpec", "available_robots", "load_capsules", "load_robot",

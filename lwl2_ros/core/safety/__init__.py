@@ -4,9 +4,9 @@ model's digest."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from lwl2_ros.core._lazy import lazy_exports
+
+TYPE_CHECKING = False  # (True for type checkers; saves importing typing)
 
 __all__ = [
     "LIMIT_TOLERANCE", "STEP_TOLERANCE", "FeasibilityChecker", "FeasibilityReport", "StreamFeasibility", "SweptChecker",
