@@ -4,7 +4,9 @@ Publishes PoseArray skeletons of a clip on `output` at `rate` Hz, each with a un
 stamp (the wall-clock send time), plus the latched skeleton info; records the receive time of the first
 message on `input` that carries each stamp. Phases: warm-up (publish until the first reply comes back,
 then `settle_s` more; at most `warmup_timeout_s`), measurement (`seconds` × `rate` frames), drain
-(`drain_s` for the last replies). Then it writes the result JSON to `result_file` and exits.
+(`drain_s` for the last replies). Then it writes its record to `result_file` and exits: the stamps it sent, the
+first arrival of each stamp on `input` and on each tap, and how late each send was; `lwl2 bench pipeline` matches
+them and makes the percentiles (`cli/bench_pipeline.probe_summary`).
 
 With `robot` set it is also an ideal driver: it publishes `/joint_states` at `states_hz`, the robot's
 neutral pose until the first command and the last received command after, so a planner that starts from
@@ -21,7 +23,6 @@ import threading
 import time
 from pathlib import Path
 
-import numpy as np
 from geometry_msgs.msg import PoseArray
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
@@ -37,15 +38,6 @@ from .params import Param, Params
 from .relay import message_class
 from .spin import run_nodes
 from .topics import COMMANDS, LATCHED_QOS, PIPELINE_QOS, PLANNED_QOS, SKELETON, STATES, STREAM_QOS
-
-
-def percentiles(values_ms: list[float]) -> dict[str, float | None]:
-    """p50, p90, p99, max and mean of latencies [ms] (None when there are none)."""
-    if not values_ms:
-        return {"p50_ms": None, "p90_ms": None, "p99_ms": None, "max_ms": None, "mean_ms": None}
-    a = np.asarray(values_ms, dtype=float)
-    return {"p50_ms": float(np.percentile(a, 50)), "p90_ms": float(np.percentile(a, 90)),
-            "p99_ms": float(np.percentile(a, 99)), "max_ms": float(a.max()), "mean_ms": float(a.mean())}
 
 
 class BenchProbe(Node):
@@ -223,18 +215,12 @@ class BenchProbe(Node):
         while time.monotonic() < end and not all(s in self.first_reply for s in self.measured[-5:]):
             time.sleep(0.01)
         time.sleep(min(0.05, max(0.0, end - time.monotonic())))
-        lat = [(self.first_reply[s] - s) / 1e6 for s in self.measured if s in self.first_reply]
-        late = np.asarray(self.send_late_ms)
-        hops = {t: {"received": sum(1 for s in self.measured if s in got),
-                    **percentiles([(got[s] - s) / 1e6 for s in self.measured if s in got])}
-                for t, got in self.first_tap.items()}
         self._measuring = False
-        return {"hops": hops, "diagnostics": self.diagnostics, "sent": len(self.measured), "received": len(lat),
-                "lost": len(self.measured) - len(lat),
-                **percentiles(lat), "rate_hz": p["rate"], "seconds": p["seconds"], "send_s": send_s,
-                "warmup_s": start - t0, "warmup_sent": len(warm_stamps), "warmup_received": warm_got,
-                "replies": self.replies, "send_late_p99_ms": float(np.percentile(late, 99)) if late.size else None,
-                "latencies_ms": [round(x, 4) for x in lat]}
+        return {"sent_ns": list(self.measured), "reply_arrivals": list(self.first_reply.items()),  # (stamp, t) [ns]
+                "tap_arrivals": {t: list(got.items()) for t, got in self.first_tap.items()},
+                "send_late_ms": list(self.send_late_ms), "diagnostics": self.diagnostics, "rate_hz": p["rate"],
+                "seconds": p["seconds"], "send_s": send_s, "warmup_s": start - t0, "warmup_sent": len(warm_stamps),
+                "warmup_received": warm_got, "replies": self.replies}
 
     def destroy_node(self):
         self._stop.set()
