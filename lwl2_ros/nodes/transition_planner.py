@@ -51,7 +51,10 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from builtin_interfaces.msg import Time
+from rclpy.clock import ROSClock
 from rclpy.node import Node
+from rclpy.subscription import Subscription
 from sensor_msgs.msg import JointState
 
 from lwl2_ros.core.errors import Lwl2Error
@@ -71,6 +74,13 @@ from .topics import GUARD_HOLD, PIPELINE_QOS, PLANNED, PLANNED_QOS, STATES, STRE
 
 NOTICES = ("stamp", "dropout")
 """Kinds on /diagnostics that count events, not refused input."""
+
+
+def _ros_time_is_active(node: Node) -> bool:
+    """Does the node's clock run on /clock (use_sim_time)?"""
+    clock = node.get_clock()
+    assert isinstance(clock, ROSClock)  # rclpy's Node makes its clock a ROSClock
+    return clock.ros_time_is_active
 
 
 def load_graph(value: str, model_dir: str, models: RobotModels) -> PoseGraph | None:
@@ -150,9 +160,10 @@ class TransitionPlanner(Node):
         self.graph = load_graph(p["pose_graph"], p["model_dir"], self.models)
         reason = self.models.pose_check("safe_pose")(p["safe_pose"])
         self.safe_pose = np.asarray(p["safe_pose"], dtype=float) if p["safe_pose"] else kin.neutral()  # (n,)
-        self._safe_clearance = self.models.checker.feasible_clearance(self.safe_pose)
-        if reason or self._safe_clearance is None:
+        safe_clearance = self.models.checker.feasible_clearance(self.safe_pose)
+        if reason or safe_clearance is None:
             raise NodeConfigError(f"transition_planner: {reason or 'the neutral pose (safe_pose []) is not safe'}")
+        self._safe_clearance = safe_clearance
         self.step_limit = kin.velocity_limit * p["velocity_scale"] * self.period  # (n,)
         # the last-line check of each command, as floats: (lower, upper, step limit) per joint
         self._sanity = list(zip((kin.lower - LIMIT_TOLERANCE).tolist(), (kin.upper + LIMIT_TOLERANCE).tolist(),
@@ -170,7 +181,7 @@ class TransitionPlanner(Node):
         # it after the re-arm are refusals from the e-stop still on their way (until it holds elsewhere)
         self._restart = False  # the guard has nothing to hold: start again from the next /joint_states
         self.last_target_ns: int | None = None  # the last stamp that was not far ahead of the clock
-        self.stamp = None  # header stamp of the commands: the last target's
+        self.stamp: Time | None = None  # header stamp of the commands: the last target's
         self.targets = self.commands = self.held = self.resyncs = self.restarts = 0
         self._resync_key: bytes | None = None  # the held command the planner last re-planned from
         self._resync_t = 0.0  # when the planner last re-planned from a held command (command clock)
@@ -181,11 +192,12 @@ class TransitionPlanner(Node):
         self._target_gap: float | None = None  # the time between the last two accepted targets [s]
         self.merged = 0  # periodic commands left out because a target was due
         self._now = time.monotonic  # the clock of the command timing (a test can step it)
-        self._wall_clock = not self.get_clock().ros_time_is_active  # the node clock is the system clock (no
+        self._wall_clock = not _ros_time_is_active(self)  # the node clock is the system clock (no
         # use_sim_time): the stamp check reads time.time_ns(), ~30 times cheaper than a ROS clock call
         self.pub = self.create_publisher(JointState, PLANNED, PLANNED_QOS)
         self.create_subscription(JointState, TARGET, self._on_target, PIPELINE_QOS, raw=True)
-        self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
+        self._states_sub: Subscription | None = self.create_subscription(JointState, STATES, self._on_state,
+                                                                          STREAM_QOS)
         self._running_since: float | None = None  # first command after the last (re)start (monotonic clock)
         if p["follow_guard"]:
             self.create_subscription(JointState, GUARD_HOLD, self._on_guard_hold, STREAM_QOS)
@@ -244,13 +256,19 @@ class TransitionPlanner(Node):
     def _new_stream(self, q: np.ndarray, velocity_scale: float) -> StreamingRetargeter:
         p = self.params
         # the planner uses only set_target/tick: no look-up and no encoder
-        return StreamingRetargeter(self.models.checker, None, None, graph=self.graph, q0=q,  # type: ignore[arg-type]
+        return StreamingRetargeter(self.models.checker, None, None, graph=self.graph, q0=q,
                                    period_s=self.period, velocity_scale=velocity_scale,
                                    acceleration=p["acceleration"], lookahead_steps=p["lookahead_steps"] or None)
 
+    def _streams(self) -> tuple[StreamingRetargeter, StreamingRetargeter]:
+        """(The stream, the easing one): `_start` makes both, and nothing that plans or commands runs before it."""
+        assert self.stream is not None and self.ease is not None, "the planner has not started"
+        return self.stream, self.ease
+
     def _active(self) -> StreamingRetargeter:
         """The stream the commands come from: the easing one while it eases to (or stands at) the safe pose."""
-        return self.ease if self.dropout in ("ease", "safe") else self.stream
+        stream, ease = self._streams()
+        return ease if self.dropout in ("ease", "safe") else stream
 
     def _on_target(self, raw: bytes) -> None:
         """One target, as the serialized JointState of the raw subscription."""
@@ -311,10 +329,11 @@ class TransitionPlanner(Node):
         if latched:
             self._estop_hold = self._estop_state = self._stale_hold = None
             if self.stream is not None:
+                stream, ease = self._streams()
                 if self.dropout in ("ease", "safe"):
-                    self.stream.continue_from(self.ease.q, np.zeros(self.joints.n))
+                    stream.continue_from(ease.q, np.zeros(self.joints.n))
                 self.dropout = ""
-                self.stream.hold()
+                stream.hold()
                 if self.stamp is not None:
                     self._emit(time.perf_counter())
                     self.timer.reset()
@@ -353,7 +372,8 @@ class TransitionPlanner(Node):
             return self._estop_hold.copy(), "the command the collision guard held"
         if self._estop_state is not None:
             return self._estop_state.copy(), STATES
-        return self.stream.q.copy(), "the last command"
+        stream, _ = self._streams()
+        return stream.q.copy(), "the last command"
 
     def _on_guard_hold(self, msg: JointState) -> None:
         """The guard refused a command and holds the one in the notice: re-plan from there."""
@@ -374,7 +394,7 @@ class TransitionPlanner(Node):
             if np.array_equal(q, self._stale_hold):
                 return
             self._stale_hold = None
-        if self.stream is None or np.array_equal(q, self.last_sent):
+        if self.stream is None or (self.last_sent is not None and np.array_equal(q, self.last_sent)):
             return
         # notices of the hold we already re-planned from are the guard refusing commands still in flight, for a
         # short while; after that, the guard still holds (e.g. a command of ours was lost): re-plan again
@@ -394,16 +414,17 @@ class TransitionPlanner(Node):
         if self.estop or self._target_at is None or self.dropout in ("ease", "safe", "stuck"):
             return
         p = self.params
+        stream, ease = self._streams()
         silence = self._now() - self._target_at
         if not self.dropout and silence > p["dropout_s"]:
             self.dropout = "hold"
             self.dropouts += 1
-            self.stream.brake()
+            stream.brake()
             self.report.problem("dropout", f"no target for {silence:.3f} s: holding (braking within the "
                                 "acceleration limit)")
         elif self.dropout == "hold" and silence > p["dropout_s"] + p["ease_after_s"]:
-            self.ease.continue_from(self.stream.q, self.stream.limiter.v)  # (at rest: it braked long ago)
-            reason = self.ease.set_target(self.safe_pose, self._safe_clearance - self.models.checker.capsules.margin)
+            ease.continue_from(stream.q, stream.limiter.v)  # (at rest: it braked long ago)
+            reason = ease.set_target(self.safe_pose, self._safe_clearance - self.models.checker.capsules.margin)
             if reason:
                 self.dropout = "stuck"
                 self.report.problem("dropout", f"no target for {silence:.2f} s and no safe way to the safe pose "
@@ -416,7 +437,8 @@ class TransitionPlanner(Node):
     def _end_dropout(self) -> None:
         """A target again: go on from where the active stream stands, at its velocity."""
         if self.dropout in ("ease", "safe"):
-            self.stream.continue_from(self.ease.q, self.ease.limiter.v)
+            stream, ease = self._streams()
+            stream.continue_from(ease.q, ease.limiter.v)
         self.get_logger().info(f"targets again after a dropout ({self.dropout}): resuming")
         self.dropout = ""
 
@@ -444,6 +466,7 @@ class TransitionPlanner(Node):
         verdict (`core/safety/limits.py`; plain floats: a dozen numpy calls per command would cost more)."""
         if q.shape != (self.joints.n,):
             return False
+        assert self.last_sent is not None  # set with the streams (`_start`), before any command
         scale = dt / self.period
         for x, last, (lo, hi, step) in zip(q.tolist(), self.last_sent.tolist(), self._sanity):
             if not (lo <= x <= hi and abs(x - last) <= step * scale + STEP_TOLERANCE):  # (NaN fails every comparison)
@@ -451,14 +474,16 @@ class TransitionPlanner(Node):
         return True
 
     def _emit(self, t0: float) -> None:
-        stream = self._active()
+        stream, last_sent = self._active(), self.last_sent
+        assert last_sent is not None  # set with the streams (`_start`)
         now = self._now()
         # a command sent before a full period is up (on a new target) moves only as far as the time allows,
         # so the robot never goes faster than the limits however often targets come
         dt = self.period if self._emitted_at is None else min(self.period, max(1e-6, now - self._emitted_at))
-        at_guard_hold = self.estop and self._estop_hold is not None
+        guard_hold = self._estop_hold if self.estop else None
+        at_guard_hold = guard_hold is not None
         if self.estop:  # stand where the guard holds, once known: a guard re-armed before this planner sees no motion
-            cmd = Command((self._estop_hold if at_guard_hold else stream.q).copy(), np.zeros(self.joints.n), True, "")
+            cmd = Command((stream.q if guard_hold is None else guard_hold).copy(), np.zeros(self.joints.n), True, "")
         else:
             cmd = stream.tick(dt)  # a deferred line check waits until this command is out
         if cmd.held:
@@ -468,7 +493,7 @@ class TransitionPlanner(Node):
         q, v = cmd.q, cmd.v
         if not self._sane(q, math.inf if at_guard_hold else dt):  # never (the guard's hold: a pose it forwarded)
             self.report.problem("unsafe_command", "the limiter produced an unsafe command: holding", level=ERROR)
-            q, v = self.last_sent, np.zeros(self.joints.n)
+            q, v = last_sent, np.zeros(self.joints.n)
         self.pub.publish(self.joints.cdr(q, v, stamp=self.stamp))
         self.last_sent, self._emitted_at = q.copy(), now
         self.commands += 1
@@ -488,7 +513,7 @@ class TransitionPlanner(Node):
         self._times.append(time.perf_counter() - t0)
 
     def _diagnose(self) -> None:
-        self._wall_clock = not self.get_clock().ros_time_is_active  # (use_sim_time may change)
+        self._wall_clock = not _ros_time_is_active(self)  # (use_sim_time may change)
         times, self._times = self._times, []
         counts = self.report.counts
         values: dict = {"period_ms": self.period * 1e3, "commands": self.commands, "targets": self.targets,
@@ -505,13 +530,14 @@ class TransitionPlanner(Node):
         if self.stream is None:
             self.report.status(WARN, f"waiting for a safe pose on {STATES}", values)
             return
-        stream = self._active()
+        stream, last_sent = self._active(), self.last_sent
+        assert last_sent is not None  # set with the streams (`_start`)
         values["mode"] = stream.mode
-        values["clearance_mm"] = float(self.models.caps.min_distance(self.last_sent)[0] * 1e3)
+        values["clearance_mm"] = float(self.models.caps.min_distance(last_sent)[0] * 1e3)
         if stream.target is not None:
-            values["to_target_rad"] = float(np.max(np.abs(stream.target - self.last_sent)))
+            values["to_target_rad"] = float(np.max(np.abs(stream.target - last_sent)))
         if self.measured is not None:
-            values["tracking_error_rad"] = float(np.max(np.abs(self.measured - self.last_sent)))
+            values["tracking_error_rad"] = float(np.max(np.abs(self.measured - last_sent)))
         dropout = {"hold": "dropout: holding", "ease": "dropout: easing to the safe pose",
                    "safe": "dropout: at the safe pose", "stuck": "dropout: holding (no safe way to the safe pose)"}
         if self.estop:
