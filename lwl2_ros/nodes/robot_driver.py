@@ -208,6 +208,7 @@ class RobotDriver(Node):
         self.get_logger().info(f"{kin.spec.name}: {COMMANDS} → {p['output_topic']} ({p['output_type']}), {loop}, "
                                f"verdict path {self.verdict_path}")
         if self.open_loop:
+            assert self.assumed is not None  # open loop: set above
             self.get_logger().error("open_loop: the driver does not know where the robot is; it assumes start_pose "
                                     f"{self.assumed.round(4).tolist()}. For simulation and bench tests only, never "
                                     "a real robot")
@@ -300,7 +301,7 @@ class RobotDriver(Node):
         self.state, self.goal, self.limiter = "relay", None, None
         self._output(q, relayed=True)
 
-    def _catch_up(self, q: np.ndarray, why: list[str]) -> None:
+    def _catch_up(self, q: np.ndarray, why: list[Reason]) -> None:
         """Ramp to q (and the commands after it) with the limiter, from the last output (or the measured pose)."""
         self.pacer.clear()
         if self.state != "catch_up":
@@ -402,7 +403,9 @@ class RobotDriver(Node):
         """Where the robot stands before the first output: the measured pose (clipped into the limits, for the
         limiter), or the assumed one (open loop)."""
         if self.open_loop:
+            assert self.assumed is not None  # open loop: set at start
             return self.assumed
+        assert self.measured is not None  # closed loop: nothing is started before the measured states
         return self.models.kin.clip(self.measured)
 
     def _start_limiter(self, q0: np.ndarray, velocity_scale: float) -> None:
@@ -411,14 +414,16 @@ class RobotDriver(Node):
 
     def _limited(self, goal: np.ndarray, what: str) -> None:
         """One limiter step towards `goal`, taking the time since the last output (so it passes the gate)."""
+        limiter = self.limiter
+        assert limiter is not None  # catch_up and ease start one (`_start_limiter`) with their state
         dt = min(max(time.monotonic() - self.gate.t, 1e-6), self.period) if self.gate.q is not None else self.period
-        cmd = self.limiter.step(goal, dt)
+        cmd = limiter.step(goal, dt)
         if cmd.held and cmd.reason:
             self.report.problem(cmd.kind or "held", f"{what}: {cmd.reason}",
                                 level=ERROR if cmd.kind == "disagreement" else WARN)
         if not self._output(cmd.q):
             self._start_limiter(self.last_out if self.last_out is not None else self._start_pose(),
-                                self.limiter.velocity_scale)
+                                limiter.velocity_scale)
 
     def _tick(self) -> None:
         now = time.monotonic()
@@ -450,10 +455,12 @@ class RobotDriver(Node):
             self.pacer.clear()
             self.report.problem("watchdog", f"no command for {silence:.3f} s: holding")
         if self.state == "catch_up":
-            if self._within_reach(self.goal):
-                self._relay(self.goal)  # the newest command is within reach again
+            goal = self.goal
+            assert goal is not None  # set with the catch_up state (`_catch_up`)
+            if self._within_reach(goal):
+                self._relay(goal)  # the newest command is within reach again
             else:
-                self._limited(self.goal, "catching up")
+                self._limited(goal, "catching up")
         elif self.state == "ease":
             self._limited(self.safe_pose(), "easing")
             if self.last_out is not None and np.all(np.abs(self.last_out - self.safe_pose()) < 1e-9):
