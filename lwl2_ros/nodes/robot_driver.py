@@ -48,7 +48,6 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from lwl2_ros.core.safety.command_stream import CommandLimiter
-from lwl2_ros.core.safety.limits import LIMIT_TOLERANCE
 from lwl2_ros.core.safety.refusal import DISAGREEMENT, Reason, Refusal, refusal_kind
 from lwl2_ros.core.safety.swept import SweptChecker
 from lwl2_ros.core.safety.velocity_gate import GO, REFUSE, WAIT, Pacer, VelocityGate
@@ -224,8 +223,7 @@ class RobotDriver(Node):
         """Why q may not be sent (empty: it may)."""
         kin, checker = self.models.kin, self.models.checker
         if not self.params["check_collisions"]:
-            return [] if kin.within_limits(q, tol=LIMIT_TOLERANCE) else [Reason(Refusal.JOINT_LIMIT,
-                                                                                "outside the joint limits")]
+            return [] if kin.within_limits(q) else [Reason(Refusal.JOINT_LIMIT, "outside the joint limits")]
         if checker.is_feasible(q):
             return []
         return list(checker.check(q).reasons) or [DISAGREEMENT]
