@@ -44,6 +44,7 @@ from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.subscription import Subscription
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Header
@@ -144,7 +145,8 @@ class CollisionGuard(Node):
         self.hold_pub = self.create_publisher(JointState, GUARD_HOLD, STREAM_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, CAPSULES, MARKER_QOS)
         self.create_subscription(JointState, PLANNED, self._on_planned, PLANNED_QOS, raw=True)
-        self._states_sub = self.create_subscription(JointState, STATES, self._on_state, STREAM_QOS)
+        self._states_sub: Subscription | None = self.create_subscription(JointState, STATES, self._on_state,
+                                                                          STREAM_QOS)
         if p["markers_period_s"] > 0:
             self.create_timer(p["markers_period_s"], self._publish_markers, clock=steady_clock())
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=steady_clock())
