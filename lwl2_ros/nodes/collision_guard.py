@@ -227,7 +227,8 @@ class CollisionGuard(Node):
             (self.models.kin.clip(self.measured), None) if self.measured is not None else (None, None))
         if start is not None:
             if not self.swept.is_free(start, q, d0, clearance):
-                self._refuse([self.swept.why(start, q, d0, clearance)], stamp)
+                why = self.swept.why(start, q, d0, clearance)  # (None: the full check finds the motion free)
+                self._refuse([DISAGREEMENT if why is None else why], stamp)
                 return False
         self.pub.publish(raw)  # the planner's message as it is: same names, stamp, position, velocity
         self._last_out = time.monotonic()
