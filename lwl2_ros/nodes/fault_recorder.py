@@ -139,7 +139,7 @@ def save_recording(path: str, keys: dict[str, str], data: dict[str, list], diagn
         arrays[f"{key}__offsets"] = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
         arrays[f"{key}__data"] = np.frombuffer(b"".join(r[4] for r in rows), dtype=np.uint8)
     tmp = path + ".part.npz"
-    np.savez(tmp, **arrays)
+    np.savez(tmp, **arrays)  # type: ignore[arg-type]  # numpy's stub: a ** mapping could name allow_pickle (bool)
     os.replace(tmp, path)
     return counts
 
@@ -172,7 +172,7 @@ def main(args: list[str] | None = None) -> None:
         node.get_logger().info(f"scheduling: {priority}")
         return node
 
-    def write(nodes: Sequence[Node]) -> None:
+    def write(nodes: Sequence[FaultRecorder]) -> None:
         for node in nodes:
             node.write()
 

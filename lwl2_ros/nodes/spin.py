@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import TypeVar
 
 from rclpy.executors import Executor
 from rclpy.node import Node
@@ -12,6 +13,9 @@ from lwl2_ros.core.errors import Lwl2Error
 from .errors import NodeConfigError
 
 EXECUTORS = ("events", "single", "multi")
+
+NodeT = TypeVar("NodeT", bound=Node)
+"""The node class `run_nodes` builds: its callbacks get the nodes as they were made."""
 
 
 def make_executor(threads: int = 1, kind: str | None = None) -> Executor:
@@ -65,10 +69,10 @@ def spin_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] 
         raise SystemExit(code)
 
 
-def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] | None = None, threads: int = 1, *,
-              done: Callable[[Sequence[Node]], bool] | None = None,
-              exit_code: Callable[[Sequence[Node]], int] | None = None,
-              before_destroy: Callable[[Sequence[Node]], None] | None = None, executor: str | None = None) -> int:
+def run_nodes(makers: Sequence[Callable[[], NodeT]], name: str, args: list[str] | None = None, threads: int = 1, *,
+              done: Callable[[Sequence[NodeT]], bool] | None = None,
+              exit_code: Callable[[Sequence[NodeT]], int] | None = None,
+              before_destroy: Callable[[Sequence[NodeT]], None] | None = None, executor: str | None = None) -> int:
     """rclpy.init, build the nodes, spin them on one executor (`make_executor`; `executor` names its kind instead
     of $LWL2_EXECUTOR) until SIGINT/SIGTERM or `done(nodes)`, then clean up (`before_destroy(nodes)` first).
     Returns 2 for a configuration error, else `exit_code(nodes)` (default 0)."""
@@ -86,7 +90,7 @@ def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] |
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, frame: stop.set())
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    nodes: list[Node] = []
+    nodes: list[NodeT] = []
     spinner = make_executor(threads, executor)
     code = None
     try:
