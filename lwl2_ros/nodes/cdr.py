@@ -75,7 +75,7 @@ def read_stamp(data: bytes | bytearray) -> tuple[int, int]:
     return struct.unpack_from(_stamp_format(data), data, 4)
 
 
-def read_stamp_ns(data: bytes) -> int:
+def read_stamp_ns(data: bytes | bytearray) -> int:
     """`read_stamp` as nanoseconds."""
     sec, nanosec = read_stamp(data)
     return sec * 1_000_000_000 + nanosec

@@ -21,6 +21,7 @@ import math
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -583,6 +584,7 @@ class FaultInjector(Node):
     def op_flood(self, topic: str, kind: str, rate: float = 2000.0, seconds: float = 1.0) -> dict:
         """`rate` Hz of bad messages for `seconds`: planned (malformed NaN or unsafe colliding commands) or
         skeleton (garbage and NaN frames)."""
+        pub: Callable[[bytes], None]
         if topic == "planned":
             q0 = self.robot_pose()
             bad = self._bad_joint_state("nan", q0) if kind == "malformed" else self._cdr(self.colliding_pose(q0)[0])

@@ -71,9 +71,10 @@ class Recorder(Node):
         from lwl2_ros.io.bags import BagError, BagRecorder
 
         try:
-            self.bag = BagRecorder(p["output"], p["storage"]).open()
+            bag = BagRecorder(p["output"], p["storage"]).open()
+            self.bag: BagRecorder | None = bag  # None once closed
             for topic, msgtype in zip(p["topics"], p["types"]):
-                self.bag.add_topic(topic, msgtype, latched=_latched(topic))
+                bag.add_topic(topic, msgtype, latched=_latched(topic))
         except BagError as err:
             raise NodeConfigError(f"recorder: {err}") from None
         self.counts = {t: 0 for t in p["topics"]}

@@ -36,6 +36,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PoseArray
@@ -165,7 +166,9 @@ class Retargeter(Node):
         self.params = Params(self, PARAMETERS, cross_check=_names_agree, on_change=self._on_params)
         p = self.params
         values = {k: p[f"plausibility.{k}"] for k in PlausibilityBounds.names()}
-        self.bounds = PlausibilityBounds(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+        # (parameter values: ranges as lists; PlausibilityBounds checks every one)
+        bounds: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
+        self.bounds = PlausibilityBounds(**bounds)
         self.allowed_frame_ids = tuple(p["allowed_frame_ids"])
         self.models = RobotModels.load(p["robot"])
         self.joints = JointMap(self.models.kin.joint_names)
@@ -302,6 +305,7 @@ class Retargeter(Node):
                 odd.append(f"{-step:.3f} s before the last target's (a new stream)")
             else:
                 odd.append(f"{step:+.3f} s from the last target's")
+                assert self.last_arrival is not None  # set with last_ns
                 dt = max(arrival - self.last_arrival, 1e-6)
         if odd:
             self.report.note("stamp", f"stamp {ns / 1e9:.6f} s is {'; '.join(odd)}: the frame is used in arrival order")
