@@ -587,3 +587,22 @@ def test_a_robot_stopped_elsewhere_under_the_estop_is_no_stall_at_the_rearm(ros)
     robot.follow = False
     robot.q[4] += 0.1  # and one that stops following is a stall again
     assert ros.spin_until(lambda: driver.estop and driver.latch.why.startswith("stall"), timeout=2.0)
+
+
+def test_without_the_collision_check_it_still_holds_the_joint_limits(ros):
+    """`check_collisions: false` (limits only): a command within the limits is relayed, one beyond them refused as
+    `unsafe` with a joint-limit reason, and the driver goes on."""
+    driver = open_loop(ros, output_topic="/test/limits_only", check_collisions=False, watchdog_s=5.0)
+    kin = driver.models.kin
+    out = ros.collect(JointState, "/test/limits_only")
+    cmd = ros.publisher(JointState, "/joint_commands")
+    assert ros.wait_matched(cmd)
+    beyond = kin.neutral()
+    beyond[1] = kin.upper[1] + 0.01
+    ros.publish_refused(cmd, driver.joints.msg(beyond), driver)
+    assert driver.report.counts["unsafe"] == 1
+    good = kin.neutral()
+    good[1] = 0.5 * kin.velocity_limit[1] * driver.period
+    cmd.publish(driver.joints.msg(good))
+    assert ros.spin_until(lambda: any(np.allclose(m.position, good) for m in out))
+    assert all(kin.within_limits(np.array(m.position)) for m in out)
