@@ -11,7 +11,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .common import add_robot_argument, console
-from .speed_ref import DEFAULT_BEST_OF
+from .speed_ref import DEFAULT_BEST_OF, SpeedRef, best_of
 
 IMPLS = {  # what each `impl` of the rows runs
     "native": "the C++ extension (lwl2_ros.core._native): Pinocchio FK + coal distances in one call",
@@ -34,8 +34,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _per_pose_us(fn: Callable[[np.ndarray], object], poses: np.ndarray, repeat: int) -> float:
     """Best of `repeat` loops of fn over the poses, in µs per pose."""
-    from .speed_ref import best_of
-
     def loop() -> None:
         for q in poses:
             fn(q)
@@ -45,8 +43,6 @@ def _per_pose_us(fn: Callable[[np.ndarray], object], poses: np.ndarray, repeat: 
 
 def _batch_us(fn: Callable[[np.ndarray], object], poses: np.ndarray, repeat: int) -> float:
     """Best of `repeat` calls of fn on all the poses at once, in µs per pose."""
-    from .speed_ref import best_of
-
     return best_of(lambda: fn(poses), repeat)[1] / len(poses) * 1e6
 
 
@@ -60,7 +56,6 @@ def run(args: argparse.Namespace) -> int:
     from lwl2_ros.sim.capsule_scene import PyBulletCapsuleChecker
 
     from .main import print_json
-    from .speed_ref import SpeedRef
 
     if args.poses < 1 or args.peer_poses < 1 or args.repeat < 1:
         raise ConfigError(f"--poses, --peer-poses and --repeat must be >= 1, got {args.poses}, {args.peer_poses}, "

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .common import add_robot_argument, console
-from .speed_ref import DEFAULT_BEST_OF
+from .speed_ref import DEFAULT_BEST_OF, SpeedRef, best_of
 
 BLAS_GETTERS = ("scipy_openblas_get_num_threads64_", "scipy_openblas_get_num_threads", "openblas_get_num_threads")
 
@@ -114,7 +114,6 @@ def run(args: argparse.Namespace) -> int:
     from lwl2_ros.core.robot.kinematics import RobotKinematics
 
     from .main import print_json
-    from .speed_ref import SpeedRef, best_of
 
     n, m, beta, seed, repeat = args.n, args.m, args.beta, args.seed, args.repeat
     if n < 2:

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .common import add_lookup_arguments, add_robot_argument, console, lookup_options
+from .speed_ref import SpeedRef
 
 IMPLS = {  # what each `impl` of the rows runs
     "native": "StreamingRetargeter with the C++ extension (features and targets, the look-up after scipy's k-NN with "
@@ -204,7 +205,6 @@ def run(args: argparse.Namespace) -> int:
 
     from .main import print_json
     from .methods import MethodRunner, Robot
-    from .speed_ref import SpeedRef
 
     speed = SpeedRef()
     robot = Robot.load(args.robot)
