@@ -502,11 +502,11 @@ class RobotDriver(Node):
         if not hold and self.params["check_collisions"]:  # the motion there from the last output, certified
             start = prev if prev is not None else self._start_pose()
             if not self.swept.is_free(start, q):
-                why = self.swept.why(start, q)  # None: the fast verdict refused, the full one found no reason
-                if why is None:
+                swept = self.swept.why(start, q)  # None: the fast verdict refused, the full one found no reason
+                if swept is None:
                     self.report.problem("disagreement", f"output refused: {DISAGREEMENT}", level=ERROR)
                 else:
-                    self.report.problem("swept", f"output refused: {why}")
+                    self.report.problem("swept", f"output refused: {swept}")
                 self._hold_due = prev is not None
                 return False
         now = time.monotonic()  # the gate judges the time it goes out
