@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from lwl2_ros.core.errors import Lwl2Error
+from lwl2_ros.core.share_dirs import share_dirs
 
 PROFILE_NAME = "fastdds_loopback.xml"
 STOP_WAITS_S = (5.0, 3.0, 3.0)
@@ -46,13 +47,8 @@ def package_root() -> Path:
 
 
 def config_dirs() -> list[Path]:
-    """Where `config/` files are looked for: the checkout, the venv's share folder (pip), then each prefix of
-    AMENT_PREFIX_PATH (a colcon install: `<prefix>/share/lwl2_ros/config`)."""
-    dirs = [package_root() / "config", Path(sys.prefix) / "share" / "lwl2_ros" / "config"]
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        if prefix:
-            dirs.append(Path(prefix) / "share" / "lwl2_ros" / "config")
-    return dirs
+    """Where `config/` files are looked for: the package's `config/` wherever it is installed (`share_dirs`)."""
+    return share_dirs("config")
 
 
 def config_file(name: str) -> Path | None:

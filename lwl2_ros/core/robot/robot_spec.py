@@ -13,6 +13,7 @@ import numpy as np
 import yaml
 
 from lwl2_ros.core.errors import CapsuleFileError, RobotModelError, RobotNotFoundError
+from lwl2_ros.core.share_dirs import share_dirs
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -22,15 +23,10 @@ JOI_NAMES = ("r_shoulder", "r_elbow", "r_hand", "l_shoulder", "l_elbow", "l_hand
 
 
 def models_dirs() -> list[Path]:
-    """Where robot folders are searched: $LWL2_MODELS, the source tree, the ament share folder."""
-    dirs = []
-    if os.environ.get("LWL2_MODELS"):
-        dirs += [Path(p) for p in os.environ["LWL2_MODELS"].split(os.pathsep) if p]
-    dirs.append(Path(__file__).resolve().parents[3] / "models")
-    import sys
-
-    dirs.append(Path(sys.prefix) / "share" / "lwl2_ros" / "models")
-    return dirs
+    """Where robot folders are searched: $LWL2_MODELS, then the package's `models/` wherever it is installed
+    (`share_dirs`: the source tree, the install prefix, AMENT_PREFIX_PATH, the environment's share folder)."""
+    dirs = [Path(p) for p in os.environ.get("LWL2_MODELS", "").split(os.pathsep) if p]
+    return dirs + share_dirs("models")
 
 
 def available_robots() -> list[str]:
