@@ -82,9 +82,18 @@ def test_judge_is_independent():
 
 
 def test_no_module_imports_another_modules_private_names():
-    """`from m import _name` reaches into another module's internals (the compiled `_native` module aside)."""
+    """`from m import _name`, or `m._name` on an imported module, reaches into another module's internals (the
+    compiled `_native` module aside)."""
     for path in sorted(PACKAGE.rglob("*.py")):
-        for node in ast.walk(ast.parse(path.read_text())):
+        tree = ast.parse(path.read_text())
+        modules = {a.asname or a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module
+                   and n.module.startswith(("lwl2_ros", ".")) | (n.level > 0) for a in n.names}
+        modules |= {(a.asname or a.name).split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import)
+                    for a in n.names if a.name.startswith("lwl2_ros")}
+        for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom):
                 private = [a.name for a in node.names if a.name.startswith("_") and a.name != "_native"]
                 assert not private, f"{path}:{node.lineno} imports the private {private} of {node.module}"
+            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in modules
+                    and node.attr.startswith("_") and not node.attr.startswith("__") and node.attr != "_native"):
+                assert False, f"{path}:{node.lineno} uses the private {node.value.id}.{node.attr}"

@@ -144,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
         "ours_subset": ("numpy: ladpp_select", lambda: ladpp_select(z[sub], exact_m, beta, seed, standardize=False)),
     }
     default_threads = blas_threads()
-    with ladpp._single_threaded_blas():  # the setting ladpp_select runs under, for every row
+    with ladpp.single_threaded_blas():  # the setting ladpp_select runs under, for every row
         threads = blas_threads()
         timed = {name: best_of(call, repeat) for name, (_, call) in runs.items()}
         peaks = {name: _peak_mb(runs[name][1]) for name in ("ours", "paper")}

@@ -217,7 +217,7 @@ _BLAS_SETTERS = ("scipy_openblas_set_num_threads64_", "scipy_openblas_set_num_th
 
 
 @contextlib.contextmanager
-def _single_threaded_blas() -> Iterator[None]:
+def single_threaded_blas() -> Iterator[None]:
     """Run numpy's OpenBLAS on one thread: the many small products below lose time to thread hand-offs
     otherwise (2.5–3 s single-threaded against 5–17 s measured on a 2-core machine). The previous thread counts
     are restored on exit; a no-op where no OpenBLAS is loaded."""
@@ -406,7 +406,7 @@ def ladpp_select(features: ArrayLike, m: int, beta: float = DEFAULT_BETA, seed: 
         raise ConfigError(f"pool (candidates per round) must be an integer >= 1, got {pool!r}")
     if not math.isfinite(log_tol) or log_tol < 40:
         raise ConfigError(f"log_tol must be a finite value >= 40 (float64 resolution is ~36), got {log_tol}")
-    with _single_threaded_blas():
+    with single_threaded_blas():
         return _LazyRounds(x, m, beta, float(log_tol)).run(first_index(len(x), seed), int(pool))
 
 
