@@ -30,11 +30,16 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.robot.skeleton import KEYPOINTS, Skeleton, SkeletonError
+
+if TYPE_CHECKING:  # rosbags is imported where it is used; these are for the annotations only
+    from rosbags.interfaces import Connection
+    from rosbags.rosbag2 import Writer
 
 SKELETON_TOPIC = "/mocap/skeleton"
 JOINT_COMMANDS_TOPIC = "/joint_commands"
@@ -45,7 +50,7 @@ POSE_ARRAY = "geometry_msgs/msg/PoseArray"
 JOINT_STATE = "sensor_msgs/msg/JointState"
 STRING = "std_msgs/msg/String"
 STORAGES = ("mcap", "sqlite3")
-BAG_VERSION = 9
+BAG_VERSION: Literal[8, 9] = 9
 """rosbag2 metadata version written (the newest `rosbags` 0.11 writes; ROS 2 Jazzy's rosbag2 reads it)."""
 
 
@@ -146,8 +151,8 @@ class BagRecorder:
         self.path = Path(path)
         self.storage = storage
         self._plugin = _storage_plugin(storage)
-        self._writer = None
-        self._connections: dict[str, object] = {}
+        self._writer: Writer | None = None
+        self._connections: dict[str, Connection] = {}
         self.counts: dict[str, int] = {}
         self._closed = False
 
@@ -196,7 +201,9 @@ class BagRecorder:
             if found != conn.msgtype:
                 raise BagError(f"{self.path}: topic {topic} carries {conn.msgtype}, got a {found} message")
             data = typestore().serialize_cdr(msg, conn.msgtype)
-        writer.write(conn, int(stamp_ns), data)
+        # rosbags annotates `data` bytes | memoryview, but both of its storages take any buffer: mcap copies it
+        # with BytesIO.write, sqlite3 binds it as a BLOB; a bytearray is written as it is
+        writer.write(conn, int(stamp_ns), data)  # type: ignore[arg-type]
         self.counts[topic] += 1
 
     def close(self) -> None:
@@ -206,7 +213,7 @@ class BagRecorder:
             writer.close()
         self._closed = True
 
-    def _require_open(self):
+    def _require_open(self) -> Writer:
         if self._writer is None:
             raise BagError(f"{self.path}: recorder is {'closed' if self._closed else 'not open'}")
         return self._writer
@@ -557,7 +564,10 @@ def read_joint_state_bag(path: str | Path, topic: str | None = JOINT_COMMANDS_TO
         where = f"{p} topic {topic}"
         _non_empty(reader, topic, where)
         names: tuple[str, ...] | None = None
-        header_ns, bag_ns, pos, vel = [], [], [], []
+        header_ns: list[int] = []
+        bag_ns: list[int] = []
+        pos: list[np.ndarray] = []
+        vel: list[np.ndarray] = []
         for index, ns, _, raw in _messages(reader, topic, where):
             msg = _deserialize(raw, JOINT_STATE, where, index)
             if names is None:
