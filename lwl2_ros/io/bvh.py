@@ -112,7 +112,7 @@ class BvhMotion:
 # ----------------------------------------------------------------------------------------- parsing
 def _tokens(text: str) -> list[tuple[str, int]]:
     """Whitespace tokens of the hierarchy with their 1-based line numbers."""
-    out = []
+    out: list[tuple[str, int]] = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         out.extend((tok, lineno) for tok in line.split())
     return out
@@ -158,8 +158,8 @@ def _parse_hierarchy(path: str, text: str) -> list[BvhJoint]:
         elif key == "END":
             if not stack:
                 raise fail("End Site outside of a joint", i)
-            parent = joints[stack[-1]]
-            pending = (f"{parent.name}_End", stack[-1], True)
+            enclosing = joints[stack[-1]]
+            pending = (f"{enclosing.name}_End", stack[-1], True)
             i += 2 if i + 1 < len(toks) and toks[i + 1][0].upper() == "SITE" else 1
         elif tok == "{":
             if pending is None:
@@ -202,9 +202,10 @@ def _parse_hierarchy(path: str, text: str) -> list[BvhJoint]:
             break
         else:
             raise fail(f"unexpected token {tok!r}", i)
-    if stack or pending is not None:
-        raise BvhError(f"{path}: the HIERARCHY ends inside joint {joints[stack[-1]].name!r} (missing '}}')"
-                       if stack else f"{path}: the HIERARCHY ends after {pending[0]!r} (missing '{{')")
+    if stack:
+        raise BvhError(f"{path}: the HIERARCHY ends inside joint {joints[stack[-1]].name!r} (missing '}}')")
+    if pending is not None:
+        raise BvhError(f"{path}: the HIERARCHY ends after {pending[0]!r} (missing '{{')")
     if not joints:
         raise BvhError(f"{path}: the HIERARCHY has no ROOT joint")
     names = [j.name for j in joints]
@@ -268,10 +269,10 @@ def _parse_motion(path: str, text: str, n_channels: int, first_line: int) -> tup
         raise
     finite = np.isfinite(frames).all(axis=1)  # (T,)
     if not finite.all():
-        bad = np.flatnonzero(~finite)
-        raise BvhError(f"{path}: NaN or infinite values in frame(s) {bad[:10].tolist()}"
-                       f"{' ...' if bad.size > 10 else ''} (line {rows[bad[0]][0]} is the first), "
-                       f"{bad.size} of {n_frames} frames")
+        bad_frames = np.flatnonzero(~finite)
+        raise BvhError(f"{path}: NaN or infinite values in frame(s) {bad_frames[:10].tolist()}"
+                       f"{' ...' if bad_frames.size > 10 else ''} (line {rows[bad_frames[0]][0]} is the first), "
+                       f"{bad_frames.size} of {n_frames} frames")
     return frame_time, frames
 
 
@@ -365,10 +366,10 @@ def _norm(name: str) -> str:
 
 def _resolve(table: dict[str, tuple[str, ...]], names: list[str]) -> dict[str, str]:
     """keypoint → actual joint name for the keypoints of `table` found in `names`."""
-    lookup = {}
+    lookup: dict[str, str] = {}  # normalised name → the first joint name with it
     for n in names:
         lookup.setdefault(_norm(n), n)
-    out = {}
+    out: dict[str, str] = {}
     for kp, alts in table.items():
         for alt in alts:
             if alt.lower() in lookup:

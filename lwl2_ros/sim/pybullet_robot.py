@@ -79,7 +79,11 @@ class PyBulletRobot:
         pb.performCollisionDetection(physicsClientId=self.client)
         names = {v: k for k, v in self.link_index.items()}
         pts = pb.getContactPoints(self.body, self.body, physicsClientId=self.client)
-        found = {tuple(sorted((names[p[3]], names[p[4]]))) for p in pts if p[8] < 0}
+        found: set[tuple[str, str]] = set()
+        for p in pts:
+            if p[8] < 0:  # contact distance: negative when penetrating
+                a, b = sorted((names[p[3]], names[p[4]]))
+                found.add((a, b))
         if link_pairs is not None:
             found = {f for f in found if frozenset(f) in link_pairs}
         return sorted(found)
