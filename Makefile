@@ -26,6 +26,7 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/mypy lwl2_ros/core lwl2_ros/nodes
 	$(VENV)/bin/python -m pytest -q test
 
 lint: $(STAMP)
