@@ -12,7 +12,10 @@ that is degenerate too (lying flat), the previous frame's heading (+x for a firs
 The robot uses the same definition with its root at the origin: `robot_features(heading="base")` takes
 +x of the base, which matches human features computed with a hip line (the base is the robot's pelvis);
 `heading="shoulders"` matches human features computed from the shoulder line.
-"""
+
+In a live stream the native extension computes `frame_features` (`native.py`, `Frames`); this Python code is the
+reference the tests compare it with (`LWL2_NATIVE=0` selects it explicitly, reported as `verdict_path`), and what
+the training data and offline tools use."""
 
 from __future__ import annotations
 

@@ -3,7 +3,10 @@ feasible k) and, with a refiner, its refinement towards the frame's joint-of-int
 the previous target (kept only when feasible).
 
 The streaming retargeter (`streaming.py`) and the retargeter node both run this chain, so what the evaluation
-scores is what the node publishes."""
+scores is what the node publishes.
+
+The Python code of this module is the reference the tests compare the native extension with (`native.py`);
+production runs the native path, and `LWL2_NATIVE=0` selects this one explicitly (reported as `verdict_path`)."""
 
 from __future__ import annotations
 

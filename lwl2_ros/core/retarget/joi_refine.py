@@ -9,7 +9,9 @@ keeps that pose's redundancy (the posture term) and moves the joints of interest
 `for_frame` gives the refinement towards one skeleton frame's targets for `Lwl2Lookup.query(refine=...)`,
 which checks the refined pose (limits, capsules, exact geometry) and keeps the unrefined one when it is
 infeasible.
-"""
+
+The Python code of this module is the reference the tests compare the native extension with (`native.py`);
+production runs the native path, and `LWL2_NATIVE=0` selects this one explicitly (reported as `verdict_path`)."""
 
 from __future__ import annotations
 

@@ -14,7 +14,10 @@ check per frame when that is feasible); when it is not, the fit itself, then the
 an average found feasible is refined in turn (kept when feasible).
 
 With the native extension built (and the checker using it), everything after the k-NN runs in one native
-call (`native.py`: the same steps on the same neighbours)."""
+call (`native.py`: the same steps on the same neighbours).
+
+The Python code of this module is the reference the tests compare the native extension with (`native.py`);
+production runs the native path, and `LWL2_NATIVE=0` selects this one explicitly (reported as `verdict_path`)."""
 
 from __future__ import annotations
 

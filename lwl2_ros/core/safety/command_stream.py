@@ -3,7 +3,10 @@ and every command checked before it leaves (limits, capsules, exact geometry) to
 the last command (`SweptChecker`: the straight segment between them certified capsule-free). An unsafe or
 invalid step is never emitted: the stream holds the last safe command and says why (a hold, like a joint
 limit, stops at once, whatever the acceleration limit). When the fast verdict refuses a step and the full
-report finds no reason, the two disagree: the step is held too (fail closed), as a `disagreement`."""
+report finds no reason, the two disagree: the step is held too (fail closed), as a `disagreement`.
+
+The Python code of this module is the reference the tests compare the native extension with (`native.py`);
+production runs the native path, and `LWL2_NATIVE=0` selects this one explicitly (reported as `verdict_path`)."""
 
 from __future__ import annotations
 

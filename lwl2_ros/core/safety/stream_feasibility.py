@@ -12,7 +12,10 @@ returned is a lower bound of the capsule clearance, exact for the pairs computed
 
 It pays where the exact check is slow: the collision guard's python-fcl second opinion (a stream of
 commands: its verdict takes about 40% of the full check's time there). With coal alone the full check
-is a few C++ calls, as fast as this bookkeeping, so the planner and the look-up use it directly."""
+is a few C++ calls, as fast as this bookkeeping, so the planner and the look-up use it directly.
+
+The Python code of this module is the reference the tests compare the native extension with (`native.py`);
+production runs the native path, and `LWL2_NATIVE=0` selects this one explicitly (reported as `verdict_path`)."""
 
 from __future__ import annotations
 
