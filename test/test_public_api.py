@@ -94,14 +94,15 @@ def test_the_lazy_loader_refuses_unknown_names(name: str) -> None:
 
 
 def test_importing_one_module_imports_no_other_part_of_the_package() -> None:
-    """The judge imports `robot_spec`: its packages' `__init__`s load none of their modules."""
+    """The judge imports `robot_spec`: its packages' `__init__`s load none of their modules (robot_spec itself needs
+    only the errors and `share_dirs`, where robot folders are found)."""
     code = ("import sys, json; import lwl2_ros.core.robot.robot_spec; "
             "print(json.dumps(sorted(m for m in sys.modules if m.startswith('lwl2_ros'))))")
     proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120,
                           check=True)
     loaded = set(json.loads(proc.stdout.strip().splitlines()[-1]))
     assert loaded == {"lwl2_ros", "lwl2_ros.core", "lwl2_ros.core._lazy", "lwl2_ros.core.errors",
-                      "lwl2_ros.core.robot", "lwl2_ros.core.robot.robot_spec"}
+                      "lwl2_ros.core.share_dirs", "lwl2_ros.core.robot", "lwl2_ros.core.robot.robot_spec"}
 
 
 # ---------------------------------------------------------------------------------------------------- import cycles

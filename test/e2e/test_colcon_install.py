@@ -34,13 +34,11 @@ def install(tmp_path_factory) -> Path:
 
 
 def sourced(install: Path, command: str) -> list[str]:
-    """`command` in bash after sourcing the workspace, from a folder outside the source tree."""
-    return ["bash", "-c", f"source {install / 'setup.bash'} && cd {install.parent} && exec {command}"]
-
-
-def clean_env() -> dict[str, str]:
-    """The environment without our variables and without the source tree on the path."""
-    return {k: v for k, v in os.environ.items() if not k.startswith(("LWL2_", "AMENT_", "PYTHONPATH"))}
+    """`command` in bash after sourcing the workspace, from a folder outside the source tree, with none of our
+    variables and not the source tree on the path (the ROS domain and DDS profile of the caller stay)."""
+    ours = [name for name in os.environ if name.startswith(("LWL2_", "AMENT_", "PYTHONPATH"))] or ["LWL2_MODELS"]
+    return ["bash", "-c", f"unset {' '.join(ours)}; source {install / 'setup.bash'} && cd {install.parent} && "
+                          f"exec {command}"]
 
 
 def test_the_install_space_has_the_data_and_the_cli_finds_the_robots_there(install):
@@ -52,7 +50,7 @@ def test_the_install_space_has_the_data_and_the_cli_finds_the_robots_there(insta
     for command in (f"{lwl2} robots theo coman", f"{lwl2} check --robot theo",
                     "python -c 'import lwl2_ros, lwl2_ros.core.robot.robot_spec as r; "
                     "print(lwl2_ros.__file__); print(r.available_robots())'"):
-        done = subprocess.run(sourced(install, command), env=clean_env(), capture_output=True, text=True,
+        done = subprocess.run(sourced(install, command), capture_output=True, text=True,
                               timeout=180, check=False)
         assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     assert str(install) in done.stdout.splitlines()[0], "imported the source tree, not the install space"
@@ -95,14 +93,14 @@ def test_every_console_script_starts_from_the_install_space_with_ros_args(instal
         since = time.time()
         for node in (*CHAIN, "relay", "recorder"):
             process_group.start(node, sourced(install, f"{scripts / node} --ros-args --params-file {config} "
-                                                       f"{extra.get(node, '')}"), env=clean_env())
+                                                       f"{extra.get(node, '')}"))
         wait_until_up(process_group, observer, {f"lwl2_ros/{n}" for n in CHAIN}, {"relay", "recorder"}, since)
         stopped_cleanly(process_group)
         process_group.children.clear()
         since = time.time()
         suite = CHAIN[:-1]
         process_group.start("suite", sourced(install, f"{scripts / 'suite'} --nodes {','.join(suite)} --ros-args "
-                                                      f"--params-file {config}"), env=clean_env())
+                                                      f"--params-file {config}"))
         wait_until_up(process_group, observer, {f"lwl2_ros/{n}" for n in suite}, set(suite), since)
         stopped_cleanly(process_group)
     finally:
