@@ -221,7 +221,7 @@ def run(args: argparse.Namespace) -> int:
 
     from .fault_catalogue import catalogue, select
     from .main import print_json
-    from .speed_ref import speed_ref_us
+    from .speed_ref import SpeedRef, speed_ref_us
 
     out = console()
     if args.list:
@@ -275,6 +275,7 @@ def run(args: argparse.Namespace) -> int:
               f"{_fmt(payload['estop_max_s'])} s (period {payload['control_period_s']:g} s); speed ×"
               f"{_fmt(payload['max_velocity_ratio_10ms'])} (10 ms), ×{_fmt(payload['max_velocity_ratio_50ms'])} "
               f"(50 ms); campaign {campaign_s:.0f} s, judge {judge_s:.0f} s; logs {log_root}")
+    out.print(SpeedRef(speed[0], speed[-1]).line())
     if args.json:
         print_json(payload)
     return 0
@@ -332,6 +333,7 @@ def _rss_mb(pid: int) -> float | None:
 def _soak(args, campaign: Campaign, out, speed, started, log_root) -> int:
     from .fault_catalogue import Fault, Outcome
     from .main import print_json
+    from .speed_ref import SpeedRef, speed_ref_us
 
     rate = args.rate or 240.0
     minutes = float(args.soak)
@@ -387,7 +389,8 @@ def _soak(args, campaign: Campaign, out, speed, started, log_root) -> int:
         table.add_row(n["node"], f"{n['rss_first_min_mb']:.1f}", f"{n['rss_end_mb']:.1f}", f"{n['growth_mb']:+.1f}")
     out.print(table)
     _print_table(out, results, "soak")
-    speed.append(__import__("lwl2_ros.cli.speed_ref", fromlist=["x"]).speed_ref_us())
+    speed.append(speed_ref_us())
+    out.print(SpeedRef(speed[0], speed[-1]).line())
     payload = _payload(args, results, recs, judge, rate, log_root, campaign_s, 0.0, started, speed)
     payload["soak"] = {"minutes": minutes, "rate_hz": rate, "nodes": nodes, **results[0]["details"],
                        "rss_series": {n: s for n, s in samples.items()}}

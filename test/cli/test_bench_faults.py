@@ -21,6 +21,7 @@ def test_bench_faults_subset(tmp_path):
     proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=540, env=env)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     data = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert "speed reference: sum(range(1000))" in proc.stdout  # printed beside the table, as every bench does
     for key in ("unsafe_total", "crashes_total", "judged", "estop_max_s", "control_period_s",
                 "max_velocity_ratio_10ms", "max_velocity_ratio_50ms", "speed_ref_us"):
         assert isinstance(data[key], NUM) and not isinstance(data[key], bool), key
@@ -64,6 +65,7 @@ def test_bench_faults_soak(tmp_path):
     proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=400, env=env)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     data = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert "speed reference: sum(range(1000))" in proc.stdout
     soak = data["soak"]
     nodes = {n["node"]: n for n in soak["nodes"]}
     assert set(nodes) == {"retargeter", "transition_planner", "collision_guard", "pybullet_sim", "robot_driver"}
