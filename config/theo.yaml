@@ -12,7 +12,7 @@ mocap_player:
     # PoseArray topic to replay from a bag (read-only)
     bag_topic: "/mocap/skeleton"
     # output topic (geometry_msgs/PoseArray) (read-only)
-    topic: "/mocap/skeleton"
+    topic: "mocap/skeleton"
     # playback speed factor (2.0 = twice as fast)
     rate: 1.0
     # start again at the end

@@ -141,6 +141,7 @@ class CollisionGuard(Node):
         self._times: list[float] = []
         self.verdict_path = "python" if self.verdict.spheres is not None else (
             "native" if self.models.checker.native is not None else "python")
+        self.states_topic = self.resolve_topic_name(STATES)  # (for messages)
         self.pub = self.create_publisher(JointState, COMMANDS, STREAM_QOS)
         self.hold_pub = self.create_publisher(JointState, GUARD_HOLD, STREAM_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, CAPSULES, MARKER_QOS)
@@ -164,7 +165,7 @@ class CollisionGuard(Node):
         try:
             self.measured, _ = self.joints.read(msg, allow_extra=True)
         except NodeInputError as err:
-            self.report.problem("bad_state", f"{STATES}: {err}: ignored")
+            self.report.problem("bad_state", f"{self.states_topic}: {err}: ignored")
 
     def _on_estop(self, latched: bool) -> None:
         """The e-stop latch closed (nothing that waits goes out; a fresh hold every period) or was re-armed. The
@@ -296,13 +297,14 @@ class CollisionGuard(Node):
         if self.gate.q is None:  # the first command: against the robot's own pose
             if self.measured is None:
                 if self.params["require_joint_states"]:
-                    self._reject("no_state", f"no {STATES} yet: cannot check the first command", stamp=stamp)
+                    self._reject("no_state", f"no {self.states_topic} yet: cannot check the first command", stamp=stamp)
                     return None
             else:
                 tol = self.vmax * self.period + self.params["start_tolerance_rad"] + STEP_TOLERANCE
                 far = np.flatnonzero(~(np.abs(q - self.measured) <= tol))
                 reasons += [Reason(Refusal.START_JUMP, f"start jump: {self.joints.names[i]} is "
-                                   f"{abs(q[i] - self.measured[i]):.3f} rad from {STATES} (max {tol[i]:.3f})")
+                                   f"{abs(q[i] - self.measured[i]):.3f} rad from {self.states_topic} "
+                                   f"(max {tol[i]:.3f})")
                             for i in far]
         if v is not None:  # (floats: cheaper than a few numpy calls per command; NaN is refused)
             reasons += [Reason(Refusal.VELOCITY, f"velocity limit: {self.joints.names[i]} velocity {x:.3f} rad/s "

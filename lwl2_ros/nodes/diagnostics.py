@@ -27,7 +27,7 @@ class Reporter:
         from lwl2_ros.core import native
 
         self.node, self.hardware_id, self.throttle_s = node, hardware_id, throttle_s
-        self.name = f"lwl2_ros/{node.get_name()}"
+        self.name = f"lwl2_ros{node.get_fully_qualified_name()}"  # lwl2_ros/<node> in the root namespace
         self.verdict_path = native.verdict_path()  # raises NativeError (an Lwl2Error) naming the fix
         node.get_logger().info(native.verdict_path_note())
         self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, DIAG_QOS)

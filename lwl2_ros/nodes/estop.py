@@ -1,19 +1,27 @@
 """The e-stop latch of every node that moves the robot (transition_planner, collision_guard, robot_driver,
 pybullet_sim): one rule, however the e-stop is sent.
 
-Stopping:
-- `/lwl2/estop` (std_msgs/Bool) `true`, from a publisher of any QoS: it is subscribed twice, reliable+volatile
-  and best_effort+volatile (depth 10). A volatile reader matches volatile and transient-local writers, a
-  best-effort reader matches best-effort writers, so `ros2 topic pub`, a latched publisher and a best-effort
-  one all reach it. `true` latches and marks the e-stop *asserted*; `false` only marks it released.
-- the service `~/estop` (std_srvs/srv/Trigger, e.g. `/collision_guard/estop`): latches like the topic.
-- `/lwl2/estop_state` `true` from another node: every latch publishes its state there (std_msgs/Bool,
-  reliable, transient local, depth 1) at start and on every change and listens to it, so a node started
-  after an e-stop latches too. `false` there never clears a latch.
+The names are relative (`topics.py`): in namespace `/theo_a` the node listens to `/theo_a/lwl2/estop` and so on;
+in the root namespace they are `/lwl2/estop`, `/lwl2/rearm`, `/lwl2/estop_state`. Messages and reports name the
+resolved topics.
 
-Restarting, only by an explicit re-arm: `/lwl2/rearm` (std_msgs/Empty, subscribed the same two ways) or
-the service `~/rearm` (Trigger), which re-arms this node and publishes `/lwl2/rearm` so the others re-arm too.
-A re-arm is refused, with the reason, while the e-stop is asserted (the last `/lwl2/estop` was `true`).
+Stopping:
+- `lwl2/estop` (std_msgs/Bool, this robot's) or `/lwl2/estop_all` (global: every node of every namespace) `true`,
+  from a publisher of any QoS: each is subscribed twice, reliable+volatile and best_effort+volatile (depth 10).
+  A volatile reader matches volatile and transient-local writers, a best-effort reader matches best-effort
+  writers, so `ros2 topic pub`, a latched publisher and a best-effort one all reach it. `true` latches and marks
+  that topic's e-stop *asserted*; `false` only marks it released. The two are independent: either latches.
+- the service `~/estop` (std_srvs/srv/Trigger, e.g. `/collision_guard/estop`): latches like the topic.
+- `lwl2/estop_state` `true` from another node of the namespace: every latch publishes its state there
+  (std_msgs/Bool, reliable, transient local, depth 1) at start and on every change and listens to it, so a node
+  started after an e-stop (either one) latches too. `false` there never clears a latch. (A chain started in
+  another namespace after a global e-stop has no such state to latch on: send `/lwl2/estop_all` again, as
+  `ros2 topic pub` does every second.)
+
+Restarting, only by an explicit re-arm, per namespace (there is no global re-arm): `lwl2/rearm` (std_msgs/Empty,
+subscribed the same two ways) or the service `~/rearm` (Trigger), which re-arms this node and publishes
+`lwl2/rearm` so the others of its namespace re-arm too. A re-arm is refused, with the reason, while an e-stop is
+asserted (the last `lwl2/estop` or the last `/lwl2/estop_all` was `true`).
 Release alone never restarts motion, and after a re-arm each node waits for new input.
 
 A reliable writer reaches both subscriptions: each message is then handled twice, which changes nothing
@@ -37,7 +45,7 @@ from std_msgs.msg import Bool, Empty
 from std_srvs.srv import Trigger
 
 from .diagnostics import OK, WARN, Reporter
-from .topics import ESTOP, ESTOP_STATE, LATCHED_QOS, REARM
+from .topics import ESTOP, ESTOP_ALL, ESTOP_STATE, LATCHED_QOS, REARM
 
 COMMAND_QOS = (
     QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
@@ -45,25 +53,28 @@ COMMAND_QOS = (
     QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
                durability=DurabilityPolicy.VOLATILE),
 )
-"""The two subscriptions of `/lwl2/estop` and `/lwl2/rearm`: together they match a writer of any QoS."""
+"""The two subscriptions of each e-stop topic and of the re-arm: together they match a writer of any QoS."""
 STATE_QOS = LATCHED_QOS
-"""`/lwl2/estop_state` writers: reliable, transient local, depth 1 (each node's latest state)."""
+"""`lwl2/estop_state` writers: reliable, transient local, depth 1 (each node's latest state)."""
 STATE_READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=16, reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
-"""`/lwl2/estop_state` reader: room for the latest state of every node that a late joiner receives at once."""
+"""`lwl2/estop_state` reader: room for the latest state of every node that a late joiner receives at once."""
 
 
 class EstopLatch:
     """One node's e-stop latch: subscriptions, services, the shared state topic, reports.
 
     `on_change(True)` runs when the latch closes (the node stops at once), `on_change(False)` after a re-arm
-    (the node waits for new input). `latched`: the latch; `asserted`: the last `/lwl2/estop` was true.
+    (the node waits for new input). `latched`: the latch; `asserted`: the last message on either e-stop topic
+    was true (`asserted_on` says which: resolved names).
     """
 
     def __init__(self, node: Node, report: Reporter, on_change: Callable[[bool], None]):
         self.node, self.report, self.on_change = node, report, on_change
         self.latched = False
-        self.asserted = False
+        self.estop_topic, self.estop_all_topic = node.resolve_topic_name(ESTOP), node.resolve_topic_name(ESTOP_ALL)
+        self.rearm_topic, self.state_topic = node.resolve_topic_name(REARM), node.resolve_topic_name(ESTOP_STATE)
+        self._asserted = {self.estop_topic: False, self.estop_all_topic: False}
         self.why = ""  # what latched it last
         self.latches = self.rearms = self.refused = 0
         self._echoes: list[bool] = []  # states this node published that have not come back to it yet
@@ -74,12 +85,23 @@ class EstopLatch:
             # mismatch is expected: no warning for it
             quiet = (SubscriptionEventCallbacks(incompatible_qos=lambda event: None)
                      if qos.reliability == ReliabilityPolicy.RELIABLE else None)
-            node.create_subscription(Bool, ESTOP, self._on_estop, qos, event_callbacks=quiet)
+            for name, topic in ((ESTOP, self.estop_topic), (ESTOP_ALL, self.estop_all_topic)):
+                node.create_subscription(Bool, name, self._estop_reader(topic), qos, event_callbacks=quiet)
             node.create_subscription(Empty, REARM, self._on_rearm, qos, event_callbacks=quiet)
         node.create_subscription(Bool, ESTOP_STATE, self._on_state, STATE_READER_QOS)
         node.create_service(Trigger, "~/estop", self._serve_estop)
         node.create_service(Trigger, "~/rearm", self._serve_rearm)
         self._publish_state()
+
+    @property
+    def asserted(self) -> bool:
+        """The last message on `lwl2/estop` or on `/lwl2/estop_all` was true."""
+        return any(self._asserted.values())
+
+    @property
+    def asserted_on(self) -> list[str]:
+        """The e-stop topics whose last message was true."""
+        return [topic for topic, on in self._asserted.items() if on]
 
     # ------------------------------------------------------------------ the latch
     def latch(self, why: str) -> bool:
@@ -96,11 +118,12 @@ class EstopLatch:
         return True
 
     def rearm(self, why: str) -> tuple[bool, str]:
-        """Open the latch unless the e-stop is asserted; (done, what happened)."""
+        """Open the latch unless an e-stop is asserted; (done, what happened)."""
         if self.asserted:
             self.refused += 1
-            message = (f"re-arm ({why}) refused: the e-stop is still asserted (the last {ESTOP} was true); "
-                       f"publish false on {ESTOP} first")
+            on = " and ".join(self.asserted_on)
+            message = (f"re-arm ({why}) refused: the e-stop is still asserted (the last {on} was true); "
+                       f"publish false on {on} first")
             self.report.problem("rearm", message)
             return False, message
         if not self.latched:
@@ -118,19 +141,26 @@ class EstopLatch:
         self.state_pub.publish(Bool(data=self.latched))
 
     # ------------------------------------------------------------------ inputs
-    def _on_estop(self, msg: Bool) -> None:
+    def _estop_reader(self, topic: str) -> Callable[[Bool], None]:
+        def on_estop(msg: Bool) -> None:
+            self._on_estop(topic, msg)
+        return on_estop
+
+    def _on_estop(self, topic: str, msg: Bool) -> None:
         if msg.data:
-            self.asserted = True
-            self.latch(f"{ESTOP} true")
-        elif self.asserted:
-            self.asserted = False
+            self._asserted[topic] = True
+            self.latch(f"{topic} true")
+        elif self._asserted[topic]:
+            self._asserted[topic] = False
             if self.latched:
-                self.node.get_logger().info(f"e-stop released: still holding until a re-arm ({REARM} or "
-                                            f"~/rearm)")
-                self.report.status(WARN, "e-stop released: holding until a re-arm", {"estop": True})
+                still = f"; still asserted on {' and '.join(self.asserted_on)}" if self.asserted else ""
+                self.node.get_logger().info(f"e-stop released on {topic}{still}: still holding until a re-arm "
+                                            f"({self.rearm_topic} or ~/rearm)")
+                self.report.status(WARN, f"e-stop released on {topic}{still}: holding until a re-arm",
+                                   {"estop": True})
 
     def _on_rearm(self, msg: Empty) -> None:
-        self.rearm(REARM)
+        self.rearm(self.rearm_topic)
 
     def _on_state(self, msg: Bool) -> None:
         value = bool(msg.data)
@@ -139,7 +169,7 @@ class EstopLatch:
             return
         if not value or self.latched:
             return
-        self.latch(f"another node's e-stop on {ESTOP_STATE}")
+        self.latch(f"another node's e-stop on {self.state_topic}")
 
     def _serve_estop(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         done = self.latch("service ~/estop")
@@ -151,6 +181,6 @@ class EstopLatch:
         done, message = self.rearm("service ~/rearm")
         if done:
             self.rearm_pub.publish(Empty())
-            message += f"; {REARM} sent to the other nodes"
+            message += f"; {self.rearm_topic} sent to the other nodes"
         response.success, response.message = done, message
         return response

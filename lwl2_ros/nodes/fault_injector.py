@@ -48,13 +48,13 @@ from .topics import (
     PIPELINE_QOS,
     PLANNED,
     PLANNED_QOS,
+    REARM,
     SKELETON,
     SKELETON_INFO,
     STREAM_QOS,
     TARGET,
 )
 
-REARM = "/lwl2/rearm"
 VOLATILE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
 BEST_EFFORT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -324,7 +324,7 @@ class FaultInjector(Node):
     def _service(self, node: str, name: str, kind):
         key = (node, name)
         if key not in self._svc_clients:
-            self._svc_clients[key] = self.create_client(kind, f"/{node}/{name}")
+            self._svc_clients[key] = self.create_client(kind, f"{node}/{name}")  # (in this node's namespace)
         return self._svc_clients[key]
 
     def _call_all(self, name: str, nodes: list[str], kind, request_of) -> tuple[int, dict]:

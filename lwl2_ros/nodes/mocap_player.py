@@ -40,7 +40,7 @@ from .errors import NodeConfigError, NodeInputError
 from .messages import pose_array, steady_clock, to_stamp
 from .params import Param, Params, diagnostics_period_param
 from .spin import spin_nodes
-from .topics import CLOCK, LATCHED_QOS, PIPELINE_QOS, RECORDER_STATUS, SKELETON, STREAM_QOS
+from .topics import BAG_SKELETON, CLOCK, LATCHED_QOS, PIPELINE_QOS, RECORDER_STATUS, SKELETON, STREAM_QOS
 
 DEFAULT_SOURCE = "humanoid3d_punch"
 def is_bag(path: str) -> bool:
@@ -120,7 +120,7 @@ class MocapPlayer(Node):
             self.clip = skel
             from lwl2_ros.io.bags import skeleton_info
 
-            self.info_pub.publish(String(data=json.dumps(skeleton_info(skel, p["topic"], p["frame_id"]))))
+            self.info_pub.publish(String(data=json.dumps(skeleton_info(skel, self.pub.topic_name, p["frame_id"]))))
         self.get_logger().info(f"{self.kind} {src}: {self.n_frames} frames"
                                + (f" at {self.fps:.1f} fps" if self.fps else ""))
 
@@ -179,7 +179,7 @@ class MocapPlayer(Node):
                 return
             self.report.problem("subscribers", f"only {self.pub.get_subscription_count()} of {want} subscribers "
                                 f"after {p['wait_timeout_s']} s: playing anyway")
-        recorded = set(p["wait_for_recorder"])
+        recorded = {self.resolve_topic_name(t) for t in p["wait_for_recorder"]}  # (the recorder says resolved names)
         if recorded and not self._wait_until(
                 lambda: not recorded - self.recorded,
                 lambda: f"waiting for the recorder to match {sorted(recorded - self.recorded)}", deadline):
@@ -276,7 +276,7 @@ def _names_check(value: list[str]) -> str | None:
 PARAMETERS: tuple[Param, ...] = (
     Param("source", DEFAULT_SOURCE, "skeleton bag (folder/.mcap/.db3), BVH or DeepMimic file, or DeepMimic "
           "clip name", check=_source_check, read_only=True),
-    Param("bag_topic", SKELETON, "PoseArray topic to replay from a bag", read_only=True),
+    Param("bag_topic", BAG_SKELETON, "PoseArray topic to replay from a bag", read_only=True),
     Param("topic", SKELETON, "output topic (geometry_msgs/PoseArray)", read_only=True),
     Param("rate", 1.0, "playback speed factor (2.0 = twice as fast)", low=0.01, high=100.0),
     Param("loop", True, "start again at the end"),

@@ -1,16 +1,18 @@
 """recorder: writes topics to a rosbag2 bag (the `rosbags` writer; the PyPI ROS wheels have no rosbag2).
 
 Parameters `topics` and `types` (same length, `pkg/msg/Type`) name what to record; `output` is the bag
-folder to create (it must not exist). Messages are taken as CDR bytes (raw subscriptions, no
-deserialisation) and stamped with their receive time. Latched topics (`/robot_description`,
-`/lwl2/estop_state`, `*_info`) are subscribed transient local, so their last message is recorded too;
-`/lwl2/estop` is an ordinary (volatile) stream, so the e-stops of volatile publishers are recorded as well.
+folder to create (it must not exist). Names are resolved in the node's namespace (the defaults are relative:
+in `/theo_a` they record `/theo_a/joint_commands`, ...) and the bag holds the fully qualified names. Messages are
+taken as CDR bytes (raw subscriptions, no deserialisation) and stamped with their receive time. Latched topics
+(`robot_description`, `lwl2/estop_state`, `*_info`) are subscribed transient local, so their last message is
+recorded too; `lwl2/estop` is an ordinary (volatile) stream, so the e-stops of volatile publishers are recorded
+as well.
 The bag is closed on shutdown (SIGINT), which writes its metadata.yaml.
 
 Discovery is two-sided: a publisher can count the recorder as matched before the recorder's own
 subscription has matched the publisher, and the messages in between are lost to the recording. The
-recorder therefore says on `/lwl2/recorder/status` (std_msgs/String, latched, JSON `{"output": ...,
-"matched": [topics with a publisher matched on its side]}`) which topics it really receives, and
+recorder therefore says on `lwl2/recorder/status` (std_msgs/String, latched, JSON `{"output": ...,
+"matched": [resolved topics with a publisher matched on its side]}`) which topics it really receives, and
 `mocap_player` (parameter `wait_for_recorder`) waits for that before its first frame.
 """
 
@@ -50,8 +52,9 @@ DEEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=R
 """Streams: reliable like the publishers, with a deep reader queue so a busy recorder loses nothing."""
 
 
-def _latched(topic: str) -> bool:
-    return topic in LATCHED or topic.endswith("_info")
+def _latched(topic: str, latched: set[str]) -> bool:
+    """`topic` (resolved) is one of the resolved `latched` names or an `*_info` topic."""
+    return topic in latched or topic.endswith("_info")
 
 
 class Recorder(Node):
@@ -70,23 +73,25 @@ class Recorder(Node):
             raise NodeConfigError("recorder: parameter output (the bag folder) is required")
         from lwl2_ros.io.bags import BagError, BagRecorder
 
+        latched = {self.resolve_topic_name(t) for t in LATCHED}
+        topics = [self.resolve_topic_name(t) for t in p["topics"]]
         try:
             bag = BagRecorder(p["output"], p["storage"]).open()
             self.bag: BagRecorder | None = bag  # None once closed
-            for topic, msgtype in zip(p["topics"], p["types"]):
-                bag.add_topic(topic, msgtype, latched=_latched(topic))
+            for topic, msgtype in zip(topics, p["types"]):
+                bag.add_topic(topic, msgtype, latched=_latched(topic, latched))
         except BagError as err:
             raise NodeConfigError(f"recorder: {err}") from None
-        self.counts = {t: 0 for t in p["topics"]}
+        self.counts = {t: 0 for t in topics}
         self.subscriptions_by_topic = {
             topic: self.create_subscription(message_class(msgtype), topic, self._writer(topic),
-                                            LATCHED_QOS if _latched(topic) else DEEP_QOS, raw=True)
-            for topic, msgtype in zip(p["topics"], p["types"])}
+                                            LATCHED_QOS if _latched(topic, latched) else DEEP_QOS, raw=True)
+            for topic, msgtype in zip(topics, p["types"])}
         self.status_pub = self.create_publisher(String, RECORDER_STATUS, LATCHED_QOS)
         self.matched: list[str] | None = None
         self._publish_status()
         self.create_timer(0.1, self._publish_status, clock=steady_clock())
-        self.get_logger().info(f"recording {', '.join(p['topics'])} to {p['output']}")
+        self.get_logger().info(f"recording {', '.join(topics)} to {p['output']}")
 
     def _publish_status(self) -> None:
         """The topics whose publishers this recorder's subscriptions have matched, when that changes."""

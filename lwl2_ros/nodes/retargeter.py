@@ -221,8 +221,8 @@ class Retargeter(Node):
             if not isinstance(info, dict) or not isinstance(info.get("joints"), list):
                 raise ValueError("no 'joints' list")
         except (ValueError, TypeError) as err:
-            self.report.problem("skeleton_info", f"ignored a {SKELETON_INFO} message that is not skeleton info "
-                                f"JSON: {err}")
+            self.report.problem("skeleton_info", f"ignored a {self.resolve_topic_name(SKELETON_INFO)} message that is "
+                                f"not skeleton info JSON: {err}")
             return
         self.info = info
         self._remap()

@@ -186,7 +186,7 @@ class RobotDriver(Node):
         self.verdict_path = "native" if self.models.checker.native is not None else "python"
         self.pub = self.create_publisher(OUTPUT_TYPES[p["output_type"]], p["output_topic"], STREAM_QOS)
         self.state_pub = None
-        if p["state_topic"] != STATES:
+        if not p["state_topic"] or self.resolve_topic_name(p["state_topic"]) != self.resolve_topic_name(STATES):
             self.state_pub = self.create_publisher(JointState, STATES, STREAM_QOS)
         if p["state_topic"]:
             self.create_subscription(JointState, p["state_topic"], self._on_hw_state, STREAM_QOS)
@@ -203,8 +203,9 @@ class RobotDriver(Node):
         self.create_timer(self.period, self._tick, clock=self._steady)
         self.create_timer(p["diagnostics_period_s"], self._diagnose, clock=self._steady)
         loop = ("OPEN LOOP (no measured states: the robot is assumed to stand at start_pose)" if self.open_loop
-                else f"closed loop on {p['state_topic']}")
-        self.get_logger().info(f"{kin.spec.name}: {COMMANDS} → {p['output_topic']} ({p['output_type']}), {loop}, "
+                else f"closed loop on {self.resolve_topic_name(p['state_topic'])}")
+        self.get_logger().info(f"{kin.spec.name}: {self.resolve_topic_name(COMMANDS)} → {self.pub.topic_name} "
+                               f"({p['output_type']}), {loop}, "
                                f"verdict path {self.verdict_path}")
         if self.open_loop:
             assert self.assumed is not None  # open loop: set above

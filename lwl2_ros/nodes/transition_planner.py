@@ -194,6 +194,7 @@ class TransitionPlanner(Node):
         self._now = time.monotonic  # the clock of the command timing (a test can step it)
         self._wall_clock = not _ros_time_is_active(self)  # the node clock is the system clock (no
         # use_sim_time): the stamp check reads time.time_ns(), ~30 times cheaper than a ROS clock call
+        self.states_topic = self.resolve_topic_name(STATES)  # (for messages)
         self.pub = self.create_publisher(JointState, PLANNED, PLANNED_QOS)
         self.create_subscription(JointState, TARGET, self._on_target, PIPELINE_QOS, raw=True)
         self._states_sub: Subscription | None = self.create_subscription(JointState, STATES, self._on_state,
@@ -213,7 +214,7 @@ class TransitionPlanner(Node):
         try:
             q, _ = self.joints.read(msg, allow_extra=True)
         except NodeInputError as err:
-            self.report.problem("bad_state", f"{STATES}: {err}: ignored")
+            self.report.problem("bad_state", f"{self.states_topic}: {err}: ignored")
             return
         self.measured = q
         if self.estop:
@@ -274,7 +275,7 @@ class TransitionPlanner(Node):
         """One target, as the serialized JointState of the raw subscription."""
         t0 = time.perf_counter()
         if self.stream is None:
-            self.report.problem("not_started", f"no usable {STATES} yet: target ignored")
+            self.report.problem("not_started", f"no usable {self.states_topic} yet: target ignored")
             return
         if self.estop:
             self.report.problem("estop", "e-stop is active: target ignored", level=OK)
@@ -356,7 +357,8 @@ class TransitionPlanner(Node):
         clipped = kin.clip(q)
         if not (np.all(np.abs(clipped - q) <= self.params["start_tolerance_rad"])
                 and self.models.checker.is_feasible(clipped)):
-            self.report.problem("start_pose", f"{STATES} during the e-stop are not a safe pose: not holding there",
+            self.report.problem("start_pose",
+                                f"{self.states_topic} during the e-stop are not a safe pose: not holding there",
                                 level=ERROR)
             return
         self._estop_state = clipped
@@ -371,7 +373,7 @@ class TransitionPlanner(Node):
         if self._estop_hold is not None:
             return self._estop_hold.copy(), "the command the collision guard held"
         if self._estop_state is not None:
-            return self._estop_state.copy(), STATES
+            return self._estop_state.copy(), self.states_topic
         stream, _ = self._streams()
         return stream.q.copy(), "the last command"
 
@@ -385,7 +387,7 @@ class TransitionPlanner(Node):
         try:
             q, _ = self.joints.read(msg)
         except NodeInputError as err:
-            self.report.problem("bad_guard_hold", f"{GUARD_HOLD}: {err}: ignored")
+            self.report.problem("bad_guard_hold", f"{self.resolve_topic_name(GUARD_HOLD)}: {err}: ignored")
             return
         if self.estop:
             self._estop_hold = q
@@ -528,7 +530,7 @@ class TransitionPlanner(Node):
             ms = np.array(times) * 1e3
             values.update({"step_p50_ms": float(np.median(ms)), "step_max_ms": float(ms.max())})
         if self.stream is None:
-            self.report.status(WARN, f"waiting for a safe pose on {STATES}", values)
+            self.report.status(WARN, f"waiting for a safe pose on {self.states_topic}", values)
             return
         stream, last_sent = self._active(), self.last_sent
         assert last_sent is not None  # set with the streams (`_start`)
