@@ -119,23 +119,69 @@ def param_value(value: object) -> str:
 ParamsFiles = Path | str | Sequence[Path | str] | None
 
 
-def write_params_file(path: Path | str, per_node: Mapping[str, Mapping[str, object]]) -> Path:
-    """A ROS params file (`node: ros__parameters: {...}`) of per-node values; returns its path."""
+def check_namespace(namespace: str | None) -> str:
+    """A ROS namespace, fully qualified: None, "" and "/" are the root "/", "theo_a" is "/theo_a"; ProcessError
+    for a name ROS refuses (tokens of letters, digits and '_', not starting with a digit)."""
+    ns = "/" + (namespace or "").strip("/")
+    if ns != "/" and not re.fullmatch(r"(/[A-Za-z_][A-Za-z0-9_]*)+", ns):
+        raise ProcessError(f"bad ROS namespace {namespace!r}: tokens of letters, digits and '_' (not starting with "
+                           f"a digit), separated by '/', e.g. /theo_a")
+    return ns
+
+
+def namespaced(name: str, namespace: str | None = "/") -> str:
+    """The fully qualified name of topic `name` in `namespace`, as rcl expands it (without `~` or remapping):
+    `namespaced("joint_commands", "/theo_a")` is `/theo_a/joint_commands`; absolute names stay as they are."""
+    if name.startswith("/"):
+        return name
+    return f"{check_namespace(namespace).rstrip('/')}/{name}"
+
+
+def node_key(node: str, namespace: str | None = "/") -> str:
+    """The key of node `node` in a params file: `node` in the root namespace, `/ns/node` in another (a plain key
+    only reaches nodes of the root namespace)."""
+    ns = check_namespace(namespace)
+    return node if ns == "/" or node.startswith("/") else f"{ns}/{node}"
+
+
+def write_params_file(path: Path | str, per_node: Mapping[str, Mapping[str, object]],
+                      namespace: str | None = "/") -> Path:
+    """A ROS params file (`node: ros__parameters: {...}`, keys `/ns/node` in a namespace) of per-node values;
+    returns its path."""
     import yaml
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    doc = {node: {"ros__parameters": {k: (list(v) if isinstance(v, tuple) else v) for k, v in values.items()}}
+    doc = {node_key(node, namespace): {"ros__parameters": {k: (list(v) if isinstance(v, tuple) else v)
+                                                           for k, v in values.items()}}
            for node, values in per_node.items() if values}
     path.write_text(yaml.safe_dump(doc, sort_keys=False) if doc else "{}\n")
     return path
 
 
+def namespaced_params_file(source: Path | str, namespace: str | None, folder: Path | str) -> Path:
+    """`source` itself in the root namespace; in another, a copy in `folder` whose plain node keys are `/ns/node`
+    (keys that are already absolute or wildcards stay), so its values reach the nodes there."""
+    import yaml
+
+    ns = check_namespace(namespace)
+    if ns == "/":
+        return Path(source)
+    doc = yaml.safe_load(Path(source).read_text()) or {}
+    if not isinstance(doc, dict):
+        raise ProcessError(f"{source}: not a ROS params file (a mapping of node names)")
+    out = Path(folder) / f"{Path(source).stem}{ns.replace('/', '.')}.yaml"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(yaml.safe_dump({node_key(str(k), ns): v for k, v in doc.items()}, sort_keys=False))
+    return out
+
+
 def node_argv(node: str, params: Mapping[str, object] | None = None, params_file: ParamsFiles = None,
               node_name: str | None = None, remaps: Mapping[str, str] | None = None,
-              python: str | None = None, args: Sequence[str] = ()) -> list[str]:
-    """`python -m lwl2_ros.nodes.<node> --ros-args [--params-file F]... [-r __node:=N] [-r a:=b] [-p k:=v]...`
-    (later params files override earlier ones, `-p` overrides them all); `args` go before `--ros-args`."""
+              python: str | None = None, args: Sequence[str] = (), namespace: str | None = None) -> list[str]:
+    """`python -m lwl2_ros.nodes.<node> --ros-args [--params-file F]... [-r __node:=N] [-r __ns:=NS] [-r a:=b]
+    [-p k:=v]...` (later params files override earlier ones, `-p` overrides them all; `__ns` only outside the root
+    namespace); `args` go before `--ros-args`."""
     if not re.fullmatch(r"[a-z_][a-z0-9_]*", node):
         raise ProcessError(f"node module name must be a Python identifier, got {node!r}")
     argv = [python or sys.executable, "-m", f"lwl2_ros.nodes.{node}", *args, "--ros-args"]
@@ -144,6 +190,9 @@ def node_argv(node: str, params: Mapping[str, object] | None = None, params_file
         argv += ["--params-file", str(f)]
     if node_name:
         argv += ["-r", f"__node:={node_name}"]
+    ns = check_namespace(namespace)
+    if ns != "/":
+        argv += ["-r", f"__ns:={ns}"]
     for a, b in (remaps or {}).items():
         argv += ["-r", f"{a}:={b}"]
     for k, v in (params or {}).items():
@@ -281,9 +330,9 @@ class ProcessGroup:
     def start_node(self, node: str, params: Mapping[str, object] | None = None, *, name: str | None = None,
                    params_file: ParamsFiles = None, node_name: str | None = None,
                    remaps: Mapping[str, str] | None = None, env: Mapping[str, str] | None = None,
-                   args: Sequence[str] = ()) -> Child:
-        """Start `python -m lwl2_ros.nodes.<node> [args] --ros-args ...` (see `node_argv`)."""
-        argv = node_argv(node, params, params_file, node_name, remaps, args=args)
+                   args: Sequence[str] = (), namespace: str | None = None) -> Child:
+        """Start `python -m lwl2_ros.nodes.<node> [args] --ros-args ...` in `namespace` (see `node_argv`)."""
+        argv = node_argv(node, params, params_file, node_name, remaps, args=args, namespace=namespace)
         return self.start(name or node_name or node, argv, env=env)
 
     def restart(self, name: str) -> Child:

@@ -8,6 +8,10 @@ command's choices (`<log dir>/params.yaml`), then from `--param node.name=value`
 the home or temporary folders. Downstream nodes start
 first; the mocap player waits for the retargeter before it plays. It runs until the clip ends (or for
 `--seconds`, looping the clip), or Ctrl-C / SIGTERM, then stops every process: SIGINT, SIGTERM, SIGKILL.
+
+`--namespace /theo_a` starts the whole chain there (`-r __ns:=/theo_a` for every node; the params files' node
+keys become `/theo_a/<node>`): its topics are `/theo_a/joint_commands`, ..., its e-stop `/theo_a/lwl2/estop`
+(and the global `/lwl2/estop_all`), its services `/theo_a/<node>/estop`; the recording holds those names.
 """
 
 from __future__ import annotations
@@ -28,7 +32,8 @@ ROBOT_NODES = ("retargeter", "transition_planner", "collision_guard", "pybullet_
 DEFAULT_SOURCE = "humanoid3d_punch"
 DEFAULT_OUT = Path("lwl2_out") / "puppeteer"
 SIM_HARDWARE = "sim_hardware"  # the node name of the pybullet_sim process that stands in for the robot
-SIM_HARDWARE_TOPICS = {"output_topic": "/sim_hardware/joint_command", "state_topic": "/sim_hardware/joint_states"}
+SIM_HARDWARE_TOPICS = {"output_topic": "sim_hardware/joint_command", "state_topic": "sim_hardware/joint_states"}
+"""Relative: `/sim_hardware/...` in the root namespace, `/theo_a/sim_hardware/...` in `/theo_a`."""
 READY = {  # the log line each node writes once it is built (the planner's: once it has /joint_states)
     "recorder": r"\[recorder\]: recording",
     SIM_HARDWARE: r"\[sim_hardware\]: .* in PyBullet",
@@ -40,6 +45,19 @@ READY = {  # the log line each node writes once it is built (the planner's: once
 }
 # a planner without a simulated robot may wait for /joint_states from real hardware: its first line counts
 PLANNER_BUILT = r"\[transition_planner\]: robot "
+
+
+def logged_as(pattern: str, namespace: str | None = "/") -> str:
+    """A READY-style pattern (`\\[node\\]: ...`) for a node in `namespace`: rcl names its logger `ns.node`
+    there (`[theo_a.collision_guard]: guarding ...`)."""
+    import re
+
+    from .processes import check_namespace
+
+    ns = check_namespace(namespace)
+    if ns == "/":
+        return pattern
+    return pattern.replace(r"\[", r"\[" + re.escape(ns.strip("/").replace("/", ".") + "."), 1)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -60,6 +78,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "ends, or Ctrl-C)")
     parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: random, printed)")
+    parser.add_argument("--namespace", default="/",
+                        help="ROS namespace of the whole chain, e.g. /theo_a: its topics become "
+                        "/theo_a/joint_commands, ..., its e-stop /theo_a/lwl2/estop (the global /lwl2/estop_all "
+                        "stops every chain); default /")
     parser.add_argument("--in-process", action="store_true", help="run all nodes in one `suite` process")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help=f"output folder of the run: its logs go to <out>/logs (default {DEFAULT_OUT})")
@@ -142,9 +164,9 @@ def chain_parameters(nodes: Sequence[str], robot: str, *, model: Path | str | No
                                     "wait_for_subscribers": sum(n in per for n in ("retargeter", "recorder")),
                                     "wait_timeout_s": 120.0})
         if "recorder" in per:  # the recorder's own side must have matched the chain's streams too
-            streams = {"/mocap/skeleton": "mocap_player", "/lwl2/target": "retargeter",
-                       "/joint_commands": "collision_guard",
-                       "/joint_states": "pybullet_sim" if "pybullet_sim" in per else "robot_driver"}
+            streams = {"mocap/skeleton": "mocap_player", "lwl2/target": "retargeter",  # (relative: the chain's)
+                       "joint_commands": "collision_guard",
+                       "joint_states": "pybullet_sim" if "pybullet_sim" in per else "robot_driver"}
             per["mocap_player"]["wait_for_recorder"] = [t for t, node in streams.items() if node in per]
     if "recorder" in per:
         if record is None:
@@ -157,60 +179,72 @@ def chain_parameters(nodes: Sequence[str], robot: str, *, model: Path | str | No
     return per
 
 
-def node_params_files(robot: str, overrides: Path | None) -> list[Path]:
-    """`config/<robot>.yaml` when present, then the run's own params file."""
-    from .processes import robot_params_file
+def node_params_files(robot: str, overrides: Path | None, namespace: str | None = "/",
+                      folder: Path | None = None) -> list[Path]:
+    """`config/<robot>.yaml` when present, then the run's own params file; in a namespace the config file is a copy
+    in `folder` (default the overrides' folder) keyed `/ns/<node>` (`processes.namespaced_params_file`)."""
+    from .processes import check_namespace, namespaced_params_file, robot_params_file
 
     base = robot_params_file(robot)
+    if base is not None and check_namespace(namespace) != "/":
+        where = folder if folder is not None else (overrides.parent if overrides is not None else None)
+        if where is None:
+            from lwl2_ros.core.errors import ConfigError
+
+            raise ConfigError("a namespaced run needs a folder for its params files")
+        base = namespaced_params_file(base, namespace, where)
     return [p for p in (base, overrides) if p is not None]
 
 
 def start_chain(group, nodes: Sequence[str], per_node: Mapping[str, Mapping[str, object]], robot: str,
-                in_process: bool = False, ready_timeout_s: float = 90.0) -> list[str]:
+                in_process: bool = False, ready_timeout_s: float = 90.0, namespace: str | None = "/") -> list[str]:
     """Start `nodes` in `group`: downstream first, wait until each is ready (its log line), the player last;
     or one `suite` process (plus the recorder). `per_node`: the run's parameters as `chain_parameters` gives
-    them (the player's waits for its subscribers and the recorder included). The process names started.
-    ProcessError when a node dies or is not ready within `ready_timeout_s`."""
-    from .processes import write_params_file
+    them (the player's waits for its subscribers and the recorder included); `namespace`: where every node runs.
+    The process names started. ProcessError when a node dies or is not ready within `ready_timeout_s`."""
+    from .processes import check_namespace, write_params_file
 
+    ns = check_namespace(namespace)
     per_node = {n: dict(v) for n, v in per_node.items()}
     if in_process and "mocap_player" in per_node:
         per_node["mocap_player"].setdefault("start_delay_s", 1.0)  # the planner starts at the first joint states
-    overrides = write_params_file(group.log_dir / "params.yaml", per_node)
-    files = node_params_files(robot, overrides)
+    overrides = write_params_file(group.log_dir / "params.yaml", per_node, ns)
+    files = node_params_files(robot, overrides, ns, group.log_dir)
     ordered = sorted(nodes, key=lambda n: START_ORDER.index(n) if n in START_ORDER else -1)
     names = []
     if SIM_HARDWARE in per_node:  # the robot first: the driver sends nothing before its joint states
         topics = {**SIM_HARDWARE_TOPICS, **per_node.get("robot_driver", {})}
-        group.start_node("pybullet_sim", params_file=files, node_name=SIM_HARDWARE,
-                         remaps={"/joint_commands": str(topics["output_topic"]),
-                                 "/joint_states": str(topics["state_topic"])})
+        group.start_node("pybullet_sim", params_file=files, node_name=SIM_HARDWARE, namespace=ns,
+                         remaps={"joint_commands": str(topics["output_topic"]),  # (relative: in any namespace)
+                                 "joint_states": str(topics["state_topic"])})
         names.append(SIM_HARDWARE)
-        _wait_ready(group, [(SIM_HARDWARE, SIM_HARDWARE)], [SIM_HARDWARE], ready_timeout_s)
+        _wait_ready(group, [(SIM_HARDWARE, SIM_HARDWARE)], [SIM_HARDWARE], ready_timeout_s, ns)
     if in_process:  # the recorder is not one of the suite's nodes: its own process
         if "recorder" in nodes:
-            group.start_node("recorder", params_file=files)
+            group.start_node("recorder", params_file=files, namespace=ns)
             names.append("recorder")
         suite = [n for n in ordered if n != "recorder"]
-        group.start_node("suite", params_file=files, args=["--nodes", ",".join(suite)])
+        group.start_node("suite", params_file=files, args=["--nodes", ",".join(suite)], namespace=ns)
         names.append("suite")
         waits = [(("suite" if n != "recorder" else n), n) for n in ordered if n != "mocap_player"]
     else:
         waits = []
         for node in ordered:
             if node == "mocap_player":
-                _wait_ready(group, waits, nodes, ready_timeout_s)
+                _wait_ready(group, waits, nodes, ready_timeout_s, ns)
                 waits = []
-            group.start_node(node, params_file=files)
+            group.start_node(node, params_file=files, namespace=ns)
             names.append(node)
             if node != "mocap_player":
                 waits.append((node, node))
-    _wait_ready(group, waits, nodes, ready_timeout_s)
+    _wait_ready(group, waits, nodes, ready_timeout_s, ns)
     return names
 
 
-def _wait_ready(group, waits: Sequence[tuple[str, str]], nodes: Sequence[str], timeout_s: float) -> None:
-    """Wait for each (process, node) readiness line; raise ProcessError naming the ones that never came."""
+def _wait_ready(group, waits: Sequence[tuple[str, str]], nodes: Sequence[str], timeout_s: float,
+                namespace: str = "/") -> None:
+    """Wait for each (process, node) readiness line (as logged in `namespace`); raise ProcessError naming the ones
+    that never came."""
     from .processes import ProcessError
 
     deadline = time.monotonic() + timeout_s
@@ -220,7 +254,7 @@ def _wait_ready(group, waits: Sequence[tuple[str, str]], nodes: Sequence[str], t
             pattern = PLANNER_BUILT
         if pattern is None:
             continue
-        if not group.wait_for_log(process, pattern, max(0.0, deadline - time.monotonic())):
+        if not group.wait_for_log(process, logged_as(pattern, namespace), max(0.0, deadline - time.monotonic())):
             child = group.get(process)
             state = f"exited with code {child.returncode}" if not child.alive() else "not ready"
             raise ProcessError(f"{node} {state} after {timeout_s:g} s (log {child.log_path}):\n{child.tail(15)}")
@@ -239,9 +273,13 @@ def run(args: argparse.Namespace) -> int:
     from lwl2_ros.core.errors import ConfigError
 
     from .main import print_json
-    from .processes import ProcessGroup
+    from .processes import ProcessError, ProcessGroup, check_namespace
 
     nodes = parse_nodes(args.nodes)
+    try:
+        namespace = check_namespace(args.namespace)
+    except ProcessError as err:
+        raise ConfigError(f"--namespace: {err}") from None
     if args.seconds is not None and not args.seconds > 0:
         raise ConfigError(f"--seconds must be > 0, got {args.seconds}")
     if args.record is not None and "recorder" not in nodes:
@@ -258,12 +296,12 @@ def run(args: argparse.Namespace) -> int:
     reason = "?"
     try:
         with group:
-            names = start_chain(group, nodes, per_node, args.robot, args.in_process, args.startup_timeout)
-            out.print(f"ROS_DOMAIN_ID={group.domain_id}; started {', '.join(names)}"
+            names = start_chain(group, nodes, per_node, args.robot, args.in_process, args.startup_timeout, namespace)
+            out.print(f"ROS_DOMAIN_ID={group.domain_id}; namespace {namespace}; started {', '.join(names)}"
                       + (f" ({', '.join(nodes)} in one process)" if args.in_process else "")
                       + f"; logs in {group.log_dir}")
             stop.polled()  # from here the supervisor looks at the flag: no exception at a random point
-            reason = _supervise(group, nodes, args, stop)
+            reason = _supervise(group, nodes, args, stop, namespace)
             out.print(f"stopping: {reason}")
     except (KeyboardInterrupt, StopRequested):
         reason = "interrupted"
@@ -278,6 +316,7 @@ def run(args: argparse.Namespace) -> int:
     out.print("exit codes: " + ", ".join(f"{n} {c} ({how[n]})" for n, c in codes.items()))
     if args.json:
         print_json({"nodes": nodes, "in_process": bool(args.in_process), "domain_id": group.domain_id,
+                    "namespace": namespace,
                     "log_dir": str(group.log_dir), "seconds": time.monotonic() - started, "reason": reason,
                     "exit_codes": codes, "stopped_by": how,
                     "record": str(args.record) if args.record is not None else None})
@@ -321,7 +360,8 @@ class StopSignals:
             signal.signal(sig, handler)
 
 
-def _supervise(group, nodes: Sequence[str], args: argparse.Namespace, stop: StopSignals) -> str:
+def _supervise(group, nodes: Sequence[str], args: argparse.Namespace, stop: StopSignals,
+               namespace: str = "/") -> str:
     """Wait until the run is over (or a stop signal came: raises `StopRequested`); why it ended."""
     start = time.monotonic()
     log_name = player_log(group, args.in_process)
@@ -342,7 +382,7 @@ def _supervise(group, nodes: Sequence[str], args: argparse.Namespace, stop: Stop
             continue
         if not has_player:
             continue  # until Ctrl-C
-        if finished_at is None and _log_has(group, log_name, r"\[mocap_player\]: finished"):
+        if finished_at is None and _log_has(group, log_name, logged_as(r"\[mocap_player\]: finished", namespace)):
             finished_at = now
         if finished_at is not None and now - finished_at >= args.tail_s:
             return "the clip ended"
