@@ -45,6 +45,8 @@ COMMANDS: list[tuple[tuple[str, ...], str, str]] = [
      "start the node suite (mocap player, retargeter, planner, guard, sim or driver) as processes"),
     (("bench", "pipeline"), "lwl2_ros.cli.bench_pipeline",
      "latency and losses through the node processes next to a bare relay chain of the same hops"),
+    (("mocap", "serve-natnet"), "lwl2_ros.cli.mocap",
+     "stream a clip as an OptiTrack Motive skeleton over NatNet (a simulator of Motive's server)"),
     (("bench", "faults"), "lwl2_ros.cli.bench_faults",
      "inject a catalogue of faults into the node processes; an independent judge scores every command out"),
 ]

@@ -4,7 +4,7 @@ It speaks the NatNet protocol (versions 3.0, 3.1, 4.0, 4.1) over UDP as Motive d
 - the command port answers NAT_CONNECT with NAT_SERVERINFO, NAT_REQUEST_MODELDEF with NAT_MODELDEF (one skeleton
   description: bones named as Motive's "Motive" bone naming does, parent ids, offsets from the parent),
   NAT_REQUEST_FRAMEOFDATA with the latest frame, NAT_REQUEST commands with NAT_RESPONSE, anything else with
-  NAT_UNRECOGNIZED_REQUEST; NAT_KEEPALIVE keeps a unicast client;
+  NAT_UNRECOGNIZED_REQUEST; NAT_KEEPALIVE keeps a unicast client that connected;
 - frames (NAT_FRAMEOFDATA) go to the multicast group's data port, or in unicast to every client that connected
   or sent a keep-alive in the last `client_timeout_s`, from the command port (as Motive sends them);
 - bone poses are parent-relative (Motive's default "Local" coordinates), y up, metres; the frame suffix carries
@@ -337,13 +337,15 @@ class NatNetServer:
             message_id, size = struct.unpack_from("<HH", data)
             self.requests[message_id] = self.requests.get(message_id, 0) + 1
             text = data[4:4 + size].split(b"\0")[0].decode("utf-8", "replace")
-            if message_id in (NAT_CONNECT, NAT_KEEPALIVE) and not cfg.multicast:
-                with self._lock:
-                    self.clients[addr] = time.monotonic()
             if message_id == NAT_CONNECT:
                 self._reply(server_info_packet(self.version, cfg.data_port, cfg.multicast), addr)
+                if not cfg.multicast:  # frames only after the server info, which the client needs to read them
+                    with self._lock:
+                        self.clients[addr] = time.monotonic()
             elif message_id == NAT_KEEPALIVE:
-                pass
+                with self._lock:
+                    if addr in self.clients:
+                        self.clients[addr] = time.monotonic()
             elif message_id == NAT_REQUEST_MODELDEF:
                 self._reply(model_def_packet(cfg.skeleton_name, cfg.skeleton_id, self.rig.bones, self.version), addr)
             elif message_id == NAT_REQUEST_FRAMEOFDATA:
