@@ -1,7 +1,9 @@
 """`lwl2 evaluate`: Tables I and II of the paper on our robots. The same clips through each method;
 per clip and overall: tracking error (mm) of shoulders, elbows and hands against the targets of DESIGN
 §4, bone-direction error (deg), and the self-collision rate of the command stream by capsules, by the
-exact geometry and by PyBullet contacts in simulation. Writes markdown and CSV tables and per-clip plots.
+exact geometry, by PyBullet contacts in simulation, and by the independent judge of `lwl2_ros/judge/` (its own URDF
+model, coal and python-fcl objects, none of those that made or checked the commands): `judge` for the poses,
+`judge_swept` for the straight motion between ticks. Writes markdown and CSV tables and per-clip plots.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ def run(args: argparse.Namespace) -> int:
     from lwl2_ros.core.retarget.features import skeleton_hip_line
     from lwl2_ros.core.robot.targets import TargetBuilder
     from lwl2_ros.io.mocap import load_clip
+    from lwl2_ros.judge.score import Judge
 
     from .main import print_json
     from .methods import METHODS, MethodRunner, Robot
@@ -58,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
     kin = robot.kin
     runners = {m: MethodRunner(robot, m, args.models, **lookup_options(args)) for m in methods}
     builder = TargetBuilder(kin)
+    judge = Judge(args.robot)  # its own URDF model, coal and python-fcl objects: none of those that made the stream
     args.out.mkdir(parents=True, exist_ok=True)
     sim = None
     if not args.no_sim:
@@ -84,6 +88,8 @@ def run(args: argparse.Namespace) -> int:
                 tgt = targets[stream.frame_of_tick]
                 err = tracking_error(joi, tgt)
                 flags = collision_flags(stream.commands, robot.caps, robot.exact)
+                verdict = judge.checker.run(stream.commands)  # the poses and the straight motion between ticks
+                flags["judge"], flags["judge_swept"] = verdict.colliding, verdict.swept
                 if sim is not None:
                     contacts = []
                     for q in stream.commands:

@@ -14,9 +14,11 @@ def test_evaluate_ik(tmp_path, capsys):
     row = data["methods"]["ik"]
     for key in ("tracking_mm", "bone_deg", "collision_rate", "frames"):
         assert isinstance(row[key], int | float)
+    for key in ("capsules_rate", "exact_rate", "pybullet_rate", "judge_rate", "judge_swept_rate"):
+        assert 0.0 <= row[key] <= row["collision_rate"] <= 1.0, key  # the independent judge counts in the rate
     assert row["frames"] > 100 and 0 < row["tracking_mm"] < 300
     assert data["clips"] == ["humanoid3d_walk.txt"]
-    assert "| ik |" in (tmp_path / "table.md").read_text()
+    assert "| ik |" in (tmp_path / "table.md").read_text() and "judge_swept" in (tmp_path / "table.md").read_text()
     assert (tmp_path / "table.csv").read_text().count("\n") == 3
     assert (tmp_path / "humanoid3d_walk.png").stat().st_size > 1000
 
