@@ -15,6 +15,15 @@ pinned to one CPU runs through all the phases (`cpu_hog.py`; reported as `cpu_ho
 
 The probe only records (the stamps it sent, the first arrival of each stamp, how late it sent); the matching and
 the percentiles are made here (`probe_summary`). Every phase names the code that ran (`impl`).
+
+With `--source natnet` the `nodes` phase gets the live-mocap front end instead of the probe's skeletons: the NatNet
+simulator (`sim/natnet_server.py`, in this process, unicast on a random loopback port) streams the clip at `--rate`
+to a `natnet_bridge` process, whose `/mocap/skeleton` (stamped with the capture time) feeds the chain. The probe is
+then only the ideal driver and the sink (its own skeletons go to an unused topic); every frame the simulator
+captured during the measurement is matched to the bridge's stamp of it (the capture time plus the least loopback
+delay, within 2 ms) and to the first `/joint_commands` carrying that stamp: `lost` counts the frames that never
+came out, `natnet_lost` those that never left the bridge; `skeleton_error_mm` is the largest keypoint error of the
+streamed (float32) bone poses through the bridge's conversion, over every frame of the clip at that rate.
 """
 
 from __future__ import annotations
@@ -31,6 +40,9 @@ from .speed_ref import SpeedRef
 
 CHAIN = ("retargeter", "transition_planner", "collision_guard")
 PHASES = ("nodes", "relay", "inprocess")
+NATNET_PHASES = ("nodes", "relay")
+NATNET_MATCH_NS = 2_000_000  # a bridge stamp is a capture's when within this of it (the least loopback delay)
+NATNET_UNUSED = "/bench/natnet_unused"  # where the probe's own skeletons go when the simulator is the source
 DEFAULT_LOG_DIR = Path("lwl2_out") / "bench_pipeline" / "logs"
 RAW_KEYS = ("sent_ns", "reply_arrivals", "tap_arrivals", "send_late_ms")  # the probe's record, summarised here
 
@@ -42,8 +54,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", type=Path, default=None, help="LWL² model folder (default models/<robot>/lwl2)")
     parser.add_argument("--method", choices=("lwl2", "ik"), default="lwl2", help="retargeting method (default lwl2)")
     parser.add_argument("--clip", default="humanoid3d_punch", help="clip of the skeletons (default humanoid3d_punch)")
-    parser.add_argument("--phases", default=",".join(PHASES),
-                        help=f"comma-separated phases to run (default {','.join(PHASES)})")
+    parser.add_argument("--phases", default=None,
+                        help=f"comma-separated phases to run (default {','.join(PHASES)}; with --source natnet "
+                             f"{','.join(NATNET_PHASES)})")
+    parser.add_argument("--source", choices=("probe", "natnet"), default="probe",
+                        help="skeletons of the nodes phase: the probe's (default), or the NatNet simulator through "
+                             "natnet_bridge (capture stamp → /joint_commands)")
     parser.add_argument("--hops", action="store_true", help="also time the intermediate topics")
     parser.add_argument("--raw-relay", action="store_true", help="relays forward CDR bytes (no deserialisation)")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: random)")
@@ -107,7 +123,10 @@ def phase_impl(phase: str, args: argparse.Namespace, verdicts: str) -> str:
         how = "forwarding CDR bytes" if args.raw_relay else "deserialise + publish"
         return f"{len(CHAIN)} relay processes (rclpy, {how}), {args.executor} executor"
     where = "one process each" if phase == "nodes" else "one suite process"
-    return f"{', '.join(CHAIN)} ({where}, rclpy), {args.executor} executor, {verdicts} verdicts, method {args.method}"
+    front = ("NatNet simulator (in the bench process, unicast loopback, natnet 4.1) → natnet_bridge (natnet client "
+             "library, rclpy) → " if phase == "nodes" and getattr(args, "source", "probe") == "natnet" else "")
+    return (f"{front}{', '.join(CHAIN)} ({where}, rclpy), {args.executor} executor, {verdicts} verdicts, "
+            f"method {args.method}")
 
 
 def _probe_params(args: argparse.Namespace, result: Path, output: str, input_: str, input_type: str,
@@ -132,6 +151,8 @@ def _run_phase(phase: str, args: argparse.Namespace, log_root: Path, domain_id: 
     log_dir = log_root / phase
     result = log_dir / "probe_result.json"
     started = time.monotonic()
+    natnet = phase == "nodes" and args.source == "natnet"
+    server = _start_natnet_server(args) if natnet else None
     with ProcessGroup(log_dir, domain_id=domain_id) as group:
         group.env["LWL2_EXECUTOR"] = args.executor  # the same executor for the nodes, the relays and the probe
         if phase == "relay":
@@ -157,8 +178,17 @@ def _run_phase(phase: str, args: argparse.Namespace, log_root: Path, domain_id: 
                     group.start_node(node, params_file=files)
             else:
                 group.start_node("suite", params_file=files, args=["--nodes", ",".join(CHAIN)])
-            probe = _probe_params(args, result, "/mocap/skeleton", "/joint_commands", "sensor_msgs/msg/JointState",
-                                  True, ["/lwl2/target", "/lwl2/planned"] if args.hops else [])
+            if server is not None:
+                port = server.config.command_port
+                group.start_node("natnet_bridge", {"connection_type": "unicast", "command_port": port,
+                                                   "data_port": port, "nominal_rate": float(args.rate)})
+                probe = _probe_params(args, result, NATNET_UNUSED, "/joint_commands", "sensor_msgs/msg/JointState",
+                                      True, ["/mocap/skeleton"])
+                probe["taps_type"] = "geometry_msgs/msg/PoseArray"
+            else:
+                probe = _probe_params(args, result, "/mocap/skeleton", "/joint_commands",
+                                      "sensor_msgs/msg/JointState", True,
+                                      ["/lwl2/target", "/lwl2/planned"] if args.hops else [])
         group.start_node("bench_probe", probe)
         limit = args.warmup_timeout + args.seconds + 30.0
         deadline = time.monotonic() + limit
@@ -170,9 +200,12 @@ def _run_phase(phase: str, args: argparse.Namespace, log_root: Path, domain_id: 
         dead = [c for c in group.dead() if c.name != "bench_probe"]
         if group.alive("bench_probe"):
             group.stop("bench_probe")
+    if server is not None:
+        server.stop()
     out: dict = {"phase": phase, "wall_s": time.monotonic() - started, "log_dir": str(log_dir)}
     try:
-        out.update(probe_summary(json.loads(result.read_text())))
+        raw = json.loads(result.read_text())
+        out.update(natnet_summary(raw, server) if server is not None else probe_summary(raw))
     except (OSError, ValueError):
         out["error"] = f"the probe wrote no result (log {log_dir / 'bench_probe.log'})"
     if dead:
@@ -180,6 +213,78 @@ def _run_phase(phase: str, args: argparse.Namespace, log_root: Path, domain_id: 
     if "error" in out or not out.get("received"):
         tails = {c.name: c.tail(8) for c in group.children.values()}
         out["log_tails"] = tails
+    return out
+
+
+def _start_natnet_server(args: argparse.Namespace):
+    """The NatNet simulator streaming `args.clip` at `args.rate` (looping) on a free loopback port, started."""
+    import socket
+
+    from lwl2_ros.io.mocap import load_clip
+    from lwl2_ros.sim.natnet_server import MotiveRig, NatNetServer, ServerConfig
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = int(s.getsockname()[1])
+    rig = MotiveRig.from_clip(load_clip(args.clip))
+    return NatNetServer(rig, ServerConfig(rate=float(args.rate), command_port=port, data_port=port, loop=True)).start()
+
+
+def skeleton_error_mm(clip: str, rate: float) -> float:
+    """Largest keypoint error [mm] of the simulator's bone poses sent as float32 and converted as the bridge does,
+    over every frame of `clip` streamed at `rate`."""
+    import numpy as np
+
+    from lwl2_ros.io.mocap import load_clip
+    from lwl2_ros.io.motive_skeleton import BoneMap, BoneTree, keypoint_positions
+    from lwl2_ros.nodes.natnet_bridge import default_bone_map
+    from lwl2_ros.sim.natnet_server import MotiveRig, clip_points
+
+    skel = load_clip(clip)
+    rig = MotiveRig.from_clip(skel)
+    tree = BoneTree(rig.bones, "Skeleton1")
+    names, _ = clip_points(skel)
+    rows = BoneMap.load(default_bone_map()).resolve(tree, names)
+    kp_bones = [rig.keypoints[k] for k in names]
+    kp_rows = [tree.names.index(b) for b in kp_bones]
+    worst = 0.0
+    n = int(np.ceil(skel.n_frames / skel.fps * rate))
+    for i in range(n):
+        world = rig.world_at(i / rate, loop=True)  # (B, 3), y up
+        pos, quat = rig.local_poses(world)
+        got = keypoint_positions(tree, rows, pos.astype(np.float32), quat.astype(np.float32))  # (K, 3), z up
+        want = keypoint_positions(tree, np.array(kp_rows), world, np.tile([0.0, 0, 0, 1], (len(world), 1)),
+                                  local=False)
+        worst = max(worst, float(np.abs(got - want).max()))
+    return worst * 1e3
+
+
+def natnet_summary(raw: dict, server) -> dict:
+    """The nodes phase's figures with the simulator as the source: every frame it captured while the probe measured,
+    matched to the bridge's stamp (`/mocap/skeleton`, first arrival) and the first `/joint_commands` with it."""
+    import bisect
+
+    if "sent_ns" not in raw or not raw["sent_ns"]:
+        return dict(raw)
+    w0, w1 = min(raw["sent_ns"]), max(raw["sent_ns"])
+    captures = sorted(c for c, _ in server.captures.values() if w0 <= c <= w1)
+    bridged = sorted(int(s) for s, _ in raw.get("tap_arrivals", {}).get("/mocap/skeleton", []))
+    commands: dict[int, int] = {}
+    for stamp, t_ns in raw["reply_arrivals"]:
+        commands.setdefault(int(stamp), int(t_ns))
+    latencies, natnet_lost = [], 0
+    for c in captures:
+        k = bisect.bisect_left(bridged, c - NATNET_MATCH_NS // 4)
+        stamp = bridged[k] if k < len(bridged) and abs(bridged[k] - c) <= NATNET_MATCH_NS else None
+        if stamp is None:
+            natnet_lost += 1
+        elif stamp in commands:
+            latencies.append((commands[stamp] - stamp) / 1e6)
+    out = {k: v for k, v in raw.items() if k not in RAW_KEYS}
+    out.update({"sent": len(captures), "received": len(latencies), "lost": len(captures) - len(latencies),
+                "natnet_lost": natnet_lost, **percentiles(latencies), "latencies_ms": [round(x, 4) for x in latencies],
+                "send_late_p99_ms": percentiles(raw.get("send_late_ms", []))["p99_ms"], "hops": {},
+                "natnet_frames": server.frames, "natnet_sent": server.sent})
     return out
 
 
@@ -214,7 +319,8 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.rate > 0 or not args.seconds > 0:
         raise ConfigError(f"--rate and --seconds must be > 0, got {args.rate} and {args.seconds}")
-    phases = [p.strip() for p in args.phases.split(",") if p.strip()]
+    default_phases = NATNET_PHASES if args.source == "natnet" else PHASES
+    phases = [p.strip() for p in (args.phases or ",".join(default_phases)).split(",") if p.strip()]
     bad = [p for p in phases if p not in PHASES]
     if bad or not phases:
         raise ConfigError(f"--phases: unknown {bad or 'empty'}; choose from {list(PHASES)}")
@@ -269,7 +375,7 @@ def _report(args: argparse.Namespace, results: dict, out, domain_id: int, log_ro
         return results.get(phase, {}).get(key)
 
     payload = {"robot": args.robot, "rate_hz": args.rate, "seconds": args.seconds, "method": args.method,
-               "executor": args.executor,
+               "executor": args.executor, "source": args.source,
                "domain_id": domain_id, "log_dir": str(log_root),
                "sent": field("nodes", "sent"), "received": field("nodes", "received"), "lost": field("nodes", "lost"),
                "p50_ms": field("nodes", "p50_ms"), "p99_ms": field("nodes", "p99_ms"),
@@ -280,6 +386,13 @@ def _report(args: argparse.Namespace, results: dict, out, domain_id: int, log_ro
                "inprocess_sent": field("inprocess", "sent"), "inprocess_received": field("inprocess", "received"),
                "inprocess_lost": field("inprocess", "lost"),
                "inprocess_p50_ms": field("inprocess", "p50_ms"), "inprocess_p99_ms": field("inprocess", "p99_ms")}
+    if args.source == "natnet":
+        payload["natnet_lost"] = field("nodes", "natnet_lost")
+        payload["skeleton_error_mm"] = skeleton_error_mm(args.clip, args.rate)
+        payload["latency_from"] = "capture stamp (natnet_bridge) → first /joint_commands with it"
+        out.print(f"natnet: lost {payload['lost']} of {payload['sent']} captured frames ({payload['natnet_lost']} "
+                  f"before the bridge published them); skeleton error {payload['skeleton_error_mm']:.4f} mm; "
+                  f"capture → /joint_commands p50 {_ms(payload['p50_ms'])}, p99 {_ms(payload['p99_ms'])}")
     payload["p50_ratio"] = _ratio(payload["p50_ms"], payload["relay_p50_ms"])
     payload["p99_ratio"] = _ratio(payload["p99_ms"], payload["relay_p99_ms"])
     payload["inprocess_p50_ratio"] = _ratio(payload["inprocess_p50_ms"], payload["relay_p50_ms"])
