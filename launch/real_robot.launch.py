@@ -10,6 +10,9 @@ sends nothing before they arrive and starts from the measured pose. Parameters c
 `ros2 service call /collision_guard/estop std_srvs/srv/Trigger`; it latches until a re-arm, after the release
 (`ros2 topic pub -t 3 /lwl2/estop std_msgs/msg/Bool "{data: false}"`):
 `ros2 service call /collision_guard/rearm std_srvs/srv/Trigger` (or `/lwl2/rearm`, std_msgs/Empty).
+`namespace:=/theo_a` moves the whole chain there (`/theo_a/joint_commands`, `/theo_a/lwl2/estop`,
+`/theo_a/collision_guard/rearm`, ...; config/<robot>.yaml is keyed for it); `/lwl2/estop_all` stops every chain,
+each is re-armed in its own namespace. The robot's own `output_topic` and `state_topic` stay as given.
 `launch` and `launch_ros` are imported inside generate_launch_description, so this file can be compiled and
 checked without them.
 """
@@ -25,10 +28,35 @@ def generate_launch_description():
     from launch_ros.actions import Node
     from launch_ros.substitutions import FindPackageShare
 
-    from launch import LaunchDescription
+    from launch import LaunchDescription, Substitution
+
+    class NamespacedParams(Substitution):
+        """The params file as it is in the root namespace; in another, a copy keyed `/<namespace>/<node>` (in a
+        new temporary folder), as a plain key only reaches nodes of the root namespace."""
+
+        def __init__(self, params_file, namespace):
+            super().__init__()
+            self.params_file, self.namespace = params_file, namespace
+
+        def perform(self, context):
+            import tempfile
+
+            from launch.utilities import perform_substitutions
+
+            from lwl2_ros.cli.processes import check_namespace, namespaced_params_file
+
+            path = perform_substitutions(context, [self.params_file])
+            ns = perform_substitutions(context, [self.namespace])
+            if not ns.startswith("/"):  # relative: inside a namespace pushed by an including launch file
+                ns = context.launch_configurations.get("ros_namespace", "") + "/" + ns
+            ns = check_namespace(ns)
+            if ns == "/":
+                return path
+            return str(namespaced_params_file(path, ns, tempfile.mkdtemp(prefix="lwl2_launch_params_")))
 
     robot = LaunchConfiguration("robot")
-    params_file = LaunchConfiguration("params_file")
+    namespace = LaunchConfiguration("namespace")
+    params_file = NamespacedParams(LaunchConfiguration("params_file"), namespace)
     suite = LaunchConfiguration("suite")
     source = LaunchConfiguration("source")
     overrides = {
@@ -51,18 +79,23 @@ def generate_launch_description():
                               description="the robot's measured joint states (required: the driver runs closed loop)"),
         DeclareLaunchArgument("output_type", default_value="joint_state",
                               description="joint_state, float64_multi_array or joint_trajectory"),
+        DeclareLaunchArgument("namespace", default_value="",
+                              description="ROS namespace of the whole chain, e.g. /theo_a ('' = the root): its topics "
+                              "become /theo_a/joint_commands, ..., its e-stop /theo_a/lwl2/estop; /lwl2/estop_all "
+                              "stops every chain"),
         DeclareLaunchArgument("suite", default_value="false", description="run the nodes in one process"),
     ]
     has_source = PythonExpression(["'", source, "' != ''"])
-    player = Node(package="lwl2_ros", executable="mocap_player", name="mocap_player", output="screen",
+    player = Node(package="lwl2_ros", executable="mocap_player", name="mocap_player", namespace=namespace,
+                  output="screen",
                   parameters=[params_file, {"source": source}], condition=IfCondition(has_source))
     separate = [
-        Node(package="lwl2_ros", executable=name, name=name, output="screen",
+        Node(package="lwl2_ros", executable=name, name=name, namespace=namespace, output="screen",
              parameters=[params_file, overrides.get(name, {})], condition=UnlessCondition(suite))
         for name in ROBOT_NODES
     ]
     merged = {k: v for name in ROBOT_NODES for k, v in overrides.get(name, {}).items()}
-    together = Node(package="lwl2_ros", executable="suite", output="screen",
+    together = Node(package="lwl2_ros", executable="suite", namespace=namespace, output="screen",
                     arguments=["--nodes", ",".join(ROBOT_NODES)], parameters=[params_file, merged],
                     condition=IfCondition(suite))
     return LaunchDescription([*args, player, *separate, together])

@@ -1,5 +1,6 @@
 """launch/*.launch.py: valid Python that imports launch lazily; with stand-ins for launch and launch_ros,
-generate_launch_description names only installed executables and declared arguments."""
+generate_launch_description names only installed executables and declared arguments, and every node runs in the
+`namespace` argument's namespace with the params file keyed for it."""
 
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ class Recorded:
 
 def stand_ins() -> dict[str, types.ModuleType]:
     names = {
-        "launch": ["LaunchDescription"],
+        "launch": ["LaunchDescription", "Substitution"],
         "launch.actions": ["DeclareLaunchArgument"],
         "launch.conditions": ["IfCondition", "UnlessCondition"],
         "launch.substitutions": ["LaunchConfiguration", "PathJoinSubstitution", "PythonExpression"],
@@ -72,11 +73,44 @@ def test_description_with_stand_ins(path, monkeypatch):
     entities = description.args[0]
     declared = {e.args[0] for e in entities if type(e).__name__ == "DeclareLaunchArgument"}
     nodes = [e for e in entities if type(e).__name__ == "Node"]
-    assert {"robot", "params_file", "suite"} <= declared
+    assert {"robot", "params_file", "suite", "namespace"} <= declared
     scripts = console_scripts()
     for node in nodes:
         assert node.kwargs["package"] == "lwl2_ros" and node.kwargs["executable"] in scripts
-        assert node.kwargs["parameters"][0].args[0] == "params_file"  # config/<robot>.yaml by default
+        params = node.kwargs["parameters"][0]  # config/<robot>.yaml by default, keyed for the namespace
+        assert type(params).__name__ == "NamespacedParams" and params.params_file.args[0] == "params_file"
+        assert params.namespace.args[0] == "namespace" and node.kwargs["namespace"].args[0] == "namespace"
     used = {n.kwargs["executable"] for n in nodes}
     assert "suite" in used and {"retargeter", "transition_planner", "collision_guard"} <= used
     assert ("pybullet_sim" in used) != ("robot_driver" in used)
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: p.name)
+def test_the_params_file_follows_the_namespace(path, monkeypatch, tmp_path):
+    """NamespacedParams.perform: the file itself in the root namespace; in `/theo_a` (given, or relative under a
+    pushed namespace) a copy whose node keys are `/theo_a/<node>`."""
+    import yaml
+
+    for name, module in stand_ins().items():
+        monkeypatch.setitem(sys.modules, name, module)
+    utilities = types.ModuleType("launch.utilities")
+    utilities.perform_substitutions = lambda context, subs: "".join(context["values"][s.args[0]] for s in subs)
+    monkeypatch.setitem(sys.modules, "launch.utilities", utilities)
+    spec = importlib.util.spec_from_file_location(path.stem.replace(".", "_"), path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    nodes = [e for e in module.generate_launch_description().args[0] if type(e).__name__ == "Node"]
+    params = nodes[0].kwargs["parameters"][0]
+    source = ROOT / "config" / "theo.yaml"
+
+    class Context(dict):
+        launch_configurations: dict[str, str] = {}
+
+    root = Context(values={"params_file": str(source), "namespace": ""})
+    assert params.perform(root) == str(source)
+    for namespace, pushed in (("/theo_a", ""), ("theo_a", ""), ("b", "/theo_a")):
+        context = Context(values={"params_file": str(source), "namespace": namespace})
+        context.launch_configurations = {"ros_namespace": pushed} if pushed else {}
+        where = "/theo_a" if pushed == "" else "/theo_a/b"
+        copy = yaml.safe_load(Path(params.perform(context)).read_text())
+        assert set(copy) == {f"{where}/{k}" for k in yaml.safe_load(source.read_text())}
