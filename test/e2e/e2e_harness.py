@@ -2,7 +2,8 @@
 
 The observer is an rclpy node in the test process, on its own rclpy Context with the same domain id and
 Fast DDS profile as the node processes; it records what arrives (receive time, message), can publish the
-e-stop and call the nodes' services (re-arm).
+e-stop and call the nodes' services (re-arm). In a `namespace` its relative names (the e-stop, topics to watch)
+are that namespace's; what it records is keyed by the fully qualified topic name.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ class Observer:
     order and timing of what the nodes published stay exact.
     """
 
-    def __init__(self, domain_id: int, topics: tuple[str, ...] = ("/joint_commands", "/lwl2/target")):
+    def __init__(self, domain_id: int, topics: tuple[str, ...] = ("/joint_commands", "/lwl2/target"),
+                 namespace: str = "/"):
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
@@ -42,7 +44,7 @@ class Observer:
 
         from lwl2_ros.nodes.topics import DIAG_QOS, DIAGNOSTICS, ESTOP
 
-        self.node = rclpy.create_node("e2e_observer", context=self.context)
+        self.node = rclpy.create_node("e2e_observer", namespace=namespace, context=self.context)
         self.lock = threading.Lock()
         self.msgs: dict[str, list[tuple[float, object]]] = {DIAGNOSTICS: []}  # topic → (source time, message)
         self.sequence: dict[str, list[int]] = {}  # topic → the publication sequence number of each message
@@ -54,20 +56,23 @@ class Observer:
             self.watch(topic)
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self._keep(DIAGNOSTICS), DIAG_QOS)
         # the e-stop as `ros2 topic pub` sends it: reliable, volatile
-        self.estop_pub = self.node.create_publisher(Bool, ESTOP, QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.VOLATILE))
+        self._estop_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                     durability=DurabilityPolicy.VOLATILE)
+        self.estop_pub = self.node.create_publisher(Bool, ESTOP, self._estop_qos)
+        self._estop_pubs = {self.estop_pub.topic_name: self.estop_pub}
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
 
-    def watch(self, topic: str) -> None:
-        """Record a JointState topic."""
+    def watch(self, topic: str, msg_type: type | None = None) -> str:
+        """Record a topic (JointState unless `msg_type`), keyed by its fully qualified name (returned)."""
+        name = self.node.resolve_topic_name(topic)
         with self.lock:
-            self.msgs.setdefault(topic, [])
-        self.node.create_subscription(self._joint_state, topic, self._keep(topic), self._qos)
+            self.msgs.setdefault(name, [])
+        self.node.create_subscription(msg_type or self._joint_state, topic, self._keep(name), self._qos)
+        return name
 
     def _keep(self, topic: str) -> Callable:
         def keep(msg, info) -> None:
@@ -84,11 +89,24 @@ class Observer:
             except Exception:  # shutting down
                 return
 
-    def estop(self, on: bool) -> float:
-        """Publish the e-stop; when it was sent (time.time())."""
+    def estop(self, on: bool, topic: str | None = None) -> float:
+        """Publish the e-stop (this namespace's `lwl2/estop`, or `topic`, e.g. `/lwl2/estop_all`); when it was
+        sent (time.time())."""
+        pub = self.estop_pub if topic is None else self.estop_publisher(topic)
         wall = time.time()
-        self.estop_pub.publish(self._bool(data=bool(on)))
+        pub.publish(self._bool(data=bool(on)))
         return wall
+
+    def estop_publisher(self, topic: str):
+        """A publisher of std_msgs/Bool on `topic` as `ros2 topic pub` has it (one per resolved name)."""
+        name = self.node.resolve_topic_name(topic)
+        if name not in self._estop_pubs:
+            self._estop_pubs[name] = self.node.create_publisher(self._bool, topic, self._estop_qos)
+        return self._estop_pubs[name]
+
+    def topics(self) -> dict[str, list[str]]:
+        """Every topic in the ROS graph now, with its types."""
+        return dict(self.node.get_topic_names_and_types())
 
     def trigger(self, service: str, timeout_s: float = 10.0):
         """Call a std_srvs/Trigger service (e.g. `/collision_guard/rearm`); its response."""
@@ -108,7 +126,7 @@ class Observer:
     def get(self, topic: str, since: float = 0.0) -> list[tuple[float, object]]:
         """(source time, message) of everything published on `topic` from `since` (time.time()) on."""
         with self.lock:
-            return [(t, m) for t, m in self.msgs[topic] if t >= since]
+            return [(t, m) for t, m in self.msgs[self.node.resolve_topic_name(topic)] if t >= since]
 
     def positions(self, topic: str, since: float = 0.0) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
         """(source times (T,), positions (T, n), names) of a JointState topic."""
