@@ -284,3 +284,78 @@ def test_a_node_process_obeys_every_way(tmp_path):
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait(timeout=5.0)
+
+
+@pytest.mark.parametrize("way", ["volatile", "transient_local", "best_effort"])
+def test_the_global_estop_latches_every_namespace_and_each_is_rearmed_on_its_own(ros, way):
+    """`/lwl2/estop_all` from a publisher of any QoS latches the nodes of the root namespace and of `/theo_a`; a
+    re-arm is refused while it is asserted (naming it); after its release a re-arm reaches one namespace only."""
+    root = ros.make(CollisionGuard, robot="theo")
+    planner = ros.make(TransitionPlanner, remaps={"__ns": "/theo_a"}, robot="theo", pose_graph="none")
+    guard = ros.make(CollisionGuard, remaps={"__ns": "/theo_a"}, robot="theo")
+    theo_a = (planner, guard)
+    estop_all = ros.publisher(Bool, "/lwl2/estop_all", PUBLISHERS[way])
+    assert ros.wait_matched(estop_all, 3)
+    assert guard.latch.estop_topic == "/theo_a/lwl2/estop" and root.latch.estop_topic == "/lwl2/estop"
+
+    def sent_until(value: bool, done) -> bool:  # (best effort: sent again until it arrives)
+        def check() -> bool:
+            estop_all.publish(Bool(data=value))
+            ros.spin_for(0.05)
+            return done()
+        return ros.spin_until(check, 5.0)
+
+    assert sent_until(True, lambda: root.estop and all(n.estop for n in theo_a))
+    assert all("/lwl2/estop_all true" in n.latch.why or "estop_state" in n.latch.why for n in (root, *theo_a))
+    answer = call(ros, "theo_a/collision_guard", "rearm")
+    assert not answer.success and "still asserted (the last /lwl2/estop_all was true)" in answer.message
+    assert sent_until(False, lambda: not any(n.latch.asserted for n in (root, *theo_a)))
+    assert root.estop and all(n.estop for n in theo_a)  # released: still latched
+    rearm = ros.publisher(Empty, "/theo_a/lwl2/rearm", PUBLISHERS["volatile"])  # the robot in /theo_a only
+    assert ros.wait_matched(rearm, 2)
+    rearm.publish(Empty())
+    assert ros.spin_until(lambda: not any(n.estop for n in theo_a), 3.0)
+    ros.spin_for(0.3)
+    assert root.estop
+    answer = call(ros, "collision_guard", "rearm")
+    assert answer.success and "/lwl2/rearm sent" in answer.message and not root.estop
+    ros.spin_for(0.3)
+    assert not any(n.estop for n in (root, *theo_a))
+
+
+def test_a_namespaced_estop_stops_its_namespace_only(ros):
+    """`/theo_a/lwl2/estop` latches the nodes of `/theo_a` (the planner by it, a late guard there by
+    `/theo_a/lwl2/estop_state`), not those of the root or of `/coman_b`; the root's `/lwl2/estop` does not reach
+    `/theo_a`; the services are `/theo_a/<node>/estop` and `/theo_a/<node>/rearm`, refused while asserted."""
+    planner = ros.make(TransitionPlanner, remaps={"__ns": "/theo_a"}, robot="theo", pose_graph="none")
+    other = ros.make(CollisionGuard, remaps={"__ns": "/coman_b"}, robot="coman")
+    root = ros.make(CollisionGuard, robot="theo")
+    estop = ros.publisher(Bool, "/theo_a/lwl2/estop", PUBLISHERS["volatile"])
+    root_estop = ros.publisher(Bool, "/lwl2/estop", PUBLISHERS["volatile"])
+    assert ros.wait_matched(estop, 1) and ros.wait_matched(root_estop, 1)
+    root_estop.publish(Bool(data=True))
+    assert ros.spin_until(lambda: root.estop, 3.0)
+    ros.spin_for(0.3)
+    assert not planner.estop and not other.estop
+    root_estop.publish(Bool(data=False))
+    assert ros.spin_until(lambda: not root.latch.asserted, 3.0) and call(ros, "collision_guard", "rearm").success
+
+    estop.publish(Bool(data=True))
+    assert ros.spin_until(lambda: planner.estop, 3.0)
+    assert planner.latch.why == "/theo_a/lwl2/estop true"
+    guard = ros.make(CollisionGuard, remaps={"__ns": "/theo_a"}, robot="theo")  # a late joiner in /theo_a
+    assert ros.spin_until(lambda: guard.estop, 5.0)
+    assert guard.latch.why == "another node's e-stop on /theo_a/lwl2/estop_state"
+    ros.spin_for(0.3)
+    assert not root.estop and not other.estop
+    answer = call(ros, "theo_a/transition_planner", "rearm")  # (the planner had the e-stop itself: asserted)
+    assert not answer.success and "the last /theo_a/lwl2/estop was true" in answer.message
+    estop.publish(Bool(data=False))
+    assert ros.spin_until(lambda: not planner.latch.asserted and not guard.latch.asserted, 3.0)
+    answer = call(ros, "theo_a/collision_guard", "rearm")
+    assert answer.success and "/theo_a/lwl2/rearm sent" in answer.message
+    assert ros.spin_until(lambda: not planner.estop and not guard.estop, 3.0)
+    answer = call(ros, "coman_b/collision_guard", "estop")
+    assert answer.success and other.estop
+    ros.spin_for(0.3)
+    assert not planner.estop and not guard.estop and not root.estop
