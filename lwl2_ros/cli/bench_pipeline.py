@@ -284,7 +284,7 @@ def natnet_summary(raw: dict, server) -> dict:
     out.update({"sent": len(captures), "received": len(latencies), "lost": len(captures) - len(latencies),
                 "natnet_lost": natnet_lost, **percentiles(latencies), "latencies_ms": [round(x, 4) for x in latencies],
                 "send_late_p99_ms": percentiles(raw.get("send_late_ms", []))["p99_ms"], "hops": {},
-                "natnet_frames": server.frames, "natnet_sent": server.sent})
+                "natnet_frames": server.frames, "natnet_sent": server.sent, "natnet_skipped": server.skipped})
     return out
 
 
@@ -388,6 +388,7 @@ def _report(args: argparse.Namespace, results: dict, out, domain_id: int, log_ro
                "inprocess_p50_ms": field("inprocess", "p50_ms"), "inprocess_p99_ms": field("inprocess", "p99_ms")}
     if args.source == "natnet":
         payload["natnet_lost"] = field("nodes", "natnet_lost")
+        payload["natnet_skipped"] = field("nodes", "natnet_skipped")
         payload["skeleton_error_mm"] = skeleton_error_mm(args.clip, args.rate)
         payload["latency_from"] = "capture stamp (natnet_bridge) → first /joint_commands with it"
         out.print(f"natnet: lost {payload['lost']} of {payload['sent']} captured frames ({payload['natnet_lost']} "

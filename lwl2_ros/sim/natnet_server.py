@@ -260,6 +260,7 @@ class NatNetServer:
         self.version = config.version
         self.sent = 0  # frames sent (to anyone)
         self.frames = 0  # frames made
+        self.skipped = 0  # frames never made because the server fell behind its schedule (a stalled process)
         self.captures: dict[int, tuple[int, float]] = {}  # frame number → (capture wall time [ns], clip time [s])
         self.clients: dict[tuple[str, int], float] = {}  # unicast client → last heard (monotonic)
         self.requests: dict[int, int] = {}  # message id → count
@@ -394,6 +395,12 @@ class NatNetServer:
             if world is None:
                 break
             due = start + t + cfg.latency_s
+            behind = time.monotonic() - due
+            if behind > 1.0 / self.rate:  # this process stalled: cameras do not wait, the missed frames are gone
+                missed = int(behind * self.rate)
+                n += missed
+                self.skipped += missed
+                continue
             if self._stop.wait(max(0.0, due - time.monotonic())):
                 break
             pos, quat = self.rig.local_poses(world)

@@ -10,7 +10,7 @@ from lwl2_ros.cli.bench_pipeline import natnet_summary, skeleton_error_mm
 
 def test_captures_are_matched_to_bridge_stamps_and_commands():
     captures = [1_000_000_000 + i * 8_333_333 for i in range(6)]
-    server = SimpleNamespace(captures={i + 1: (c, 0.0) for i, c in enumerate(captures)}, frames=6, sent=6)
+    server = SimpleNamespace(captures={i + 1: (c, 0.0) for i, c in enumerate(captures)}, frames=6, sent=6, skipped=0)
     bridged = [c + 300_000 for c in captures[:5]]  # the last capture never left the bridge
     raw = {"sent_ns": [captures[0] - 1, captures[-1] + 1], "send_late_ms": [0.1, 0.2],
            "tap_arrivals": {"/mocap/skeleton": [(s, s + 100_000) for s in bridged]},

@@ -73,13 +73,14 @@ def test_keypoints_match_the_clip_and_the_capture_stamp_is_carried(ros, clip, ve
     by_capture = {ns: t for ns, t in captures.values()}
     sent = np.array(sorted(by_capture))
     behind = []
-    for f in frames:
+    for j, f in enumerate(frames):
         stamp = stamp_ns(f.header.stamp)
         k = int(np.argmin(np.abs(sent - stamp)))
         behind.append(stamp - int(sent[k]))
-        t = by_capture[int(sent[k])]
-        i = int(round(t * skel.fps)) % skel.n_frames
-        np.testing.assert_allclose(points(f), expected[i], atol=1e-3)
+        if j >= 5:  # once the clock estimate settled, the stamp names the frame's capture
+            t = by_capture[int(sent[k])]
+            i = int(round(t * skel.fps)) % skel.n_frames
+            np.testing.assert_allclose(points(f), expected[i], atol=1e-3)
     # the capture instant (4 ms before transmit) on this clock, later by the least loopback delay seen so far: the
     # estimate settles within a few frames
     behind_ms = np.array(behind) / 1e6
@@ -103,7 +104,8 @@ def test_reconnects_after_the_server_restarts(ros, clip):
     connects = node.connects
     with server(rig, port, loop=True):  # Motive restarted: its clock starts again at 0
         assert ros.spin_until(lambda: len(frames) >= n + 5, timeout=8.0), node.state
-    assert node.connects > connects and node.state_level == b"\x00"
+        assert ros.spin_until(lambda: node.state.startswith("streaming"), timeout=2.0), node.state
+    assert node.connects > connects
     late = [stamp_ns(f.header.stamp) for f in frames[n:]]
     assert abs(late[-1] - time.time_ns()) < 2e9 and np.all(np.diff(late) > 0)
 
