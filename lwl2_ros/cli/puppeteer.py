@@ -247,7 +247,8 @@ def _wait_ready(group, waits: Sequence[tuple[str, str]], nodes: Sequence[str], t
     that never came."""
     from .processes import ProcessError
 
-    deadline = time.monotonic() + timeout_s
+    started = time.monotonic()
+    deadline = started + timeout_s
     for process, node in waits:
         pattern = READY.get(node)
         if node == "transition_planner" and "pybullet_sim" not in nodes:
@@ -257,7 +258,8 @@ def _wait_ready(group, waits: Sequence[tuple[str, str]], nodes: Sequence[str], t
         if not group.wait_for_log(process, logged_as(pattern, namespace), max(0.0, deadline - time.monotonic())):
             child = group.get(process)
             state = f"exited with code {child.returncode}" if not child.alive() else "not ready"
-            raise ProcessError(f"{node} {state} after {timeout_s:g} s (log {child.log_path}):\n{child.tail(15)}")
+            raise ProcessError(f"{node} {state} after {time.monotonic() - started:.1f} s (log {child.log_path}):\n"
+                               f"{child.tail(15)}")
 
 
 def player_log(group, in_process: bool) -> str:
@@ -366,19 +368,25 @@ def _supervise(group, nodes: Sequence[str], args: argparse.Namespace, stop: Stop
     start = time.monotonic()
     log_name = player_log(group, args.in_process)
     has_player = "mocap_player" in nodes
+    playing = r"\[mocap_player\]: playing"
+    clock: float | None = None if has_player else start  # --seconds counts from the player's first frame
     finished_at: float | None = None
     while True:
         time.sleep(0.1)
         if stop.requested:
             raise StopRequested()
+        now = time.monotonic()
         dead = group.dead()
         if dead:
-            return "exited: " + "; ".join(f"{c.name} exited with code {c.returncode} (log {c.log_path}):\n"
-                                          f"{c.tail(15)}" for c in dead)
-        now = time.monotonic()
+            return "exited: " + "; ".join(f"{c.name} exited with code {c.returncode} after {now - start:.1f} s (log "
+                                          f"{c.log_path}):\n{c.tail(15)}" for c in dead)
         if args.seconds is not None:
-            if now - start >= args.seconds:
-                return f"ran {args.seconds:g} s"
+            if clock is None and _log_has(group, log_name, logged_as(playing, namespace)):
+                clock = now
+            if clock is None and now - start > args.startup_timeout:
+                return f"exited: the player did not start playing within {args.startup_timeout:g} s"
+            if clock is not None and now - clock >= args.seconds:
+                return f"ran {args.seconds:g} s (from the first frame; {now - start:.1f} s in all)"
             continue
         if not has_player:
             continue  # until Ctrl-C

@@ -193,6 +193,8 @@ class MocapPlayer(Node):
     def _play(self) -> None:
         self._wait_to_start()
         p = self.params
+        if not self._stop.is_set():
+            self.get_logger().info("playing: the first frame goes out now")
         while not self._stop.is_set():
             self.state = "playing"
             due, last_t = time.monotonic(), 0

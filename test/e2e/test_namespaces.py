@@ -231,7 +231,7 @@ def test_every_process_ends_by_itself(chains):
         out = chains.output(ns)
         assert proc.returncode == 0, out[-3000:]
         data = json.loads(out.strip().splitlines()[-1])
-        assert data["namespace"] == ns and data["reason"] == f"ran {SECONDS:g} s", data
+        assert data["namespace"] == ns and data["reason"].startswith(f"ran {SECONDS:g} s (from the first frame"), data
         assert set(data["exit_codes"]) == {"mocap_player", "retargeter", "transition_planner", "collision_guard",
                                            "pybullet_sim"}
         assert all(code is not None for code in data["exit_codes"].values()), data
