@@ -4,7 +4,9 @@ once while the children start, only flagged once the supervisor polls, and the p
 from __future__ import annotations
 
 import os
+import re
 import signal
+import sys
 import time
 
 import pytest
@@ -41,3 +43,18 @@ def test_once_polled_a_signal_only_sets_the_flag_and_restore_puts_back_an_ignore
         assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
     finally:
         signal.signal(signal.SIGINT, before)
+
+
+def test_a_node_that_dies_at_start_is_reported_with_the_time_it_took(tmp_path):
+    """The not-ready error says how long the node really ran (it said the start-up timeout)."""
+    from lwl2_ros.cli.processes import ProcessError, ProcessGroup
+    from lwl2_ros.cli.puppeteer import _wait_ready
+
+    group = ProcessGroup(tmp_path / "logs", domain_id=5)
+    group.start("collision_guard", [sys.executable, "-c", "import sys, time; time.sleep(0.3); sys.exit(2)"])
+    try:
+        with pytest.raises(ProcessError, match=r"collision_guard exited with code 2 after (\d+\.\d) s") as err:
+            _wait_ready(group, [("collision_guard", "collision_guard")], ["collision_guard"], 60.0)
+        assert float(re.search(r"after (\d+\.\d) s", str(err.value)).group(1)) < 30.0
+    finally:
+        group.stop_all()
