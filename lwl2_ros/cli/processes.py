@@ -32,6 +32,7 @@ from lwl2_ros.core.errors import Lwl2Error
 from lwl2_ros.core.share_dirs import share_dirs
 
 PROFILE_NAME = "fastdds_loopback.xml"
+TWO_MACHINES_PROFILE = "fastdds_two_machines.xml"
 STOP_WAITS_S = (5.0, 3.0, 3.0)
 """Default waits after SIGINT, after SIGTERM and after SIGKILL [s]."""
 
@@ -65,6 +66,51 @@ def fastdds_profile() -> Path:
     if path is None:
         raise ProcessError(f"cannot find {PROFILE_NAME} in {[str(d) for d in config_dirs()]}")
     return path
+
+
+def write_two_machines_profile(path: Path | str, interface: str, peers: Sequence[str] = ()) -> Path:
+    """This machine's copy of `config/fastdds_two_machines.xml`: UDPv4 on `interface` only (this PC's IPv4
+    address on the LAN), unicast initial peers `interface` + `peers` (the other PCs); returns `path`."""
+    import ipaddress
+    import xml.etree.ElementTree as ET
+
+    addresses = []
+    for a in (interface, *peers):
+        try:
+            addresses.append(str(ipaddress.IPv4Address(a)))
+        except ValueError:
+            raise ProcessError(f"not an IPv4 address: {a!r} (the profile's transport is UDPv4)") from None
+    addresses = list(dict.fromkeys(addresses))
+    source = config_file(TWO_MACHINES_PROFILE)
+    if source is None:
+        raise ProcessError(f"cannot find {TWO_MACHINES_PROFILE} in {[str(d) for d in config_dirs()]}")
+    ns = "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"
+    ET.register_namespace("", ns)
+    tree = ET.parse(source)
+    q = f"{{{ns}}}"
+    for white in tree.iter(f"{q}interfaceWhiteList"):
+        white.clear()
+        ET.SubElement(white, f"{q}address").text = addresses[0]
+    for peer_list in tree.iter(f"{q}initialPeersList"):
+        peer_list.clear()
+        for a in addresses:
+            udp = ET.SubElement(ET.SubElement(peer_list, f"{q}locator"), f"{q}udpv4")
+            ET.SubElement(udp, f"{q}address").text = a
+    tree.getroot().insert(0, ET.Comment(f" {TWO_MACHINES_PROFILE} for this PC: UDPv4 on {addresses[0]} only, "
+                                        f"initial peers {', '.join(addresses)} "))
+    ET.indent(tree, space="  ")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tree.write(path, encoding="UTF-8", xml_declaration=True)
+    return path
+
+
+def profile_env(profile: Path | str) -> dict[str, str]:
+    """The variables that make rclpy processes load Fast DDS profile `profile` as it is (the discovery range
+    SUBNET: rmw_fastrtps then adds nothing of its own); for `ProcessGroup(loopback=False, env=...)`."""
+    path = str(Path(profile).resolve())
+    return {"FASTRTPS_DEFAULT_PROFILES_FILE": path, "FASTDDS_DEFAULT_PROFILES_FILE": path,
+            "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
 
 
 def robot_params_file(robot: str) -> Path | None:
@@ -460,3 +506,26 @@ def _signal_group(child: Child, sig: int, leader_too: bool = True) -> None:
                 child.popen.send_signal(sig)
             except ProcessLookupError:
                 pass
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`python -m lwl2_ros.cli.processes two-machines-profile --interface IP --peer IP -o FILE`."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m lwl2_ros.cli.processes",
+                                     description="write this machine's Fast DDS profile for a chain on two machines")
+    sub = parser.add_subparsers(dest="command", required=True)
+    two = sub.add_parser("two-machines-profile", help="config/fastdds_two_machines.xml for this PC's addresses")
+    two.add_argument("--interface", required=True, help="this PC's IPv4 address on the LAN")
+    two.add_argument("--peer", action="append", default=[], help="another PC's IPv4 address (repeat for each)")
+    two.add_argument("-o", "--output", required=True, help="the profile file to write")
+    args = parser.parse_args(argv)
+    try:
+        print(write_two_machines_profile(args.output, args.interface, args.peer))
+    except ProcessError as err:
+        parser.error(str(err))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
