@@ -16,6 +16,7 @@ from pathlib import Path
 
 import e2e_harness
 import numpy as np
+import pytest
 from e2e_harness import Observer, wait_until
 
 from lwl2_ros.cli.processes import (
@@ -112,3 +113,15 @@ def test_bridge_on_one_machine_chain_on_another(tmp_path, tiny_model, monkeypatc
     needed = {c.name: c.stopped_by for g in (mocap_pc, robot_pc) for c in g.children.values()}
     assert all(by in ("", "SIGINT") for by in needed.values()), needed  # each ended on SIGINT (or by itself)
     assert stop_s < 10.0, stop_s
+
+
+def test_profile_for_a_lan(tmp_path):
+    from lwl2_ros.cli.processes import ProcessError, main
+
+    path = tmp_path / "lan.xml"
+    assert main(["two-machines-profile", "--interface", "192.168.1.20", "--peer", "192.168.1.10", "--peer",
+                 "192.168.1.20", "-o", str(path)]) == 0
+    white, peers, builtin = _profile_addresses(path)
+    assert white == ["192.168.1.20"] and peers == ["192.168.1.20", "192.168.1.10"] and builtin == "false"
+    with pytest.raises(ProcessError, match="IPv4"):
+        write_two_machines_profile(tmp_path / "bad.xml", "eth0")  # an interface name, not its address
