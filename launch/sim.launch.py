@@ -5,8 +5,12 @@
 Parameters come from config/<robot>.yaml (or `params_file:=...`); `suite:=true` runs all nodes in one
 process (lowest latency). E-stop and re-arm as in real_robot.launch.py (`/lwl2/estop`, `/lwl2/rearm`, the
 nodes' `~/estop` and `~/rearm` services); `namespace:=/theo_a` moves the whole chain there (`/theo_a/lwl2/estop`,
-...), and `/lwl2/estop_all` stops every chain. `launch` and `launch_ros` are imported inside
-generate_launch_description, so this file can be compiled and checked without them.
+...), and `/lwl2/estop_all` stops every chain.
+`rsp:=true` (default) starts robot_state_publisher (the robot's TF from its URDF and `joint_states`; it publishes
+`robot_description` in the chain's place, the meshes as file:// URIs) and a static transform `mocap_frame` (world) →
+the base link; `markers:=true` (default) the skeleton_markers node (`mocap/markers`); `rviz:=true` opens RViz with
+config/lwl2.rviz. `launch` and `launch_ros` are imported inside generate_launch_description, so this file can be
+compiled and checked without them.
 """
 
 SIM_NODES = ("mocap_player", "retargeter", "transition_planner", "collision_guard", "pybullet_sim")
@@ -16,8 +20,9 @@ def generate_launch_description():
     """The launch description (needs a ROS 2 install with launch and launch_ros)."""
     from launch.actions import DeclareLaunchArgument
     from launch.conditions import IfCondition, UnlessCondition
-    from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+    from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
     from launch_ros.actions import Node
+    from launch_ros.parameter_descriptions import ParameterValue
     from launch_ros.substitutions import FindPackageShare
 
     from launch import LaunchDescription, Substitution
@@ -46,14 +51,44 @@ def generate_launch_description():
                 return path
             return str(namespaced_params_file(path, ns, tempfile.mkdtemp(prefix="lwl2_launch_params_")))
 
+    class RobotFile(Substitution):
+        """What the robot folder declares: `base_link`, or `description`: its URDF (the one pybullet_sim and
+        robot_driver publish) with relative mesh file names made `file://` URIs, so RViz finds the meshes."""
+
+        def __init__(self, robot, what):
+            super().__init__()
+            self.robot, self.what = robot, what
+
+        def perform(self, context):
+            import re
+            from pathlib import Path
+
+            from launch.utilities import perform_substitutions
+
+            from lwl2_ros.core.robot.robot_spec import load_robot
+
+            spec = load_robot(perform_substitutions(context, [self.robot]))
+            if self.what == "base_link":
+                return spec.base_link
+            folder = spec.urdf_path.resolve().parent
+
+            def uri(match):
+                name = match.group(1)
+                return match.group(0) if "://" in name else f'filename="{(folder / Path(name)).resolve().as_uri()}"'
+
+            return re.sub(r'filename="([^"]*)"', uri, spec.urdf_path.read_text())
+
     robot = LaunchConfiguration("robot")
     namespace = LaunchConfiguration("namespace")
     params_file = NamespacedParams(LaunchConfiguration("params_file"), namespace)
     suite = LaunchConfiguration("suite")
+    rsp = LaunchConfiguration("rsp")
+    # with rsp, robot_state_publisher publishes /robot_description (the meshes as file:// URIs), not the chain
+    own_description = PythonExpression(["'", rsp, "'.lower() not in ('true', '1')"])
     overrides = {
         "mocap_player": {"source": LaunchConfiguration("source")},
         "retargeter": {"method": LaunchConfiguration("method")},
-        "pybullet_sim": {"gui": LaunchConfiguration("gui")},
+        "pybullet_sim": {"gui": LaunchConfiguration("gui"), "publish_description": own_description},
     }
     args = [
         DeclareLaunchArgument("robot", default_value="theo", description="robot folder name (theo, coman)"),
@@ -69,6 +104,15 @@ def generate_launch_description():
                               "become /theo_a/joint_commands, ..., its e-stop /theo_a/lwl2/estop; /lwl2/estop_all "
                               "stops every chain"),
         DeclareLaunchArgument("suite", default_value="false", description="run all nodes in one process"),
+        DeclareLaunchArgument("rsp", default_value="true",
+                              description="robot_state_publisher: the robot's TF from its URDF and /joint_states (it "
+                              "then publishes /robot_description, the meshes as file:// URIs, in the chain's place)"),
+        DeclareLaunchArgument("mocap_frame", default_value="world",
+                              description="the skeleton's frame: with rsp, a static transform puts the robot's base "
+                              "link at its origin"),
+        DeclareLaunchArgument("markers", default_value="true",
+                              description="skeleton_markers: the mocap skeleton as markers on /mocap/markers"),
+        DeclareLaunchArgument("rviz", default_value="false", description="open RViz with config/lwl2.rviz"),
     ]
     separate = [
         Node(package="lwl2_ros", executable=name, name=name, namespace=namespace, output="screen",
@@ -79,4 +123,19 @@ def generate_launch_description():
     together = Node(package="lwl2_ros", executable="suite", namespace=namespace, output="screen",
                     arguments=["--nodes", ",".join(SIM_NODES)], parameters=[params_file, merged],
                     condition=IfCondition(suite))
-    return LaunchDescription([*args, *separate, together])
+    view = [
+        Node(package="robot_state_publisher", executable="robot_state_publisher", name="robot_state_publisher",
+             namespace=namespace, output="screen", condition=IfCondition(rsp),
+             parameters=[{"robot_description": ParameterValue(RobotFile(robot, "description"), value_type=str)}]),
+        Node(package="tf2_ros", executable="static_transform_publisher", name="mocap_frame_publisher",
+             namespace=namespace, output="screen", condition=IfCondition(rsp),
+             arguments=["--frame-id", LaunchConfiguration("mocap_frame"), "--child-frame-id",
+                        RobotFile(robot, "base_link")]),
+        Node(package="lwl2_ros", executable="skeleton_markers", name="skeleton_markers", namespace=namespace,
+             output="screen", parameters=[params_file, {}], condition=IfCondition(LaunchConfiguration("markers"))),
+        Node(package="rviz2", executable="rviz2", name="rviz2", output="screen",
+             condition=IfCondition(LaunchConfiguration("rviz")),
+             arguments=["-d", PathJoinSubstitution([FindPackageShare("lwl2_ros"), "config", "lwl2.rviz"]), "-f",
+                        RobotFile(robot, "base_link")]),
+    ]
+    return LaunchDescription([*args, *separate, together, *view])
