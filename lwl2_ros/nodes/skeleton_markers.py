@@ -33,10 +33,8 @@ from .errors import NodeInputError
 from .messages import SkeletonMap, steady_clock
 from .params import Param, Params, diagnostics_period_param
 from .spin import spin_nodes
-from .topics import LATCHED_QOS, PIPELINE_QOS, SKELETON, SKELETON_INFO, STREAM_QOS
+from .topics import LATCHED_QOS, MARKERS, PIPELINE_QOS, SKELETON, SKELETON_INFO, STREAM_QOS
 
-MARKERS = "mocap/markers"
-"""The skeleton markers (relative, like every topic of the chain: `topics.py`)."""
 NAMESPACE = "lwl2_skeleton"
 JOINTS_ID, BONES_ID = 0, 1
 BONES: tuple[tuple[str, str], ...] = (

@@ -25,6 +25,7 @@ ESTOP_ALL = "/lwl2/estop_all"
 REARM = "lwl2/rearm"
 ESTOP_STATE = "lwl2/estop_state"
 CAPSULES = "lwl2/capsules"
+MARKERS = "mocap/markers"  # the human skeleton as markers (skeleton_markers)
 DIAGNOSTICS = "/diagnostics"
 CLOCK = "/clock"
 RECORDER_STATUS = "lwl2/recorder/status"

@@ -194,8 +194,7 @@ def test_rviz_config_shows_the_chain():
     import yaml
 
     from lwl2_ros.core.robot.robot_spec import load_robot
-    from lwl2_ros.nodes.skeleton_markers import MARKERS
-    from lwl2_ros.nodes.topics import CAPSULES, DESCRIPTION
+    from lwl2_ros.nodes.topics import CAPSULES, DESCRIPTION, MARKERS
 
     config = yaml.safe_load((ROOT / "config" / "lwl2.rviz").read_text())
     manager = config["Visualization Manager"]
