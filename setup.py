@@ -21,7 +21,8 @@ def tree(folder: str) -> list[tuple[str, list[str]]]:
 
 
 NODE_MODULES = ("mocap_player", "retargeter", "transition_planner", "collision_guard", "pybullet_sim", "robot_driver",
-                "suite", "relay", "bench_probe", "recorder", "udp_bridge", "natnet_bridge", "skeleton_markers")
+                "suite", "relay", "bench_probe", "recorder", "udp_bridge", "natnet_bridge", "skeleton_markers",
+                "browser_view")
 NODES = [(n, f"lwl2_ros.nodes.{n}:main") for n in NODE_MODULES]  # `ros2 run lwl2_ros <name>`
 
 
