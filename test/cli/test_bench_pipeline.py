@@ -83,7 +83,7 @@ def test_every_phase_names_its_code_and_the_json_carries_the_speed_reference(cap
     from lwl2_ros.cli.speed_ref import SpeedRef
 
     args = argparse.Namespace(robot="theo", rate=240.0, seconds=2.0, method="lwl2", executor="events",
-                              raw_relay=False, latencies=False, json=True)
+                              raw_relay=False, latencies=False, json=True, source="probe")
     results = {}
     for phase, p50 in (("nodes", 1.5), ("relay", 1.0), ("inprocess", 0.8)):
         back = [[s, s + int(p50 * MS)] for s in (MS, 2 * MS)]
