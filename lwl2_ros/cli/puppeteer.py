@@ -82,6 +82,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="ROS namespace of the whole chain, e.g. /theo_a: its topics become "
                         "/theo_a/joint_commands, ..., its e-stop /theo_a/lwl2/estop (the global /lwl2/estop_all "
                         "stops every chain); default /")
+    parser.add_argument("--view", type=int, nargs="?", const=8080, default=None, metavar="PORT",
+                        help="also start browser_view: a live 3D view at http://127.0.0.1:PORT (default 8080; "
+                        "--param browser_view.host=0.0.0.0 serves every interface)")
     parser.add_argument("--in-process", action="store_true", help="run all nodes in one `suite` process")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help=f"output folder of the run: its logs go to <out>/logs (default {DEFAULT_OUT})")
@@ -241,6 +244,20 @@ def start_chain(group, nodes: Sequence[str], per_node: Mapping[str, Mapping[str,
     return names
 
 
+def start_view(group, params: Mapping[str, object], timeout_s: float, namespace: str = "/") -> str:
+    """Start the browser_view node beside the chain, wait until it serves, print and return its URL."""
+    from .processes import ProcessError
+
+    group.start_node("browser_view", params, namespace=namespace)
+    if not group.wait_for_log("browser_view", logged_as(r"\[browser_view\]: view of", namespace), timeout_s):
+        child = group.get("browser_view")
+        raise ProcessError(f"browser_view is not serving after {timeout_s:g} s (log {child.log_path}):\n"
+                           f"{child.tail(15)}")
+    url = f"http://{params.get('host', '127.0.0.1')}:{params['port']}"
+    console().print(f"live view: {url}")
+    return url
+
+
 def _wait_ready(group, waits: Sequence[tuple[str, str]], nodes: Sequence[str], timeout_s: float,
                 namespace: str = "/") -> None:
     """Wait for each (process, node) readiness line (as logged in `namespace`); raise ProcessError naming the ones
@@ -298,6 +315,10 @@ def run(args: argparse.Namespace) -> int:
     reason = "?"
     try:
         with group:
+            view = per_node.pop("browser_view", {})
+            if args.view is not None:
+                view = {"robot": args.robot, "port": args.view, **view}
+                start_view(group, view, args.startup_timeout, namespace)
             names = start_chain(group, nodes, per_node, args.robot, args.in_process, args.startup_timeout, namespace)
             out.print(f"ROS_DOMAIN_ID={group.domain_id}; namespace {namespace}; started {', '.join(names)}"
                       + (f" ({', '.join(nodes)} in one process)" if args.in_process else "")
