@@ -76,12 +76,12 @@ retargeter:
     # the refined target stays within refine_box x velocity limits x the time since the last target's frame of it
     # (0 = no bound) (read-only)
     refine_box: 0.8
-    # joint names of the PoseArray, in order ([] = from /mocap/skeleton_info)
+    # joint names of the PoseArray, in order ([] = from mocap/skeleton_info)
     # skeleton.joints: []  (the default; an empty list cannot be typed here)
     # joint names of the keypoints ['hips', 'r_shoulder', 'r_elbow', 'r_hand', 'l_shoulder', 'l_elbow', 'l_hand']
     # ([] = from the info, or the keypoint names themselves)
     # skeleton.keypoints: []  (the default; an empty list cannot be typed here)
-    # right and left hip joints (facing direction), used when present
+    # right and left hip joints (the facing direction, used when present)
     skeleton.hip_joints: ["r_hip", "l_hip"]
     # a stamp this much older than the last starts a new stream (0 = never); a stamp interval above it is odd
     # (stamps never order or drop frames) (read-only)

@@ -15,7 +15,6 @@ executor's thread. Joint names of the skeleton come as in skeleton_markers (para
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from typing import Any
@@ -23,7 +22,6 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
-from rclpy.node import Node
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
@@ -36,8 +34,9 @@ from .cdr import read_pose_array
 from .diagnostics import ERROR, OK, WARN, Reporter
 from .errors import NodeConfigError, NodeInputError
 from .estop import STATE_READER_QOS
-from .messages import JointMap, SkeletonMap, steady_clock
+from .messages import JointMap, steady_clock
 from .params import Param, Params, diagnostics_period_param, robot_param
+from .skeleton_input import SkeletonInputNode, skeleton_name_params
 from .skeleton_markers import BONES
 from .spin import spin_nodes
 from .topics import (
@@ -76,18 +75,16 @@ PARAMETERS: tuple[Param, ...] = (
     Param("offset_xyz", [0.0, -1.0, 0.0], "added to every skeleton point [m], so the human stands beside the robot",
           low=-100.0, high=100.0, check=_xyz),
     Param("joint_radius", 0.04, "sphere radius of a skeleton joint [m]", low=0.001, high=1.0),
-    Param("skeleton.joints", [], "joint names of the PoseArray, in order ([] = from mocap/skeleton_info)",
-          kind="string_array"),
-    Param("skeleton.keypoints", [], f"joint names of the keypoints {list(KEYPOINTS)} ([] = from the info, or the "
-          "keypoint names themselves)", kind="string_array"),
-    Param("skeleton.hip_joints", ["r_hip", "l_hip"], "right and left hip joints (the hip line), drawn when present"),
+    *skeleton_name_params("the hip line, drawn when present"),
     diagnostics_period_param(),
 )
 """The browser_view node's parameters, the one place their defaults are written."""
 
 
-class BrowserView(Node):
+class BrowserView(SkeletonInputNode):
     """Commands, skeleton, guard and e-stop state in; a viser scene out."""
+
+    MAP_FALLBACK = ": joints only"
 
     def __init__(self, **kwargs: Any):
         super().__init__("browser_view", **kwargs)
@@ -97,9 +94,7 @@ class BrowserView(Node):
         self.caps = CapsuleModel(self.kin)
         self.joints = JointMap(self.kin.joint_names)
         self.report = Reporter(self, hardware_id=self.kin.spec.name)
-        self.info: dict | None = None
-        self.map: SkeletonMap | None = None
-        self._remap()
+        self._init_skeleton_names()
         ns = self.get_namespace().rstrip("/")
         self.guard_name = f"lwl2_ros{ns}/collision_guard"
         # the latest input, written by the callbacks, read by the timer (one executor thread)
@@ -254,37 +249,9 @@ class BrowserView(Node):
             self.guard_message = st.message[:160]
 
     def _on_params(self, changed: set[str]) -> None:
-        if changed & {"skeleton.joints", "skeleton.keypoints", "skeleton.hip_joints"}:
-            self._remap()
+        self._names_changed(changed)
         if "offset_xyz" in changed:
             self._skeleton_dirty = True
-
-    def _on_info(self, msg: String) -> None:
-        try:
-            info = json.loads(msg.data)
-            if not isinstance(info, dict) or not isinstance(info.get("joints"), list):
-                raise ValueError("no 'joints' list")
-        except (ValueError, TypeError) as err:
-            self.report.problem("skeleton_info", f"ignored skeleton info that is not skeleton info JSON: {err}")
-            return
-        self.info = info
-        self._remap()
-
-    def _remap(self) -> None:
-        p = self.params
-        joints, keypoints, hips = p["skeleton.joints"], p["skeleton.keypoints"] or None, p["skeleton.hip_joints"]
-        if not joints and self.info is not None:
-            joints = [str(j) for j in self.info["joints"]]
-            keypoints = keypoints or self.info.get("keypoints") or None
-            meta_hips = (self.info.get("meta") or {}).get("hip_keypoints") or {}
-            if isinstance(meta_hips, dict) and "r_hip" in meta_hips and "l_hip" in meta_hips:
-                hips = [meta_hips["r_hip"], meta_hips["l_hip"]]
-        try:
-            self.map = SkeletonMap(joints, keypoints, hips)
-        except (NodeInputError, TypeError, ValueError) as err:
-            self.map = None
-            if joints:
-                self.report.problem("joint_names", f"{err}: joints only")
 
     def _on_frame(self, raw: bytes) -> None:
         self.frames += 1
@@ -296,11 +263,8 @@ class BrowserView(Node):
                 at = {k: kp[i] for i, k in enumerate(KEYPOINTS)}
                 segments = [(at[a], at[b]) for a, b in BONES] + ([(hips[0], hips[1])] if hips is not None else [])
                 bones = np.array(segments, dtype=float)
-        except NodeInputError as err:
-            self.report.problem("bad_frame", f"{err}: not drawn")
-            return
-        except Exception as err:  # never die on input: report it
-            self.report.problem("internal", f"{type(err).__name__}: {err}", level=ERROR)
+        except Exception as err:  # never die on input
+            self._frame_failed(err)
             return
         self.skeleton, self._skeleton_dirty = (np.asarray(pts, dtype=float), bones), True
 

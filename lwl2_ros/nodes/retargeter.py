@@ -33,14 +33,12 @@ reported on `/diagnostics` and produces no target: the planner keeps the last.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PoseArray
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -66,9 +64,10 @@ from lwl2_ros.core.robot.skeleton import KEYPOINTS
 from .cdr import read_pose_array
 from .diagnostics import ERROR, OK, WARN, Reporter
 from .errors import NodeConfigError, NodeInputError
-from .messages import JointMap, SkeletonMap, frame_stamp, steady_clock
+from .messages import JointMap, frame_stamp, steady_clock
 from .params import Param, Params, diagnostics_period_param, robot_param
 from .robot_models import RobotModels
+from .skeleton_input import SkeletonInputNode, skeleton_name_params
 from .spin import spin_nodes
 from .topics import LATCHED_QOS, PIPELINE_QOS, SKELETON, SKELETON_INFO, TARGET
 
@@ -158,12 +157,12 @@ def model_folder(value: str, robot_folder: Path) -> Path:
     return p
 
 
-class Retargeter(Node):
+class Retargeter(SkeletonInputNode):
     """Skeleton frames in, feasible joint targets out."""
 
     def __init__(self, **kwargs):
         super().__init__("retargeter", **kwargs)
-        self.params = Params(self, PARAMETERS, cross_check=_names_agree, on_change=self._on_params)
+        self.params = Params(self, PARAMETERS, cross_check=_names_agree, on_change=self._names_changed)
         p = self.params
         values = {k: p[f"plausibility.{k}"] for k in PlausibilityBounds.names()}
         # (parameter values: ranges as lists; PlausibilityBounds checks every one)
@@ -174,10 +173,7 @@ class Retargeter(Node):
         self.joints = JointMap(self.models.kin.joint_names)
         self.report = Reporter(self, hardware_id=self.models.kin.spec.name)
         self.method = self._make_method()
-        self.info: dict | None = None
-        self.map: SkeletonMap | None = None
-        self.map_error = ""
-        self._remap()
+        self._init_skeleton_names()
         self.last_ns: int | None = None  # stamp [ns] of the last frame that gave a target
         self.last_arrival: float | None = None  # its arrival [s, steady clock]
         self.frames = self.targets = 0
@@ -209,41 +205,6 @@ class Retargeter(Node):
             return IkMethod(self.models)
         except Lwl2Error as err:  # an integrity error: never replaced by another method
             raise NodeConfigError(f"retargeter: the lwl2 model {folder} cannot be used: {err}") from None
-
-    # ------------------------------------------------------------------ joint-name mapping
-    def _on_params(self, changed: set[str]) -> None:
-        if changed & {"skeleton.joints", "skeleton.keypoints", "skeleton.hip_joints"}:
-            self._remap()
-
-    def _on_info(self, msg: String) -> None:
-        try:
-            info = json.loads(msg.data)
-            if not isinstance(info, dict) or not isinstance(info.get("joints"), list):
-                raise ValueError("no 'joints' list")
-        except (ValueError, TypeError) as err:
-            self.report.problem("skeleton_info", f"ignored a {self.resolve_topic_name(SKELETON_INFO)} message that is "
-                                f"not skeleton info JSON: {err}")
-            return
-        self.info = info
-        self._remap()
-
-    def _remap(self) -> None:
-        p = self.params
-        joints, keypoints = p["skeleton.joints"], p["skeleton.keypoints"] or None
-        hips = p["skeleton.hip_joints"]
-        if not joints and self.info is not None:
-            joints = [str(j) for j in self.info["joints"]]
-            keypoints = keypoints or self.info.get("keypoints") or None
-            meta_hips = (self.info.get("meta") or {}).get("hip_keypoints") or {}
-            if "r_hip" in meta_hips and "l_hip" in meta_hips:
-                hips = [meta_hips["r_hip"], meta_hips["l_hip"]]
-        try:
-            self.map, self.map_error = SkeletonMap(joints, keypoints, hips), ""
-            self.get_logger().info(f"skeleton joints: {list(self.map.joints)}")
-        except NodeInputError as err:
-            self.map, self.map_error = None, str(err)
-            if joints:
-                self.report.problem("joint_names", str(err))
 
     # ------------------------------------------------------------------ frames
     def _on_frame(self, raw: bytes) -> None:
@@ -349,18 +310,10 @@ def _range(name: str):
     return check
 
 
-def _unique(value: list[str]) -> str | None:
-    return f"skeleton.joints has duplicates: {value}" if len(set(value)) != len(value) else None
 
 
-def _seven(value: list[str]) -> str | None:
-    if value and len(value) != len(KEYPOINTS):
-        return f"skeleton.keypoints needs {len(KEYPOINTS)} names ({', '.join(KEYPOINTS)}), got {len(value)}"
-    return None
 
 
-def _two(value: list[str]) -> str | None:
-    return None if len(value) in (0, 2) else f"skeleton.hip_joints needs 2 names (right, left), got {value}"
 
 
 def _names_agree(values: dict) -> str | None:
@@ -399,12 +352,7 @@ PARAMETERS: tuple[Param, ...] = (
     Param("refine_box", DEFAULT_REFINE_BOX, "the refined target stays within refine_box x velocity "
           "limits x the time since the last target's frame of it (0 = no bound)", low=0.0, high=100.0,
           read_only=True),
-    Param("skeleton.joints", [], "joint names of the PoseArray, in order ([] = from /mocap/skeleton_info)",
-          kind="string_array", check=_unique),
-    Param("skeleton.keypoints", [], f"joint names of the keypoints {list(KEYPOINTS)} ([] = from the info, "
-          "or the keypoint names themselves)", kind="string_array", check=_seven),
-    Param("skeleton.hip_joints", ["r_hip", "l_hip"], "right and left hip joints (facing direction), used "
-          "when present", check=_two),
+    *skeleton_name_params("the facing direction, used when present"),
     Param("stamp_reset_s", 1.0, "a stamp this much older than the last starts a new stream (0 = never); "
           "a stamp interval above it is odd (stamps never order or drop frames)", low=0.0, high=3600.0,
           read_only=True),

@@ -14,24 +14,22 @@ A frame that is no PoseArray, has the wrong pose count or a NaN keypoint is refu
 
 from __future__ import annotations
 
-import json
 import math
 import time
 
 import numpy as np
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, PoseArray
-from rclpy.node import Node
 from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from lwl2_ros.core.robot.skeleton import KEYPOINTS
 
 from .cdr import read_pose_array
-from .diagnostics import ERROR, OK, WARN, Reporter
-from .errors import NodeInputError
-from .messages import SkeletonMap, steady_clock
+from .diagnostics import OK, WARN, Reporter
+from .messages import steady_clock
 from .params import Param, Params, diagnostics_period_param
+from .skeleton_input import SkeletonInputNode, skeleton_name_params
 from .spin import spin_nodes
 from .topics import LATCHED_QOS, MARKERS, PIPELINE_QOS, SKELETON, SKELETON_INFO, STREAM_QOS
 
@@ -51,18 +49,10 @@ def _xyz(value: list[float]) -> str | None:
     return None if len(value) == 3 else f"offset_xyz needs 3 values [x, y, z], got {list(value)}"
 
 
-def _unique(value: list[str]) -> str | None:
-    return f"skeleton.joints has duplicates: {value}" if len(set(value)) != len(value) else None
 
 
-def _seven(value: list[str]) -> str | None:
-    if value and len(value) != len(KEYPOINTS):
-        return f"skeleton.keypoints needs {len(KEYPOINTS)} names ({', '.join(KEYPOINTS)}), got {len(value)}"
-    return None
 
 
-def _two(value: list[str]) -> str | None:
-    return None if len(value) in (0, 2) else f"skeleton.hip_joints needs 2 names (right, left), got {value}"
 
 
 PARAMETERS: tuple[Param, ...] = (
@@ -73,28 +63,22 @@ PARAMETERS: tuple[Param, ...] = (
     Param("joint_radius", 0.04, "sphere radius of a joint [m]", low=0.001, high=1.0),
     Param("line_width", 0.02, "width of the bone lines [m]", low=0.001, high=1.0),
     Param("lifetime_s", 1.0, "markers vanish this long after the last frame [s] (0 = never)", low=0.0, high=60.0),
-    Param("skeleton.joints", [], "joint names of the PoseArray, in order ([] = from mocap/skeleton_info)",
-          kind="string_array", check=_unique),
-    Param("skeleton.keypoints", [], f"joint names of the keypoints {list(KEYPOINTS)} ([] = from the info, or the "
-          "keypoint names themselves)", kind="string_array", check=_seven),
-    Param("skeleton.hip_joints", ["r_hip", "l_hip"], "right and left hip joints (the hip line), drawn when present",
-          check=_two),
+    *skeleton_name_params("the hip line, drawn when present"),
     diagnostics_period_param(),
 )
 """The skeleton_markers node's parameters, the one place their defaults are written."""
 
 
-class SkeletonMarkers(Node):
+class SkeletonMarkers(SkeletonInputNode):
     """Skeleton frames in, RViz markers out (rate-limited, offset)."""
+
+    MAP_FALLBACK = ": spheres only"
 
     def __init__(self, **kwargs):
         super().__init__("skeleton_markers", **kwargs)
-        self.params = Params(self, PARAMETERS, on_change=self._on_params)
+        self.params = Params(self, PARAMETERS, on_change=self._names_changed)
         self.report = Reporter(self)
-        self.info: dict | None = None
-        self.map: SkeletonMap | None = None
-        self.map_error = ""
-        self._remap()
+        self._init_skeleton_names()
         self.frames = self.published = self.skipped = 0
         self._last_out = -math.inf  # [s, monotonic] of the last published array
         self.pub = self.create_publisher(MarkerArray, MARKERS, STREAM_QOS)
@@ -103,38 +87,6 @@ class SkeletonMarkers(Node):
         self.create_timer(self.params["diagnostics_period_s"], self._diagnose, clock=steady_clock())
 
     # ------------------------------------------------------------------ joint names
-    def _on_params(self, changed: set[str]) -> None:
-        if changed & {"skeleton.joints", "skeleton.keypoints", "skeleton.hip_joints"}:
-            self._remap()
-
-    def _on_info(self, msg: String) -> None:
-        try:
-            info = json.loads(msg.data)
-            if not isinstance(info, dict) or not isinstance(info.get("joints"), list):
-                raise ValueError("no 'joints' list")
-        except (ValueError, TypeError) as err:
-            self.report.problem("skeleton_info", f"ignored a {self.resolve_topic_name(SKELETON_INFO)} message that is "
-                                f"not skeleton info JSON: {err}")
-            return
-        self.info = info
-        self._remap()
-
-    def _remap(self) -> None:
-        p = self.params
-        joints, keypoints, hips = p["skeleton.joints"], p["skeleton.keypoints"] or None, p["skeleton.hip_joints"]
-        if not joints and self.info is not None:
-            joints = [str(j) for j in self.info["joints"]]
-            keypoints = keypoints or self.info.get("keypoints") or None
-            meta_hips = (self.info.get("meta") or {}).get("hip_keypoints") or {}
-            if isinstance(meta_hips, dict) and "r_hip" in meta_hips and "l_hip" in meta_hips:
-                hips = [meta_hips["r_hip"], meta_hips["l_hip"]]
-        try:
-            self.map, self.map_error = SkeletonMap(joints, keypoints, hips), ""
-        except (NodeInputError, TypeError, ValueError) as err:
-            self.map, self.map_error = None, str(err)
-            if joints:
-                self.report.problem("joint_names", f"{err}: spheres only")
-
     # ------------------------------------------------------------------ frames
     def _on_frame(self, raw: bytes) -> None:
         """One skeleton frame (the serialized PoseArray): checked always, drawn at most `max_rate_hz`."""
@@ -142,11 +94,8 @@ class SkeletonMarkers(Node):
         try:
             frame = read_pose_array(raw)
             segments = self.bones(frame.positions)
-        except NodeInputError as err:
-            self.report.problem("bad_frame", f"{err}: not drawn")
-            return
-        except Exception as err:  # never die on input: report it
-            self.report.problem("internal", f"{type(err).__name__}: {err}", level=ERROR)
+        except Exception as err:  # never die on input
+            self._frame_failed(err)
             return
         now = time.monotonic()
         if now - self._last_out < 1.0 / self.params["max_rate_hz"]:
