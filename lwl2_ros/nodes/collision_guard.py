@@ -71,6 +71,7 @@ MARKER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Re
                         durability=DurabilityPolicy.VOLATILE)
 _RED = ColorRGBA(r=1.0, g=0.1, b=0.1, a=0.8)
 _FREE = ColorRGBA(r=0.2, g=0.6, b=1.0, a=0.35)
+_TEXT = ColorRGBA(r=1.0, g=1.0, b=1.0, a=0.9)
 VELOCITY_FIELD_TOLERANCE = 1e-6
 """Relative slack of the velocity-field test (|v| <= vmax (1 + this) + STEP_TOLERANCE): the planner's velocities
 are its steps divided by their time, rounded."""
@@ -356,7 +357,8 @@ class CollisionGuard(Node):
 
     # ------------------------------------------------------------------ markers and status
     def markers(self, q: np.ndarray) -> MarkerArray:
-        """Capsules at pose q: a cylinder and two end spheres each, red where a pair is below the margin."""
+        """Capsules at pose q: a cylinder and two end spheres each, red where a pair is below the margin; and the
+        smallest capsule clearance as a text above the robot (red below the margin)."""
         caps = self.models.caps
         seg = caps.segments(q)  # (n_caps, 2, 3)
         d = caps.distances(q)  # (n_pairs,)
@@ -385,6 +387,14 @@ class CollisionGuard(Node):
             ends.scale.x = ends.scale.y = ends.scale.z = 2 * r
             ends.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in (a, b)]
             out.markers += [body, ends]
+        text = Marker(type=Marker.TEXT_VIEW_FACING, action=Marker.ADD, ns="lwl2_clearance", id=0,
+                      color=_RED if red else _TEXT, lifetime=Duration(sec=1),
+                      text=f"clearance {float(d.min()) * 1e3:.1f} mm (margin {caps.margin * 1e3:.0f} mm)")
+        text.header.frame_id, text.header.stamp = frame, stamp
+        text.pose.position.z = float(seg[:, :, 2].max()) + 0.15  # above the robot's highest capsule
+        text.pose.orientation.w = 1.0
+        text.scale.z = 0.05  # text height [m]
+        out.markers.append(text)
         return out
 
     def _publish_markers(self) -> None:

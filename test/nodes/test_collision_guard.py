@@ -339,10 +339,14 @@ def test_capsule_markers(ros, colliding):
     assert ros.spin_until(lambda: len(markers) > 0)
     arr = markers[-1]
     n_caps = len(rig.guard.models.caps.capsules)
-    assert len(arr.markers) == 2 * n_caps
-    red = [m for m in arr.markers if m.color.r > 0.9 and m.color.g < 0.5]
+    caps = [m for m in arr.markers if m.ns == "lwl2_capsules"]
+    assert len(caps) == 2 * n_caps
+    red = [m for m in caps if m.color.r > 0.9 and m.color.g < 0.5]
     assert bool(red) == colliding
     assert arr.markers[0].header.frame_id == kin.spec.base_link
+    (text,) = [m for m in arr.markers if m.ns == "lwl2_clearance"]  # the clearance, as RViz shows it
+    clearance_mm = float(rig.guard.models.caps.distances(q).min()) * 1e3
+    assert text.text.startswith(f"clearance {clearance_mm:.1f} mm") and (text.color.g < 0.5) == colliding
 
 
 # ---------------------------------------------------------------------------------------------- real time

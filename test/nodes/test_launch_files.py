@@ -211,6 +211,6 @@ def test_rviz_config_shows_the_chain():
     assert model["Description Topic"]["Durability Policy"] == "Transient Local"
     topics = {d["Topic"]["Value"]: d for d in displays["rviz_default_plugins/MarkerArray"]}
     assert set(topics) == {"/" + CAPSULES, "/" + MARKERS}
-    assert topics["/" + CAPSULES]["Namespaces"] == {"lwl2_capsules": True}
+    assert topics["/" + CAPSULES]["Namespaces"] == {"lwl2_capsules": True, "lwl2_clearance": True}
     assert topics["/" + MARKERS]["Namespaces"] == {"lwl2_skeleton": True}
     assert all(d["Topic"]["Reliability Policy"] == "Reliable" for d in topics.values())
