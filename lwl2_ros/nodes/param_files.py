@@ -17,6 +17,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from lwl2_ros.core.share_dirs import share_dirs
+
 from .params import Param
 
 CHAIN_NODES = ("mocap_player", "retargeter", "transition_planner", "collision_guard", "pybullet_sim", "robot_driver")
@@ -103,8 +105,8 @@ def render(robot: str, overrides: Mapping[str, Mapping[str, Any]] | None = None,
 
 
 def config_dir() -> Path:
-    """The source tree's config/ folder."""
-    return Path(__file__).resolve().parents[2] / "config"
+    """The source tree's config/ folder (the first of `share_dirs("config")`)."""
+    return share_dirs("config")[0]
 
 
 def main(argv: list[str] | None = None) -> int:
