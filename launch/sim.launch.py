@@ -26,57 +26,14 @@ def generate_launch_description():
     from launch_ros.substitutions import FindPackageShare
 
     from launch import LaunchDescription, Substitution
+    from lwl2_ros.cli.launch_substitutions import launch_substitutions
 
-    class NamespacedParams(Substitution):
-        """The params file as it is in the root namespace; in another, a copy keyed `/<namespace>/<node>` (in a
-        new temporary folder), as a plain key only reaches nodes of the root namespace."""
+    def perform_substitutions(context, subs):  # launch.utilities, when a substitution is performed
+        from launch.utilities import perform_substitutions as perform
 
-        def __init__(self, params_file, namespace):
-            super().__init__()
-            self.params_file, self.namespace = params_file, namespace
+        return perform(context, subs)
 
-        def perform(self, context):
-            import tempfile
-
-            from launch.utilities import perform_substitutions
-
-            from lwl2_ros.cli.processes import check_namespace, namespaced_params_file
-
-            path = perform_substitutions(context, [self.params_file])
-            ns = perform_substitutions(context, [self.namespace])
-            if not ns.startswith("/"):  # relative: inside a namespace pushed by an including launch file
-                ns = context.launch_configurations.get("ros_namespace", "") + "/" + ns
-            ns = check_namespace(ns)
-            if ns == "/":
-                return path
-            return str(namespaced_params_file(path, ns, tempfile.mkdtemp(prefix="lwl2_launch_params_")))
-
-    class RobotFile(Substitution):
-        """What the robot folder declares: `base_link`, or `description`: its URDF (the one pybullet_sim and
-        robot_driver publish) with relative mesh file names made `file://` URIs, so RViz finds the meshes."""
-
-        def __init__(self, robot, what):
-            super().__init__()
-            self.robot, self.what = robot, what
-
-        def perform(self, context):
-            import re
-            from pathlib import Path
-
-            from launch.utilities import perform_substitutions
-
-            from lwl2_ros.core.robot.robot_spec import load_robot
-
-            spec = load_robot(perform_substitutions(context, [self.robot]))
-            if self.what == "base_link":
-                return spec.base_link
-            folder = spec.urdf_path.resolve().parent
-
-            def uri(match):
-                name = match.group(1)
-                return match.group(0) if "://" in name else f'filename="{(folder / Path(name)).resolve().as_uri()}"'
-
-            return re.sub(r'filename="([^"]*)"', uri, spec.urdf_path.read_text())
+    NamespacedParams, RobotFile = launch_substitutions(Substitution, perform_substitutions)
 
     robot = LaunchConfiguration("robot")
     namespace = LaunchConfiguration("namespace")
